@@ -1,0 +1,4 @@
+pub mod dim;
+pub mod eos;
+pub mod kernel;
+pub mod neighbours;

@@ -1,0 +1,381 @@
+//! Neighbour search: a cell-linked list with particles sorted by cell (counting sort), and
+//! compact neighbour lists (CSR) built from it in parallel with rayon. O(N) in particles.
+//!
+//! Cells are cubes of side >= the search radius, so all neighbours of a particle lie in the
+//! `3^D` cells around its own. Periodic axes wrap the cell grid and use the minimum-image
+//! displacement. Lists are built with a radius `support + skin` and reused until some particle
+//! has moved more than `skin / 2` (Verlet lists), so one list serves both force evaluations of
+//! a predictor-corrector step and several steps after it.
+
+use crate::dim::Vector;
+use rayon::prelude::*;
+
+/// The box the particles live in, with its periodic axes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Domain<const D: usize> {
+    /// Lower corner (m).
+    pub min: Vector<D>,
+    /// Upper corner (m).
+    pub max: Vector<D>,
+    /// Periodic axes: positions wrap from max to min.
+    pub periodic: [bool; D],
+}
+
+impl<const D: usize> Domain<D> {
+    /// The edge lengths (m).
+    pub fn lengths(&self) -> Vector<D> {
+        self.max - self.min
+    }
+
+    /// True when any axis is periodic.
+    pub fn any_periodic(&self) -> bool {
+        self.periodic.iter().any(|&p| p)
+    }
+
+    /// The minimum-image displacement `a - b` (plain difference along non-periodic axes).
+    #[inline]
+    pub fn displacement(&self, a: &Vector<D>, b: &Vector<D>) -> Vector<D> {
+        let mut d = a - b;
+        for k in 0..D {
+            if self.periodic[k] {
+                let l = self.max[k] - self.min[k];
+                if d[k] > 0.5 * l {
+                    d[k] -= l;
+                } else if d[k] < -0.5 * l {
+                    d[k] += l;
+                }
+            }
+        }
+        d
+    }
+
+    /// Wraps a position into the box along the periodic axes.
+    #[inline]
+    pub fn wrap(&self, x: &mut Vector<D>) {
+        for k in 0..D {
+            if self.periodic[k] {
+                let l = self.max[k] - self.min[k];
+                if x[k] >= self.max[k] {
+                    x[k] -= l;
+                } else if x[k] < self.min[k] {
+                    x[k] += l;
+                }
+            }
+        }
+    }
+
+    /// True when the position lies inside the box (closed).
+    pub fn contains(&self, x: &Vector<D>) -> bool {
+        (0..D).all(|k| x[k] >= self.min[k] && x[k] <= self.max[k])
+    }
+}
+
+/// A uniform cell grid over a [`Domain`] holding one set of points sorted by cell.
+#[derive(Clone, Debug)]
+pub struct CellGrid<const D: usize> {
+    domain: Domain<D>,
+    cell_size: Vector<D>,
+    dims: [usize; D],
+    /// `cell_start[c]..cell_start[c+1]` indexes `sorted` for cell `c`.
+    cell_start: Vec<u32>,
+    /// Point indices in cell order.
+    sorted: Vec<u32>,
+    /// Per point, its cell (scratch, kept to avoid allocation).
+    cell_of: Vec<u32>,
+}
+
+impl<const D: usize> CellGrid<D> {
+    /// A grid with cells at least `radius` wide over `domain`.
+    ///
+    /// Errors when a periodic axis is shorter than three cells (neighbour cells would repeat).
+    pub fn new(domain: &Domain<D>, radius: f64) -> Result<Self, String> {
+        let mut dims = [1usize; D];
+        let mut cell_size = Vector::<D>::zeros();
+        let len = domain.lengths();
+        for k in 0..D {
+            let n = ((len[k] / radius).floor() as usize).max(1);
+            if domain.periodic[k] && n < 3 {
+                return Err(format!(
+                    "periodic axis {k} is {:.4e} m long: it must be at least 3 search radii ({:.4e} m)",
+                    len[k],
+                    3.0 * radius
+                ));
+            }
+            dims[k] = n;
+            cell_size[k] = len[k] / n as f64;
+        }
+        let ncells: usize = dims.iter().product();
+        if ncells > u32::MAX as usize / 2 {
+            return Err("too many neighbour-search cells: enlarge dx or shrink the domain".into());
+        }
+        Ok(Self {
+            domain: domain.clone(),
+            cell_size,
+            dims,
+            cell_start: vec![0; ncells + 1],
+            sorted: Vec::new(),
+            cell_of: Vec::new(),
+        })
+    }
+
+    /// The domain this grid covers.
+    pub fn domain(&self) -> &Domain<D> {
+        &self.domain
+    }
+
+    #[inline]
+    fn cell_coords(&self, x: &Vector<D>) -> [usize; D] {
+        let mut c = [0usize; D];
+        for k in 0..D {
+            let f = ((x[k] - self.domain.min[k]) / self.cell_size[k]).floor();
+            // Points outside the box are binned into the edge cells (divergence checks catch them).
+            c[k] = if f <= 0.0 {
+                0
+            } else {
+                (f as usize).min(self.dims[k] - 1)
+            };
+        }
+        c
+    }
+
+    #[inline]
+    fn linear(&self, c: &[usize; D]) -> usize {
+        let mut idx = 0;
+        for k in (0..D).rev() {
+            idx = idx * self.dims[k] + c[k];
+        }
+        idx
+    }
+
+    /// The linear cell index of a position (for sorting particles by cell).
+    pub fn cell_index(&self, x: &Vector<D>) -> usize {
+        self.linear(&self.cell_coords(x))
+    }
+
+    /// Bins `points` by cell with a counting sort (stable, so deterministic).
+    pub fn bin(&mut self, points: &[Vector<D>]) {
+        let n = points.len();
+        self.cell_of.resize(n, 0);
+        let (cell_of, this) = (std::mem::take(&mut self.cell_of), &*self);
+        let mut cell_of = cell_of;
+        cell_of
+            .par_iter_mut()
+            .zip(points.par_iter())
+            .for_each(|(c, x)| *c = this.cell_index(x) as u32);
+        self.cell_start.iter_mut().for_each(|s| *s = 0);
+        for &c in &cell_of {
+            self.cell_start[c as usize + 1] += 1;
+        }
+        for c in 0..self.cell_start.len() - 1 {
+            self.cell_start[c + 1] += self.cell_start[c];
+        }
+        self.sorted.resize(n, 0);
+        let mut fill = self.cell_start.clone();
+        for (i, &c) in cell_of.iter().enumerate() {
+            let slot = &mut fill[c as usize];
+            self.sorted[*slot as usize] = i as u32;
+            *slot += 1;
+        }
+        self.cell_of = cell_of;
+    }
+
+    /// The point indices in cell order (valid after [`bin`](Self::bin)).
+    pub fn sorted(&self) -> &[u32] {
+        &self.sorted
+    }
+
+    /// Calls `f(j)` for every binned point `j` in the `3^D` cells around `x` (candidates: the
+    /// caller checks the distance). Each candidate is visited once, in a fixed order.
+    #[inline]
+    pub fn for_each_candidate(&self, x: &Vector<D>, mut f: impl FnMut(u32)) {
+        let c = self.cell_coords(x);
+        let mut off = [0i64; D];
+        for o in off.iter_mut() {
+            *o = -1;
+        }
+        'outer: loop {
+            let mut cc = [0usize; D];
+            let mut valid = true;
+            for k in 0..D {
+                let v = c[k] as i64 + off[k];
+                let n = self.dims[k] as i64;
+                if v < 0 || v >= n {
+                    if self.domain.periodic[k] {
+                        cc[k] = v.rem_euclid(n) as usize;
+                    } else {
+                        valid = false;
+                        break;
+                    }
+                } else {
+                    cc[k] = v as usize;
+                }
+            }
+            if valid {
+                let lc = self.linear(&cc);
+                let (s, e) = (self.cell_start[lc], self.cell_start[lc + 1]);
+                for &j in &self.sorted[s as usize..e as usize] {
+                    f(j);
+                }
+            }
+            let mut k = 0;
+            loop {
+                off[k] += 1;
+                if off[k] <= 1 {
+                    break;
+                }
+                off[k] = -1;
+                k += 1;
+                if k == D {
+                    break 'outer;
+                }
+            }
+        }
+    }
+}
+
+/// Compact neighbour lists: the neighbours of query `i` are `idx[start[i]..start[i+1]]`.
+#[derive(Clone, Debug, Default)]
+pub struct NeighbourList {
+    start: Vec<u32>,
+    idx: Vec<u32>,
+    counts: Vec<u32>,
+}
+
+impl NeighbourList {
+    /// The neighbours of query point `i`.
+    #[inline]
+    pub fn of(&self, i: usize) -> &[u32] {
+        &self.idx[self.start[i] as usize..self.start[i + 1] as usize]
+    }
+
+    /// Total number of stored pairs.
+    pub fn pairs(&self) -> usize {
+        self.idx.len()
+    }
+
+    /// Builds the lists of all `queries` against the points binned in `grid` (positions
+    /// `points`) within `radius`. With `exclude_self`, query `i` never lists point `i` (use it
+    /// when the queries are the binned points themselves). Parallel, two passes (count, fill),
+    /// and deterministic: each list is in the grid's cell order.
+    pub fn build<const D: usize>(
+        &mut self,
+        grid: &CellGrid<D>,
+        points: &[Vector<D>],
+        queries: &[Vector<D>],
+        radius: f64,
+        exclude_self: bool,
+    ) {
+        let r2 = radius * radius;
+        let dom = grid.domain();
+        let nq = queries.len();
+        self.counts.resize(nq, 0);
+        self.counts
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(i, cnt)| {
+                let xi = &queries[i];
+                let mut c = 0u32;
+                grid.for_each_candidate(xi, |j| {
+                    if exclude_self && j as usize == i {
+                        return;
+                    }
+                    if dom.displacement(xi, &points[j as usize]).norm_squared() < r2 {
+                        c += 1;
+                    }
+                });
+                *cnt = c;
+            });
+        self.start.resize(nq + 1, 0);
+        self.start[0] = 0;
+        for i in 0..nq {
+            self.start[i + 1] = self.start[i] + self.counts[i];
+        }
+        let total = self.start[nq] as usize;
+        self.idx.resize(total, 0);
+        // Split the index buffer into one disjoint slice per query and fill in parallel.
+        let mut slices: Vec<&mut [u32]> = Vec::with_capacity(nq);
+        let mut rest: &mut [u32] = &mut self.idx;
+        for i in 0..nq {
+            let (a, b) = rest.split_at_mut(self.counts[i] as usize);
+            slices.push(a);
+            rest = b;
+        }
+        slices.into_par_iter().enumerate().for_each(|(i, out)| {
+            let xi = &queries[i];
+            let mut k = 0;
+            grid.for_each_candidate(xi, |j| {
+                if exclude_self && j as usize == i {
+                    return;
+                }
+                if dom.displacement(xi, &points[j as usize]).norm_squared() < r2 {
+                    out[k] = j;
+                    k += 1;
+                }
+            });
+        });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn brute<const D: usize>(dom: &Domain<D>, pts: &[Vector<D>], r: f64) -> Vec<Vec<u32>> {
+        (0..pts.len())
+            .map(|i| {
+                let mut v: Vec<u32> = (0..pts.len())
+                    .filter(|&j| j != i && dom.displacement(&pts[i], &pts[j]).norm() < r)
+                    .map(|j| j as u32)
+                    .collect();
+                v.sort();
+                v
+            })
+            .collect()
+    }
+
+    fn lcg(seed: &mut u64) -> f64 {
+        *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (*seed >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// The cell list finds exactly the brute-force neighbour sets, with and without periodicity.
+    #[test]
+    fn matches_brute_force_2d_and_3d() {
+        fn check<const D: usize>(periodic: [bool; D]) {
+            let dom = Domain::<D> {
+                min: Vector::<D>::zeros(),
+                max: Vector::<D>::from_element(1.0),
+                periodic,
+            };
+            let mut seed = 7;
+            let pts: Vec<Vector<D>> = (0..600)
+                .map(|_| Vector::<D>::from_fn(|_, _| lcg(&mut seed)))
+                .collect();
+            let r = 0.13;
+            let mut grid = CellGrid::new(&dom, r).expect("grid");
+            grid.bin(&pts);
+            let mut nl = NeighbourList::default();
+            nl.build(&grid, &pts, &pts, r, true);
+            let reference = brute(&dom, &pts, r);
+            for (i, refs) in reference.iter().enumerate() {
+                let mut got = nl.of(i).to_vec();
+                got.sort();
+                assert_eq!(&got, refs, "particle {i}");
+            }
+        }
+        check::<2>([false, false]);
+        check::<2>([true, false]);
+        check::<3>([false, false, false]);
+        check::<3>([true, true, false]);
+    }
+
+    #[test]
+    fn short_periodic_axis_is_refused() {
+        let dom = Domain::<2> {
+            min: Vector::<2>::zeros(),
+            max: Vector::<2>::new(0.2, 1.0),
+            periodic: [true, false],
+        };
+        assert!(CellGrid::new(&dom, 0.1).is_err());
+    }
+}
