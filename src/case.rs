@@ -1,0 +1,334 @@
+//! Case files: the TOML schema (serde, unknown keys refused), loading, and validation that
+//! reports every problem at once, each naming the key, the value and what is allowed.
+//!
+//! See `docs/case-format.md` for the format with examples.
+
+use crate::rheology::MaterialConfig;
+use crate::walls::repulsive::RepulsiveConfig;
+use crate::walls::WallConfig;
+use serde::Deserialize;
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// A whole case file.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Case {
+    /// Case name (default: the file stem).
+    #[serde(default)]
+    pub name: Option<String>,
+    /// 2 or 3.
+    pub dimension: usize,
+    /// Initial particle spacing dx (m).
+    pub dx_m: f64,
+    /// Smoothing length over dx (default 1.3).
+    #[serde(default = "default_h_over_dx")]
+    pub h_over_dx: f64,
+    /// Gravity or body force per unit mass (m/s^2), `dimension` components.
+    pub gravity_m_s2: Vec<f64>,
+    /// Simulated end time (s).
+    pub end_time_s: f64,
+    /// Interval between outputs (s).
+    pub output_interval_s: f64,
+    /// Axis along which `front_m` is measured: "x", "y" or "z" (default "x").
+    #[serde(default = "default_axis")]
+    pub flow_axis: String,
+    /// Lattice origin (m): particles sit at origin + (i + 1/2) dx (default 0).
+    #[serde(default)]
+    pub lattice_origin_m: Option<Vec<f64>>,
+    /// The simulation box and its periodic axes (default: around walls and fluid).
+    #[serde(default)]
+    pub domain: Option<DomainConfig>,
+    /// The material (rheology) of the fluid.
+    pub material: MaterialConfig,
+    /// Numerical parameters.
+    #[serde(default)]
+    pub sph: SphConfig,
+    /// Blocks of fluid.
+    #[serde(default)]
+    pub fluid: Vec<FluidBlock>,
+    /// Walls.
+    #[serde(default)]
+    pub walls: Vec<WallConfig>,
+    /// Line probes.
+    #[serde(default)]
+    pub probes: Vec<ProbeConfig>,
+    /// Output options.
+    #[serde(default)]
+    pub output: OutputConfig,
+}
+
+fn default_h_over_dx() -> f64 {
+    1.3
+}
+fn default_axis() -> String {
+    "x".into()
+}
+
+/// `[domain]`.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct DomainConfig {
+    /// Lower corner (m).
+    pub min_m: Vec<f64>,
+    /// Upper corner (m).
+    pub max_m: Vec<f64>,
+    /// Periodic axes, e.g. `["x"]`.
+    #[serde(default)]
+    pub periodic: Vec<String>,
+}
+
+/// `[sph]`: numerical parameters, all with documented defaults.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SphConfig {
+    /// Reference sound speed c0 (m/s). Default: 10 max(U, sqrt(2 g H)).
+    #[serde(default)]
+    pub sound_speed_m_s: Option<f64>,
+    /// Expected flow speed U (m/s), used for the default c0 and repulsive strength.
+    #[serde(default)]
+    pub expected_speed_m_s: Option<f64>,
+    /// Artificial viscosity alpha of Eq. 12 (default 0.02).
+    #[serde(default = "default_alpha")]
+    pub alpha: f64,
+    /// Factor of Eq. 24 (default 0.3).
+    #[serde(default = "default_cfl")]
+    pub cfl: f64,
+    /// Factor of the viscous limit dt <= k h^2 rho / mu (default 0.125).
+    #[serde(default = "default_visc")]
+    pub viscous_dt_factor: f64,
+    /// XSPH epsilon (default 0: off).
+    #[serde(default)]
+    pub xsph_epsilon: f64,
+    /// Verlet skin of the neighbour lists over h (default 0.15).
+    #[serde(default = "default_skin")]
+    pub skin_over_h: f64,
+    /// Initialise densities from the hydrostatic pressure of each fluid block (default true).
+    #[serde(default = "default_true")]
+    pub hydrostatic_init: bool,
+    /// Repulsive wall force.
+    #[serde(default)]
+    pub repulsive: RepulsiveConfig,
+    /// Rows of wall particles (default: ceil(2 h / dx)).
+    #[serde(default)]
+    pub wall_layers: Option<usize>,
+}
+
+fn default_alpha() -> f64 {
+    0.02
+}
+fn default_cfl() -> f64 {
+    0.3
+}
+fn default_visc() -> f64 {
+    0.125
+}
+fn default_skin() -> f64 {
+    0.15
+}
+fn default_true() -> bool {
+    true
+}
+
+impl Default for SphConfig {
+    fn default() -> Self {
+        Self {
+            sound_speed_m_s: None,
+            expected_speed_m_s: None,
+            alpha: default_alpha(),
+            cfl: default_cfl(),
+            viscous_dt_factor: default_visc(),
+            xsph_epsilon: 0.0,
+            skin_over_h: default_skin(),
+            hydrostatic_init: true,
+            repulsive: RepulsiveConfig::default(),
+            wall_layers: None,
+        }
+    }
+}
+
+/// `[[fluid]]`: a box filled with particles on the lattice.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FluidBlock {
+    /// Lower corner (m).
+    pub min_m: Vec<f64>,
+    /// Upper corner (m).
+    pub max_m: Vec<f64>,
+    /// Initial velocity (m/s), default zero.
+    #[serde(default)]
+    pub velocity_m_s: Option<Vec<f64>>,
+}
+
+/// `[[probes]]`: a line probe sampling SPH-interpolated velocity and pressure.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ProbeConfig {
+    /// File name stem: `probes/NAME.csv`.
+    pub name: String,
+    /// Start of the line (m).
+    pub start_m: Vec<f64>,
+    /// End of the line (m).
+    pub end_m: Vec<f64>,
+    /// Number of sample points (>= 2).
+    pub points: usize,
+    /// Sample times (s); empty means at every output.
+    #[serde(default)]
+    pub times_s: Vec<f64>,
+}
+
+/// `[output]`.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct OutputConfig {
+    /// Write VTU snapshots (default true).
+    #[serde(default = "default_true")]
+    pub vtk: bool,
+}
+
+impl Default for OutputConfig {
+    fn default() -> Self {
+        Self { vtk: true }
+    }
+}
+
+/// A case that could not be loaded: every problem found, each naming its key.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CaseError {
+    /// The file (or "<string>").
+    pub file: PathBuf,
+    /// One line per problem.
+    pub problems: Vec<String>,
+}
+
+impl fmt::Display for CaseError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (k, p) in self.problems.iter().enumerate() {
+            if k > 0 {
+                writeln!(f)?;
+            }
+            write!(f, "{}: {}", self.file.display(), p)?;
+        }
+        Ok(())
+    }
+}
+
+impl std::error::Error for CaseError {}
+
+impl Case {
+    /// Parses a case from TOML text (`file` is used in messages only).
+    pub fn from_toml(text: &str, file: &Path) -> Result<Case, CaseError> {
+        toml::from_str::<Case>(text).map_err(|e| CaseError {
+            file: file.to_path_buf(),
+            problems: vec![one_line(&e)],
+        })
+    }
+
+    /// Reads and parses a case file.
+    pub fn load(path: &Path) -> Result<Case, CaseError> {
+        let text = std::fs::read_to_string(path).map_err(|e| CaseError {
+            file: path.to_path_buf(),
+            problems: vec![format!("cannot read the case file: {e}")],
+        })?;
+        let mut case = Self::from_toml(&text, path)?;
+        if case.name.is_none() {
+            case.name = path.file_stem().map(|s| s.to_string_lossy().into_owned());
+        }
+        Ok(case)
+    }
+
+    /// The case name.
+    pub fn display_name(&self) -> &str {
+        self.name.as_deref().unwrap_or("case")
+    }
+}
+
+/// A TOML error on one line: "line L, column C: message (key `k`)".
+fn one_line(e: &toml::de::Error) -> String {
+    let msg = e.message().replace('\n', " ");
+    let mut s = String::new();
+    if let Some(span) = e.span() {
+        // toml reports a byte span; the Display impl has line/column, extract it.
+        let disp = e.to_string();
+        if let Some(first) = disp.lines().next() {
+            if first.contains("line") {
+                s.push_str(first.trim_start_matches("TOML parse error at ").trim_end_matches(':'));
+                s.push_str(": ");
+            }
+        }
+        let _ = span;
+    }
+    s.push_str(msg.trim());
+    s
+}
+
+/// Parses an axis name ("x", "y", "z") for `dims` dimensions.
+pub fn axis_index(name: &str, dims: usize) -> Option<usize> {
+    let k = match name {
+        "x" => 0,
+        "y" => 1,
+        "z" => 2,
+        _ => return None,
+    };
+    (k < dims).then_some(k)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MINIMAL: &str = r#"
+dimension = 2
+dx_m = 0.01
+gravity_m_s2 = [0.0, -9.81]
+end_time_s = 1.0
+output_interval_s = 0.1
+[material]
+model = "newtonian"
+mu_pa_s = 0.001
+density_kg_m3 = 1000.0
+[[fluid]]
+min_m = [0.0, 0.0]
+max_m = [0.1, 0.1]
+[[walls]]
+kind = "tank"
+min_m = [0.0, 0.0]
+max_m = [0.5, 0.5]
+open = ["+y"]
+condition = { murata = { tau_sy_Pa = 2.0, eta_s_Pa_s_per_m = 100.0 } }
+"#;
+
+    #[test]
+    fn minimal_case_parses() {
+        let c = Case::from_toml(MINIMAL, Path::new("t.toml")).expect("parses");
+        assert_eq!(c.dimension, 2);
+        assert_eq!(c.h_over_dx, 1.3);
+        assert_eq!(c.walls[0].open, vec!["+y".to_string()]);
+        assert!(matches!(c.walls[0].condition, crate::walls::WallCondition::Murata { .. }));
+    }
+
+    #[test]
+    fn unknown_key_is_named_with_its_line() {
+        let text = MINIMAL.replace("dx_m = 0.01", "dx_m = 0.01\nd_x = 3");
+        let e = Case::from_toml(&text, Path::new("t.toml")).unwrap_err();
+        let s = e.to_string();
+        assert!(s.contains("d_x") && s.contains("line"), "{s}");
+        assert_eq!(s.lines().count(), 1, "{s}");
+    }
+
+    #[test]
+    fn wrong_type_and_missing_key_are_named() {
+        let e = Case::from_toml(&MINIMAL.replace("dx_m = 0.01", "dx_m = \"small\""), Path::new("t.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("dx_m") || e.contains("invalid type"), "{e}");
+        let e = Case::from_toml(&MINIMAL.replace("dx_m = 0.01", ""), Path::new("t.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("dx_m"), "{e}");
+        let e = Case::from_toml(&MINIMAL.replace("kind = \"tank\"", "kind = \"tunk\""), Path::new("t.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("tunk"), "{e}");
+    }
+}

@@ -1,0 +1,3 @@
+//! Output writers: atomic file replacement and VTK snapshot files.
+pub mod atomic;
+pub mod vtk;

@@ -1,0 +1,122 @@
+//! Particle storage, structure of arrays: one `Vec` per field, indexed by particle.
+//!
+//! Fluid particles are reordered by neighbour-search cell from time to time for memory
+//! locality; `id` keeps each particle's original index so outputs can follow it.
+
+use crate::dim::{Tensor, Vector};
+use crate::rheology::MaterialState;
+
+/// The fluid (material) particles.
+#[derive(Clone, Debug, Default)]
+pub struct Fluid<const D: usize> {
+    /// Original index of each particle (stable across reorderings).
+    pub id: Vec<u32>,
+    /// Position (m).
+    pub x: Vec<Vector<D>>,
+    /// Velocity (m/s).
+    pub v: Vec<Vector<D>>,
+    /// Density (kg/m^3).
+    pub rho: Vec<f64>,
+    /// Mass (kg), constant.
+    pub mass: Vec<f64>,
+    /// Rheological state (VGM contact angle, failure flags).
+    pub state: Vec<MaterialState>,
+}
+
+impl<const D: usize> Fluid<D> {
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    /// True when there are no particles.
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// Reorders every field by `order` (new position k holds old particle `order[k]`).
+    pub fn permute(&mut self, order: &[u32]) {
+        fn apply<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
+            let new: Vec<T> = order.iter().map(|&o| v[o as usize]).collect();
+            *v = new;
+        }
+        apply(&mut self.id, order);
+        apply(&mut self.x, order);
+        apply(&mut self.v, order);
+        apply(&mut self.rho, order);
+        apply(&mut self.mass, order);
+        apply(&mut self.state, order);
+    }
+}
+
+/// Boundary (wall) particles: fixed or moving with a prescribed motion.
+#[derive(Clone, Debug, Default)]
+pub struct Walls<const D: usize> {
+    /// Position (m).
+    pub x: Vec<Vector<D>>,
+    /// Initial position (m), for prescribed motion.
+    pub x0: Vec<Vector<D>>,
+    /// Velocity (m/s).
+    pub v: Vec<Vector<D>>,
+    /// Unit normal of the wall surface, pointing into the fluid.
+    pub normal: Vec<Vector<D>>,
+    /// Distance of the particle behind the wall surface (m), >= 0.
+    pub depth: Vec<f64>,
+    /// Index of the wall (case `[[walls]]` entry) the particle belongs to.
+    pub wall: Vec<u16>,
+}
+
+impl<const D: usize> Walls<D> {
+    /// Number of wall particles.
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    /// True when there are no wall particles.
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+}
+
+/// Per-particle quantities recomputed at every force evaluation (scratch, allocated once).
+#[derive(Clone, Debug, Default)]
+pub struct Derived<const D: usize> {
+    /// Pressure (Pa), Eq. 11.
+    pub p: Vec<f64>,
+    /// Local sound speed (m/s).
+    pub c: Vec<f64>,
+    /// Deviatoric (extra) stress tau (Pa), Eq. 3.
+    pub tau: Vec<Tensor<D>>,
+    /// Strain-rate invariant gamma_dot (1/s), Eq. 14.
+    pub gamma_dot: Vec<f64>,
+    /// Apparent viscosity (Pa s).
+    pub viscosity: Vec<f64>,
+    /// Normal stress on the shear plane sigma_n (Pa), used by pressure-dependent rheology.
+    pub sigma_n: Vec<f64>,
+    /// Acceleration dv/dt (m/s^2), Eq. 10.
+    pub acc: Vec<Vector<D>>,
+    /// Density rate drho/dt (kg/m^3/s), Eq. 9.
+    pub drho: Vec<f64>,
+    /// XSPH velocity correction (m/s).
+    pub xsph: Vec<Vector<D>>,
+    /// Per particle, the largest |h v_ij . r_ij / r_ij^2| over its neighbours (m/s), Eq. 25.
+    pub mu_max: Vec<f64>,
+}
+
+impl<const D: usize> Derived<D> {
+    /// Scratch for `n` particles.
+    pub fn new(n: usize) -> Self {
+        Self {
+            p: vec![0.0; n],
+            c: vec![0.0; n],
+            tau: vec![Tensor::<D>::zeros(); n],
+            gamma_dot: vec![0.0; n],
+            viscosity: vec![0.0; n],
+            sigma_n: vec![0.0; n],
+            acc: vec![Vector::<D>::zeros(); n],
+            drho: vec![0.0; n],
+            xsph: vec![Vector::<D>::zeros(); n],
+            mu_max: vec![0.0; n],
+        }
+    }
+}
