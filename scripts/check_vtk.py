@@ -1,17 +1,25 @@
 #!/usr/bin/env python3
 """Validate a ParaView .pvd series of VTK .vtu snapshots written by rheosph.
 
+Why VTK and not meshio: meshio 5.3.5 mislabels point-data arrays of
+raw-appended .vtu files such as ours (with 12 fields it returns the arrays
+named "pressure" and "gamma_dot" swapped), and it cannot read a valid
+0-point file. This script therefore reads every snapshot with VTK's own
+vtkXMLUnstructuredGridReader, the reader ParaView uses.
+
 Usage:
     check_vtk.py PVD_FILE [--expect-fields a,b,c] [--expect-points N]
                           [--dump-first FIELD]
 
 The .pvd collection is parsed with xml.etree (times and files); every .vtu it
-references is read with meshio. Checks:
+references is read with vtkXMLUnstructuredGridReader. Checks:
   * the .pvd is a VTK Collection with at least one DataSet;
   * times are finite and strictly increasing;
-  * every referenced file exists and meshio can read it;
-  * the number of points meshio returns equals the NumberOfPoints in the
-    .vtu XML header, and every point-data array has one entry per point;
+  * every referenced file exists and VTK reads it without errors;
+  * the number of points VTK returns equals the NumberOfPoints in the .vtu
+    XML header, and every point-data array has one entry per point;
+  * VTK returns exactly the point-data arrays named in the XML header, each
+    with the NumberOfComponents given there;
   * --expect-points N: every snapshot has exactly N points;
   * --expect-fields a,b,c: every snapshot has these point-data fields;
   * all coordinates and point-data values are finite;
@@ -22,7 +30,7 @@ starting with "DUMP " (one number per point, or a list per point for
 multi-component arrays), for round-trip tests.
 
 Exit status 0 with a one-line summary on success, 1 with an error message
-otherwise. Requires: pip install meshio numpy
+otherwise. Requires: pip install vtk numpy
 """
 
 import argparse
@@ -33,7 +41,7 @@ import re
 import sys
 import xml.etree.ElementTree as ET
 
-INSTALL_HINT = "pip install meshio numpy"
+INSTALL_HINT = "pip install vtk numpy"
 
 
 def fail(msg):
@@ -68,43 +76,60 @@ def parse_pvd(pvd_path):
     return entries
 
 
-def header_point_count(vtu_path):
-    """Sum of NumberOfPoints over <Piece> tags in the XML part of a .vtu."""
-    with open(vtu_path, "rb") as f:
-        raw = f.read()
-    cut = raw.find(b"<AppendedData")
-    header = raw if cut < 0 else raw[:cut]
-    counts = re.findall(rb'<Piece\b[^>]*\bNumberOfPoints\s*=\s*"(\d+)"', header)
-    if not counts:
-        fail(f"{vtu_path}: no <Piece NumberOfPoints=...> in the XML header")
-    return sum(int(c) for c in counts)
+def read_header(vtu_path):
+    """Parses the XML part of a .vtu (everything before <AppendedData>).
 
-
-class _EmptyMesh:
-    """Stand-in for a meshio.Mesh of a 0-point snapshot."""
-
-    def __init__(self, points, point_data, field_data):
-        self.points, self.point_data, self.field_data = points, point_data, field_data
-
-
-def empty_mesh_from_header(vtu_path, np):
-    """Builds an empty mesh whose point-data names come from the XML header."""
-    with open(vtu_path, "rb") as f:
-        raw = f.read()
+    Returns (point_count, {point_data_name: number_of_components}), the point
+    count summed over <Piece> tags.
+    """
+    try:
+        with open(vtu_path, "rb") as f:
+            raw = f.read()
+    except OSError as e:
+        fail(f"cannot read {vtu_path}: {e}")
     cut = raw.find(b"<AppendedData")
     header = (raw if cut < 0 else raw[:cut]).decode("utf-8", "replace")
-    m = re.search(r"<PointData\b[^>]*>(.*?)</PointData>", header, re.S)
-    names = re.findall(r'<DataArray\b[^>]*\bName="([^"]*)"', m.group(1)) if m else []
-    names = [ET.fromstring(f'<a n="{x}"/>').get("n") for x in names]  # unescape
-    return _EmptyMesh(np.zeros((0, 3)), {x: np.zeros((0,)) for x in names}, {})
+    counts = re.findall(r'<Piece\b[^>]*\bNumberOfPoints\s*=\s*"(\d+)"', header)
+    if not counts:
+        fail(f"{vtu_path}: no <Piece NumberOfPoints=...> in the XML header")
+    arrays = {}
+    for block in re.findall(r"<PointData\b[^>]*>(.*?)</PointData>", header, re.S):
+        for tag in re.findall(r"<DataArray\b[^>]*>", block):
+            if not tag.endswith("/>"):
+                tag = tag[:-1] + "/>"
+            try:
+                el = ET.fromstring(tag)  # also unescapes attribute values
+            except ET.ParseError as e:
+                fail(f"{vtu_path}: malformed point-data tag {tag!r}: {e}")
+            name = el.get("Name")
+            if name is None:
+                fail(f"{vtu_path}: point-data DataArray without Name: {tag!r}")
+            arrays[name] = int(el.get("NumberOfComponents", "1"))
+    return sum(int(c) for c in counts), arrays
 
 
-def as_per_point(arr, np):
-    """Squeezes (n, 1) arrays to (n,) so scalars dump as flat lists."""
-    arr = np.asarray(arr)
-    if arr.ndim == 2 and arr.shape[1] == 1:
-        arr = arr[:, 0]
-    return arr
+def read_vtu(vtu_path, vtk):
+    """Reads a .vtu with vtkXMLUnstructuredGridReader; fails on any VTK error."""
+    log = vtk.vtkStringOutputWindow()
+    previous = vtk.vtkOutputWindow.GetInstance()
+    vtk.vtkOutputWindow.SetInstance(log)
+    errors = []
+    try:
+        reader = vtk.vtkXMLUnstructuredGridReader()
+        reader.AddObserver("ErrorEvent", lambda obj, ev: errors.append(ev))
+        reader.SetFileName(vtu_path)
+        reader.Update()
+        code = reader.GetErrorCode()
+    finally:
+        vtk.vtkOutputWindow.SetInstance(previous)
+    text = log.GetOutput().strip()
+    if errors or code != 0 or "ERROR" in text:
+        detail = text or vtk.vtkErrorCode.GetStringFromErrorCode(code)
+        fail(f"VTK cannot read {vtu_path}: {detail}")
+    out = reader.GetOutput()
+    if out is None:
+        fail(f"VTK returned no dataset for {vtu_path}")
+    return reader, out
 
 
 def main():
@@ -116,10 +141,14 @@ def main():
     args = ap.parse_args()
 
     try:
-        import meshio
         import numpy as np
+        import vtk
+        from vtk.util.numpy_support import vtk_to_numpy
     except ImportError as e:
-        fail(f"cannot import meshio/numpy ({e}); install them with: {INSTALL_HINT}")
+        fail(f"cannot import vtk/numpy ({e}); install them with: {INSTALL_HINT}")
+    # VTK errors are collected by read_vtu() and reported through fail();
+    # keep VTK's logger from printing them a second time.
+    vtk.vtkLogger.SetStderrVerbosity(vtk.vtkLogger.VERBOSITY_OFF)
 
     expect_fields = [s.strip() for s in args.expect_fields.split(",") if s.strip()]
     entries = parse_pvd(args.pvd)
@@ -137,43 +166,67 @@ def main():
     for k, (t, path, shown) in enumerate(entries):
         if not os.path.isfile(path):
             fail(f"{shown} (t={t!r}) referenced by the .pvd does not exist: {path}")
-        n_header = header_point_count(path)
-        try:
-            mesh = meshio.read(path)
-        except Exception as e:  # meshio raises many different types
-            if n_header != 0:
-                fail(f"meshio cannot read {shown}: {type(e).__name__}: {e}")
-            # meshio 5 cannot read a valid 0-point file (VTK/ParaView can);
-            # take the array names from the XML header instead.
-            mesh = empty_mesh_from_header(path, np)
-        n = int(mesh.points.shape[0])
+        n_header, header_arrays = read_header(path)
+        reader, grid = read_vtu(path, vtk)
+
+        n = int(grid.GetNumberOfPoints())
         if n != n_header:
-            fail(f"{shown}: meshio read {n} points but the header says {n_header}")
+            fail(f"{shown}: VTK read {n} points but the header says {n_header}")
         if args.expect_points is not None and n != args.expect_points:
             fail(f"{shown}: {n} points, expected {args.expect_points}")
-        if not np.all(np.isfinite(mesh.points)):
-            fail(f"{shown}: non-finite point coordinates")
-        for name in expect_fields:
-            if name not in mesh.point_data:
-                have = ", ".join(sorted(mesh.point_data)) or "none"
-                fail(f"{shown}: missing point-data field {name!r} (has: {have})")
-        for name, arr in mesh.point_data.items():
-            arr = np.asarray(arr)
-            if arr.shape[0] != n:
-                fail(f"{shown}: field {name!r} has {arr.shape[0]} tuples for {n} points")
-            if arr.dtype.kind in "fc" and not np.all(np.isfinite(arr)):
-                bad = int(np.count_nonzero(~np.isfinite(arr)))
+        vtk_points = grid.GetPoints()
+        if vtk_points is not None and n > 0:
+            points = np.array(vtk_to_numpy(vtk_points.GetData()))
+            if points.shape[0] != n or not np.all(np.isfinite(points)):
+                fail(f"{shown}: bad or non-finite point coordinates")
+
+        pd = grid.GetPointData()
+        point_data = {}
+        for i in range(pd.GetNumberOfArrays()):
+            arr = pd.GetAbstractArray(i)
+            name = arr.GetName()
+            if name in point_data:
+                fail(f"{shown}: duplicate point-data array {name!r}")
+            if arr.GetNumberOfTuples() != n:
+                fail(f"{shown}: field {name!r} has {arr.GetNumberOfTuples()} tuples for {n} points")
+            comps = arr.GetNumberOfComponents()
+            if header_arrays.get(name) != comps:
+                fail(
+                    f"{shown}: VTK returned field {name!r} with {comps} components; "
+                    f"the header says {header_arrays.get(name, 'no such field')}"
+                )
+            # Copy: vtk_to_numpy shares memory with the VTK array.
+            values = np.array(vtk_to_numpy(arr)) if n > 0 else np.zeros((0,))
+            if values.shape[0] != n:
+                fail(f"{shown}: field {name!r} has {values.shape[0]} values for {n} points")
+            if values.dtype.kind in "fc" and not np.all(np.isfinite(values)):
+                bad = int(np.count_nonzero(~np.isfinite(values)))
                 fail(f"{shown}: field {name!r} has {bad} non-finite values")
-        tv = mesh.field_data.get("TimeValue")
-        if tv is not None:
-            tv = np.asarray(tv).ravel()
+            point_data[name] = values
+        missing_in_vtk = sorted(set(header_arrays) - set(point_data))
+        if missing_in_vtk:
+            fail(f"{shown}: VTK did not return header fields {missing_in_vtk}")
+        for name in expect_fields:
+            if name not in point_data:
+                have = ", ".join(sorted(point_data)) or "none"
+                fail(f"{shown}: missing point-data field {name!r} (has: {have})")
+
+        fd = grid.GetFieldData()
+        tv_arr = fd.GetAbstractArray("TimeValue") if fd is not None else None
+        if tv_arr is not None:
+            tv = np.array(vtk_to_numpy(tv_arr)).ravel()
             if tv.size != 1 or not math.isclose(float(tv[0]), t, rel_tol=1e-12, abs_tol=1e-300):
                 fail(f"{shown}: FieldData TimeValue {tv.tolist()} != .pvd time {t!r}")
+
         if k == 0 and args.dump_first is not None:
-            if args.dump_first not in mesh.point_data:
+            if args.dump_first not in point_data:
                 fail(f"{shown}: --dump-first field {args.dump_first!r} not present")
-            dump = as_per_point(mesh.point_data[args.dump_first], np).tolist()
+            values = point_data[args.dump_first]
+            if values.ndim == 2 and values.shape[1] == 1:
+                values = values[:, 0]
+            dump = values.tolist()
         counts.append(n)
+        del reader, grid
 
     if dump is not None:
         print("DUMP " + json.dumps(dump))

@@ -11,7 +11,7 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 
 /// A whole case file.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Case {
     /// Case name (default: the file stem).
@@ -66,7 +66,7 @@ fn default_axis() -> String {
 }
 
 /// `[domain]`.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct DomainConfig {
     /// Lower corner (m).
@@ -79,7 +79,7 @@ pub struct DomainConfig {
 }
 
 /// `[sph]`: numerical parameters, all with documented defaults.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct SphConfig {
     /// Reference sound speed c0 (m/s). Default: 10 max(U, sqrt(2 g H)).
@@ -148,7 +148,7 @@ impl Default for SphConfig {
 }
 
 /// `[[fluid]]`: a box filled with particles on the lattice.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct FluidBlock {
     /// Lower corner (m).
@@ -161,7 +161,7 @@ pub struct FluidBlock {
 }
 
 /// `[[probes]]`: a line probe sampling SPH-interpolated velocity and pressure.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ProbeConfig {
     /// File name stem: `probes/NAME.csv`.
@@ -178,7 +178,7 @@ pub struct ProbeConfig {
 }
 
 /// `[output]`.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct OutputConfig {
     /// Write VTU snapshots (default true).

@@ -1,10 +1,22 @@
 //! rheosph: SPH simulation of fresh concrete and mortar flow (Cao & Li 2017).
+//!
+//! The data flow of a run: case (TOML, [`case`]) -> setup (particles, walls, [`setup`]) ->
+//! neighbour search ([`neighbours`]) -> physics ([`physics`]: [`eos`], [`kernel`], [`rheology`],
+//! [`walls`]) -> integrator ([`integrators`]) -> measurements ([`measure`]) -> outputs
+//! ([`output`], [`plot`]).
 pub mod case;
 pub mod dim;
 pub mod eos;
+pub mod integrators;
 pub mod kernel;
+pub mod measure;
 pub mod neighbours;
 pub mod output;
 pub mod particles;
+pub mod physics;
+pub mod plot;
 pub mod rheology;
+pub mod run;
+pub mod setup;
+pub mod sim;
 pub mod walls;

@@ -1,1 +1,84 @@
-fn main(){}
+//! The `rheosph` command line: a thin layer over the library.
+
+use clap::{Parser, Subcommand};
+use rheosph::run::{check_file, run_file, RunOptions};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "rheosph", version, about = "SPH simulator of fresh concrete and mortar flow")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a case file.
+    Run {
+        /// The case file (TOML).
+        case: PathBuf,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+        /// Override the end time of the case (s).
+        #[arg(long)]
+        end_time: Option<f64>,
+    },
+    /// Validate a case and print particle counts, the first time step and its limit, and the
+    /// estimated number of steps, without running it.
+    Check {
+        /// The case file (TOML).
+        case: PathBuf,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Run { case, out, threads, quiet, end_time } => {
+            let opts = RunOptions { out_dir: out.clone(), threads, quiet, end_time_s: end_time };
+            match run_file(&case, &opts) {
+                Ok(s) => {
+                    if !quiet {
+                        eprintln!(
+                            "{}: {} fluid particles, {} steps, {:.2} s wall time, {:.3e} particle-steps/s; outputs in {}",
+                            s.case_name,
+                            s.fluid_particles,
+                            s.steps,
+                            s.wall_time_s,
+                            s.particle_steps_per_s,
+                            out.display()
+                        );
+                    }
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::from(e.exit_code() as u8)
+                }
+            }
+        }
+        Command::Check { case } => match check_file(&case) {
+            Ok(r) => {
+                println!("case: {} ({}D, {})", case.display(), r.dimension, r.model);
+                println!("fluid particles: {}", r.fluid_particles);
+                println!("wall particles: {}", r.wall_particles);
+                println!("sound speed: {:.4} m/s", r.sound_speed_m_s);
+                println!("first time step: {:.4e} s (set by the {} limit)", r.first_dt_s, r.first_dt_limit);
+                println!("estimated steps: {:.3e}", r.estimated_steps);
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(e.exit_code() as u8)
+            }
+        },
+    }
+}

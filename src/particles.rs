@@ -78,45 +78,36 @@ impl<const D: usize> Walls<D> {
     }
 }
 
-/// Per-particle quantities recomputed at every force evaluation (scratch, allocated once).
-#[derive(Clone, Debug, Default)]
+/// Per-particle quantities from the first pass of a force evaluation (strain rate, stress,
+/// rheology), read by the second pass at neighbours; kept together for locality.
+#[derive(Clone, Copy, Debug)]
 pub struct Derived<const D: usize> {
     /// Pressure (Pa), Eq. 11.
-    pub p: Vec<f64>,
+    pub p: f64,
     /// Local sound speed (m/s).
-    pub c: Vec<f64>,
+    pub c: f64,
     /// Deviatoric (extra) stress tau (Pa), Eq. 3.
-    pub tau: Vec<Tensor<D>>,
+    pub tau: Tensor<D>,
     /// Strain-rate invariant gamma_dot (1/s), Eq. 14.
-    pub gamma_dot: Vec<f64>,
+    pub gamma_dot: f64,
     /// Apparent viscosity (Pa s).
-    pub viscosity: Vec<f64>,
-    /// Normal stress on the shear plane sigma_n (Pa), used by pressure-dependent rheology.
-    pub sigma_n: Vec<f64>,
-    /// Acceleration dv/dt (m/s^2), Eq. 10.
-    pub acc: Vec<Vector<D>>,
+    pub viscosity: f64,
     /// Density rate drho/dt (kg/m^3/s), Eq. 9.
-    pub drho: Vec<f64>,
-    /// XSPH velocity correction (m/s).
-    pub xsph: Vec<Vector<D>>,
-    /// Per particle, the largest |h v_ij . r_ij / r_ij^2| over its neighbours (m/s), Eq. 25.
-    pub mu_max: Vec<f64>,
+    pub drho: f64,
+    /// The largest |h v_ij . r_ij / r_ij^2| over the neighbours (m/s), Eq. 25.
+    pub mu_max: f64,
 }
 
-impl<const D: usize> Derived<D> {
-    /// Scratch for `n` particles.
-    pub fn new(n: usize) -> Self {
+impl<const D: usize> Default for Derived<D> {
+    fn default() -> Self {
         Self {
-            p: vec![0.0; n],
-            c: vec![0.0; n],
-            tau: vec![Tensor::<D>::zeros(); n],
-            gamma_dot: vec![0.0; n],
-            viscosity: vec![0.0; n],
-            sigma_n: vec![0.0; n],
-            acc: vec![Vector::<D>::zeros(); n],
-            drho: vec![0.0; n],
-            xsph: vec![Vector::<D>::zeros(); n],
-            mu_max: vec![0.0; n],
+            p: 0.0,
+            c: 0.0,
+            tau: Tensor::<D>::zeros(),
+            gamma_dot: 0.0,
+            viscosity: 0.0,
+            drho: 0.0,
+            mu_max: 0.0,
         }
     }
 }

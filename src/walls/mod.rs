@@ -24,7 +24,7 @@ pub use motion::MotionConfig;
 pub use slip::WallCondition;
 
 /// The shape of a wall.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, serde::Serialize, PartialEq)]
 #[serde(rename_all = "kebab-case")]
 pub enum WallShape {
     /// A hollow container whose inside, the box `min_m..max_m`, holds the fluid; `open` lists
@@ -39,7 +39,7 @@ pub enum WallShape {
 }
 
 /// One `[[walls]]` entry of a case file.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct WallConfig {
     /// A name for messages and outputs.

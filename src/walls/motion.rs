@@ -6,7 +6,7 @@ use crate::dim::{from_slice, Vector};
 use serde::Deserialize;
 
 /// `motion = { velocity_m_s = [0, 0.1], start_s = 0, stop_after_m = 0.25 }`.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct MotionConfig {
     /// Velocity while moving (m/s).

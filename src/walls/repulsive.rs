@@ -7,7 +7,7 @@ use serde::Deserialize;
 
 /// Parameters of the repulsive force; `d_m2_s2 = None` means the documented default
 /// `D = max(5 g H, U^2)` (H: initial fluid height along gravity, U: expected speed).
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Copy, Debug, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct RepulsiveConfig {
     /// Strength D (m^2/s^2).

@@ -18,7 +18,7 @@ use crate::dim::Vector;
 use serde::Deserialize;
 
 /// The tangential condition of one wall.
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Default)]
+#[derive(Clone, Copy, Debug, Deserialize, serde::Serialize, PartialEq, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum WallCondition {
     /// Fluid sticks to the wall.

@@ -1,0 +1,99 @@
+//! Measurements on the particle state: energies, front position, SPH interpolation at points.
+//!
+//! In 2D, masses and energies are per metre of depth (kg/m, J/m): a 2D particle carries
+//! `rho dx^2` per unit depth.
+
+use crate::dim::Vector;
+use crate::kernel::Kernel;
+use crate::sim::Simulation;
+use rayon::prelude::*;
+
+/// Minimum number of fluid neighbours within the kernel support for a particle to count in
+/// the front position: isolated splash particles and droplets of one or two particles have
+/// fewer and are ignored.
+pub const FRONT_MIN_NEIGHBOURS: usize = 3;
+
+/// Bulk quantities of the fluid.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Bulk {
+    /// Total kinetic energy (J; J/m in 2D).
+    pub kinetic_energy_j: f64,
+    /// Largest particle speed (m/s).
+    pub max_speed_m_s: f64,
+    /// Total mass (kg; kg/m in 2D).
+    pub mass_kg: f64,
+}
+
+/// Kinetic energy, speed and mass.
+pub fn bulk<const D: usize>(sim: &Simulation<D>) -> Bulk {
+    let f = &sim.setup.fluid;
+    let (ke, vmax, m) = (0..f.len())
+        .into_par_iter()
+        .map(|i| {
+            let v2 = f.v[i].norm_squared();
+            (0.5 * f.mass[i] * v2, v2, f.mass[i])
+        })
+        .reduce(|| (0.0, 0.0, 0.0), |a, b| (a.0 + b.0, a.1.max(b.1), a.2 + b.2));
+    Bulk {
+        kinetic_energy_j: ke,
+        max_speed_m_s: vmax.sqrt(),
+        mass_kg: m,
+    }
+}
+
+/// Number of fluid neighbours of each particle within the kernel support.
+pub fn neighbour_counts<const D: usize>(sim: &Simulation<D>) -> Vec<usize> {
+    let f = &sim.setup.fluid;
+    let rc2 = sim.setup.kernel.support_radius().powi(2);
+    let nl = sim.fluid_neighbours();
+    let dom = &sim.setup.domain;
+    (0..f.len())
+        .into_par_iter()
+        .map(|i| {
+            nl.of(i)
+                .iter()
+                .filter(|&&j| dom.displacement(&f.x[i], &f.x[j as usize]).norm_squared() < rc2)
+                .count()
+        })
+        .collect()
+}
+
+/// The front: the largest coordinate along `axis` reached by the fluid, over particles with at
+/// least [`FRONT_MIN_NEIGHBOURS`] neighbours, plus dx/2 (a particle stands for a cell of side dx
+/// centred on it, so the initial front of a block is its face). Returns `None` without fluid.
+pub fn front<const D: usize>(sim: &Simulation<D>, axis: usize) -> Option<f64> {
+    let f = &sim.setup.fluid;
+    let counts = neighbour_counts(sim);
+    (0..f.len())
+        .filter(|&i| counts[i] >= FRONT_MIN_NEIGHBOURS)
+        .map(|i| f.x[i][axis])
+        .fold(None, |acc: Option<f64>, x| Some(acc.map_or(x, |a| a.max(x))))
+        .map(|x| x + 0.5 * sim.setup.dx)
+}
+
+/// A Shepard-normalised SPH interpolation at a point: velocity (m/s) and pressure (Pa), or
+/// `None` where no fluid particle is within the support.
+pub fn interpolate<const D: usize>(sim: &Simulation<D>, x: &Vector<D>) -> Option<(Vector<D>, f64)> {
+    let f = &sim.setup.fluid;
+    let k = &sim.setup.kernel;
+    let rc2 = k.support_radius().powi(2);
+    let dom = &sim.setup.domain;
+    let mut wsum = 0.0;
+    let mut v = Vector::<D>::zeros();
+    let mut p = 0.0;
+    sim.fluid_grid().for_each_candidate(x, |j| {
+        let j = j as usize;
+        let r2 = dom.displacement(x, &f.x[j]).norm_squared();
+        if r2 < rc2 {
+            let w = k.w(r2.sqrt()) * f.mass[j] / f.rho[j];
+            wsum += w;
+            v += f.v[j] * w;
+            p += sim.derived[j].p * w;
+        }
+    });
+    // Require a reasonably filled support (a tenth of a full one) to report a value.
+    if wsum < 0.1 {
+        return None;
+    }
+    Some((v / wsum, p / wsum))
+}

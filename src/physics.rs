@@ -1,0 +1,257 @@
+//! One force evaluation of weakly compressible SPH, in the order of the paper:
+//!
+//! 1. equation of state, Eq. 11: `p_i = B[(rho_i/rho0)^7 - 1]`;
+//! 2. [`strain_and_stress`]: velocity gradient `L_i = sum_j V_j (v_j - v_i) (x) grad_i W_ij`
+//!    (fluid and wall neighbours, walls with their ghost velocity), strain rate `D = sym(L)`,
+//!    the invariant `gamma_dot` of Eq. 14 (of the deviatoric part), the apparent viscosity from
+//!    the rheology and the extra stress `tau = 2 eta_app dev(D)` (the stress route of Eq. 10, as
+//!    in Bui et al. 2008); the continuity equation Eq. 9, `drho_i/dt = sum_j m_j v_ij . grad_i W_ij`
+//!    over fluid neighbours (walls are repulsive only, as in the paper);
+//! 3. [`momentum`]: Eq. 10 on the total stress `P = -p I + tau` (Eq. 3) with Monaghan's
+//!    artificial viscosity `Pi_ij` (Eq. 12) added to the pressure term, gravity, wall particles'
+//!    viscous coupling (the fluid particle's stress mirrored), Monaghan's repulsive force
+//!    (Section 2.6) and Murata's slip traction (Eq. 20) on walls that use it.
+//!
+//! Both passes are gather loops over each particle's neighbour list (no atomics), parallel with
+//! rayon, so the result does not depend on the thread count.
+
+use crate::dim::{deviator, shear_rate_invariant, sym, Tensor, Vector};
+use crate::eos::Tait;
+use crate::kernel::{CubicSpline, Kernel};
+use crate::neighbours::{Domain, NeighbourList};
+use crate::particles::{Derived, Fluid, Walls};
+use crate::rheology::Rheology;
+use crate::walls::repulsive::Repulsive;
+use crate::walls::slip::murata_acceleration;
+use crate::walls::WallCondition;
+use rayon::prelude::*;
+
+/// Everything a force evaluation needs besides the particles.
+pub struct ForceContext<'a, const D: usize> {
+    /// The kernel.
+    pub kernel: &'a CubicSpline<D>,
+    /// The equation of state.
+    pub eos: &'a Tait,
+    /// The material.
+    pub rheology: &'a Rheology,
+    /// The box.
+    pub domain: &'a Domain<D>,
+    /// Gravity / body force (m/s^2).
+    pub gravity: Vector<D>,
+    /// Artificial viscosity alpha (Eq. 12).
+    pub alpha: f64,
+    /// XSPH epsilon (0: off).
+    pub xsph_epsilon: f64,
+    /// Repulsive force law.
+    pub repulsive: Repulsive,
+    /// Condition of each wall (indexed by `Walls::wall`).
+    pub wall_conditions: &'a [WallCondition],
+    /// Particle spacing dx (m).
+    pub dx: f64,
+    /// Current time step (s), for Murata's stick constraint.
+    pub dt_s: f64,
+}
+
+const MIN_CHUNK: usize = 64;
+
+/// Pass 1: pressure, strain rate, rheology, extra stress and continuity. `sigma_n` is the
+/// per-particle normal stress (Pa) for pressure-dependent rheologies.
+pub fn strain_and_stress<const D: usize>(
+    ctx: &ForceContext<'_, D>,
+    fluid: &Fluid<D>,
+    sigma_n: &[f64],
+    walls: &Walls<D>,
+    nl_ff: &NeighbourList,
+    nl_fw: &NeighbourList,
+    out: &mut [Derived<D>],
+) {
+    let rc2 = ctx.kernel.support_radius().powi(2);
+    let h = ctx.kernel.smoothing_length();
+    let wall_volume = ctx.dx.powi(D as i32);
+    let half_dx = 0.5 * ctx.dx;
+    out.par_iter_mut()
+        .with_min_len(MIN_CHUNK)
+        .enumerate()
+        .for_each(|(i, o)| {
+            let xi = fluid.x[i];
+            let vi = fluid.v[i];
+            let mut l = Tensor::<D>::zeros();
+            let mut drho = 0.0;
+            let mut mu_max: f64 = 0.0;
+            for &j in nl_ff.of(i) {
+                let j = j as usize;
+                let r = ctx.domain.displacement(&xi, &fluid.x[j]);
+                let r2 = r.norm_squared();
+                if r2 >= rc2 {
+                    continue;
+                }
+                let gw = r * ctx.kernel.grad_factor(r2.sqrt());
+                let vij = vi - fluid.v[j];
+                let mj = fluid.mass[j];
+                drho += mj * vij.dot(&gw);
+                l -= (vij * (mj / fluid.rho[j])) * gw.transpose();
+                let vr = vij.dot(&r);
+                mu_max = mu_max.max((h * vr / (r2 + 0.01 * h * h)).abs());
+            }
+            for &w in nl_fw.of(i) {
+                let w = w as usize;
+                let r = ctx.domain.displacement(&xi, &walls.x[w]);
+                let r2 = r.norm_squared();
+                if r2 >= rc2 {
+                    continue;
+                }
+                let gw = r * ctx.kernel.grad_factor(r2.sqrt());
+                let n = walls.normal[w];
+                let d_i = (walls.depth[w] + r.dot(&n)).max(half_dx);
+                let cond = ctx.wall_conditions[walls.wall[w] as usize];
+                let ghost = cond.ghost_velocity(&vi, &walls.v[w], &n, walls.depth[w], d_i);
+                l -= ((vi - ghost) * wall_volume) * gw.transpose();
+                // Continuity (Eq. 9) with the wall particle as a mirror of mass rho_i V moving
+                // with the wall: approaching a wall compresses the fluid.
+                // Only the normal relative velocity counts: sliding along a flat wall does not
+                // compress the fluid (and must not excite the wall's particle corrugation).
+                drho += fluid.rho[i] * wall_volume * (vi - walls.v[w]).dot(&n) * n.dot(&gw);
+            }
+            let dev = deviator(&sym(&l));
+            let gamma_dot = shear_rate_invariant(&dev);
+            let state = &fluid.state[i];
+            let resp = ctx.rheology.response(gamma_dot, sigma_n[i], state);
+            let rho = fluid.rho[i];
+            *o = Derived {
+                p: ctx.eos.pressure(rho),
+                c: ctx.eos.sound_speed(rho),
+                tau: dev * (2.0 * resp.viscosity_pa_s),
+                gamma_dot,
+                viscosity: resp.viscosity_pa_s,
+                drho,
+                mu_max,
+            };
+        });
+}
+
+/// Pass 2: the momentum equation (Eq. 10) with artificial viscosity (Eq. 12), wall coupling,
+/// repulsion (Section 2.6), slip traction (Eq. 20) and gravity; also the XSPH correction.
+#[allow(clippy::too_many_arguments)]
+pub fn momentum<const D: usize>(
+    ctx: &ForceContext<'_, D>,
+    fluid: &Fluid<D>,
+    walls: &Walls<D>,
+    nl_ff: &NeighbourList,
+    nl_fw: &NeighbourList,
+    derived: &[Derived<D>],
+    acc: &mut [Vector<D>],
+    xsph: &mut [Vector<D>],
+) {
+    let rc2 = ctx.kernel.support_radius().powi(2);
+    let h = ctx.kernel.smoothing_length();
+    let eta2 = 0.01 * h * h;
+    let wall_mass_factor = ctx.dx.powi(D as i32);
+    let contact_area = ctx.dx.powi(D as i32 - 1);
+    let half_dx = 0.5 * ctx.dx;
+    let r0 = ctx.repulsive.r0;
+    acc.par_iter_mut()
+        .zip(xsph.par_iter_mut())
+        .with_min_len(MIN_CHUNK)
+        .enumerate()
+        .for_each(|(i, (a_out, xs_out))| {
+            let xi = fluid.x[i];
+            let vi = fluid.v[i];
+            let di = &derived[i];
+            let rho_i = fluid.rho[i];
+            let inv_rho_i2 = 1.0 / (rho_i * rho_i);
+            let p_i = di.p * inv_rho_i2;
+            let tau_i = di.tau * inv_rho_i2;
+            let mut a = ctx.gravity;
+            let mut xs = Vector::<D>::zeros();
+            for &j in nl_ff.of(i) {
+                let j = j as usize;
+                let r = ctx.domain.displacement(&xi, &fluid.x[j]);
+                let r2 = r.norm_squared();
+                if r2 >= rc2 {
+                    continue;
+                }
+                let rr = r2.sqrt();
+                let gw = r * ctx.kernel.grad_factor(rr);
+                let dj = &derived[j];
+                let rho_j = fluid.rho[j];
+                let inv_rho_j2 = 1.0 / (rho_j * rho_j);
+                let mj = fluid.mass[j];
+                let vij = vi - fluid.v[j];
+                let vr = vij.dot(&r);
+                // Eq. 12: Monaghan's artificial viscosity, only for approaching pairs.
+                let pi_ij = if vr < 0.0 {
+                    let c_bar = 0.5 * (di.c + dj.c);
+                    let rho_bar = 0.5 * (rho_i + rho_j);
+                    -ctx.alpha * c_bar * h * vr / (rho_bar * (r2 + eta2))
+                } else {
+                    0.0
+                };
+                let scalar = p_i + dj.p * inv_rho_j2 + pi_ij;
+                let stress = tau_i + dj.tau * inv_rho_j2;
+                a += (stress * gw - gw * scalar) * mj;
+                if ctx.xsph_epsilon > 0.0 {
+                    xs -= vij * (mj / (0.5 * (rho_i + rho_j)) * ctx.kernel.w(rr));
+                }
+            }
+            // Walls: viscous coupling (fluid stress mirrored), repulsion, slip traction.
+            let mut nearest_slip: Option<(f64, usize, f64)> = None; // (r2, wall particle, d_i)
+            for &w in nl_fw.of(i) {
+                let w = w as usize;
+                let r = ctx.domain.displacement(&xi, &walls.x[w]);
+                let r2 = r.norm_squared();
+                if r2 >= rc2 {
+                    continue;
+                }
+                let rr = r2.sqrt();
+                let gw = r * ctx.kernel.grad_factor(rr);
+                // Mirror stress: the wall particle (mass rho_i V, density rho_i) carries the
+                // fluid particle's extra stress and its pressure extrapolated hydrostatically,
+                // p_w = p_i + rho_i g . (x_w - x_i), so a fluid at rest next to a wall sees a
+                // complete, linear pressure field (exact hydrostatics) and no truncation force.
+                let p_w = di.p - rho_i * ctx.gravity.dot(&r);
+                a += (tau_i * gw) * (2.0 * rho_i * wall_mass_factor);
+                // Eq. 12 against the wall particle (moving with the wall) damps wall-normal
+                // oscillations as between fluid particles.
+                let viw = vi - walls.v[w];
+                let vr = viw.dot(&r);
+                let pi_iw = if vr < 0.0 { -ctx.alpha * di.c * h * vr / (rho_i * (r2 + eta2)) } else { 0.0 };
+                a -= gw * (((di.p + p_w) * inv_rho_i2 + pi_iw) * rho_i * wall_mass_factor);
+                let n = &walls.normal[w];
+                if rr < r0 {
+                    // Monaghan's force projected on the wall normal: no tangential
+                    // (friction-like) component from the particle corrugation.
+                    a += n * (r.dot(n) * ctx.repulsive.factor(rr));
+                }
+                if let WallCondition::Murata { .. } = ctx.wall_conditions[walls.wall[w] as usize] {
+                    let d_i = walls.depth[w] + r.dot(&walls.normal[w]);
+                    if d_i < ctx.dx + half_dx && nearest_slip.is_none_or(|(b, _, _)| r2 < b) {
+                        nearest_slip = Some((r2, w, d_i));
+                    }
+                }
+            }
+            if let Some((_, w, d_i)) = nearest_slip {
+                if d_i < ctx.dx {
+                    if let WallCondition::Murata {
+                        tau_sy_pa,
+                        eta_s_pa_s_per_m,
+                    } = ctx.wall_conditions[walls.wall[w] as usize]
+                    {
+                        let n = walls.normal[w];
+                        let rel = vi - walls.v[w];
+                        let u_t = rel - n * rel.dot(&n);
+                        let a_t = a - n * a.dot(&n);
+                        a += murata_acceleration(
+                            tau_sy_pa,
+                            eta_s_pa_s_per_m,
+                            &u_t,
+                            &a_t,
+                            contact_area / fluid.mass[i],
+                            ctx.dt_s,
+                        );
+                    }
+                }
+            }
+            *a_out = a;
+            *xs_out = xs * ctx.xsph_epsilon;
+        });
+}

@@ -1,0 +1,368 @@
+//! The solver state and one time step, reading like the paper's pipeline:
+//! walls move -> neighbour lists (rebuilt when needed) -> force evaluation at n (EOS, strain
+//! rate, rheology, continuity, momentum) -> time step (Eqs. 24-25 + viscous limit) -> predictor
+//! (Eq. 21) -> force evaluation at n+1/2 -> corrector (Eqs. 22-23) -> rheology state update
+//! (Eq. 26) -> health checks.
+
+use crate::dim::Vector;
+use crate::integrators::predictor_corrector::{correct, predict, StepStart};
+use crate::integrators::timestep::{choose, limits, DtLimit, Limits};
+use crate::kernel::Kernel;
+use crate::neighbours::{CellGrid, NeighbourList};
+use crate::particles::Derived;
+use crate::physics::{momentum, strain_and_stress, ForceContext};
+use crate::setup::Setup;
+use rayon::prelude::*;
+use std::fmt;
+
+/// Why a run stopped early.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Divergence {
+    /// What tripped.
+    pub what: String,
+    /// Particle id (original index), if one particle is to blame.
+    pub particle: Option<u32>,
+    /// Its position (m).
+    pub position: Option<Vec<f64>>,
+    /// Simulated time (s).
+    pub time_s: f64,
+    /// Step.
+    pub step: u64,
+}
+
+impl fmt::Display for Divergence {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "run diverged at t = {:.6e} s (step {}): {}", self.time_s, self.step, self.what)?;
+        if let Some(p) = self.particle {
+            write!(f, " (particle {p}")?;
+            if let Some(x) = &self.position {
+                write!(f, " at {x:?} m")?;
+            }
+            write!(f, ")")?;
+        }
+        Ok(())
+    }
+}
+
+impl std::error::Error for Divergence {}
+
+/// Health-check bounds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HealthBounds {
+    /// Allowed density ratio rho/rho0 band.
+    pub density_ratio: (f64, f64),
+    /// Smallest acceptable time step (s).
+    pub dt_floor_s: f64,
+}
+
+impl Default for HealthBounds {
+    fn default() -> Self {
+        Self {
+            density_ratio: (0.5, 1.5),
+            dt_floor_s: 1e-12,
+        }
+    }
+}
+
+/// The solver: particles, neighbour search, scratch, clock.
+pub struct Simulation<const D: usize> {
+    /// The resolved case, with the particles.
+    pub setup: Setup<D>,
+    /// Per-particle results of the first pass of the last force evaluation.
+    pub derived: Vec<Derived<D>>,
+    /// Accelerations of the last force evaluation (m/s^2).
+    pub acc: Vec<Vector<D>>,
+    xsph: Vec<Vector<D>>,
+    /// Normal stress on the shear plane per particle (Pa).
+    pub sigma_n: Vec<f64>,
+    grid_f: CellGrid<D>,
+    grid_w: CellGrid<D>,
+    nl_ff: NeighbourList,
+    nl_fw: NeighbourList,
+    x_ref: Vec<Vector<D>>,
+    wx_ref: Vec<Vector<D>>,
+    start: StepStart<D>,
+    list_radius: f64,
+    skin: f64,
+    /// Simulated time (s).
+    pub time_s: f64,
+    /// Steps taken.
+    pub step: u64,
+    /// Last time step (s).
+    pub dt_s: f64,
+    /// What set the last time step.
+    pub dt_limit: DtLimit,
+    /// The step the scheme chose before landing on an output time (s), and its limit.
+    pub natural_dt: (f64, DtLimit),
+    /// Limits of the last step (s).
+    pub last_limits: Limits,
+    /// Force evaluations so far.
+    pub force_evals: u64,
+    /// Neighbour-list rebuilds so far.
+    pub rebuilds: u64,
+    /// Health bounds.
+    pub bounds: HealthBounds,
+}
+
+impl<const D: usize> Simulation<D> {
+    /// Binds a resolved case to a solver.
+    pub fn new(setup: Setup<D>) -> Result<Self, String> {
+        let n = setup.fluid.len();
+        let h = setup.kernel.smoothing_length();
+        let skin = setup.case.sph.skin_over_h * h;
+        let list_radius = setup.kernel.support_radius() + skin;
+        let grid_f = CellGrid::new(&setup.domain, list_radius)?;
+        let grid_w = CellGrid::new(&setup.domain, list_radius)?;
+        let mut sim = Self {
+            derived: vec![Derived::default(); n],
+            acc: vec![Vector::<D>::zeros(); n],
+            xsph: vec![Vector::<D>::zeros(); n],
+            sigma_n: vec![0.0; n],
+            grid_f,
+            grid_w,
+            nl_ff: NeighbourList::default(),
+            nl_fw: NeighbourList::default(),
+            x_ref: Vec::new(),
+            wx_ref: Vec::new(),
+            start: StepStart::default(),
+            list_radius,
+            skin,
+            time_s: 0.0,
+            step: 0,
+            dt_s: 0.0,
+            dt_limit: DtLimit::Courant,
+            natural_dt: (0.0, DtLimit::Courant),
+            last_limits: Limits {
+                force_s: f64::INFINITY,
+                courant_s: f64::INFINITY,
+                viscous_s: f64::INFINITY,
+            },
+            force_evals: 0,
+            rebuilds: 0,
+            bounds: HealthBounds::default(),
+            setup,
+        };
+        sim.rebuild(true);
+        sim.evaluate();
+        let (dt, lim) = choose(&sim.current_limits(), sim.setup.case.sph.cfl);
+        sim.dt_s = dt;
+        sim.dt_limit = lim;
+        Ok(sim)
+    }
+
+    /// Number of fluid particles.
+    pub fn n_fluid(&self) -> usize {
+        self.setup.fluid.len()
+    }
+
+    /// The fluid-fluid neighbour lists (radius support + skin).
+    pub fn fluid_neighbours(&self) -> &NeighbourList {
+        &self.nl_ff
+    }
+
+    /// The fluid cell grid (binned at the last rebuild).
+    pub fn fluid_grid(&self) -> &CellGrid<D> {
+        &self.grid_f
+    }
+
+    fn rebuild(&mut self, reorder: bool) {
+        let s = &mut self.setup;
+        if reorder {
+            // Sort particles by cell for memory locality (deterministic counting sort).
+            self.grid_f.bin(&s.fluid.x);
+            let order: Vec<u32> = self.grid_f.sorted().to_vec();
+            s.fluid.permute(&order);
+            let perm = |v: &mut Vec<f64>| {
+                let new: Vec<f64> = order.iter().map(|&o| v[o as usize]).collect();
+                *v = new;
+            };
+            perm(&mut self.sigma_n);
+        }
+        self.grid_f.bin(&s.fluid.x);
+        self.nl_ff.build(&self.grid_f, &s.fluid.x, &s.fluid.x, self.list_radius, true);
+        self.grid_w.bin(&s.walls.x);
+        self.nl_fw.build(&self.grid_w, &s.walls.x, &s.fluid.x, self.list_radius, false);
+        self.x_ref.clear();
+        self.x_ref.extend_from_slice(&s.fluid.x);
+        self.wx_ref.clear();
+        self.wx_ref.extend_from_slice(&s.walls.x);
+        self.rebuilds += 1;
+    }
+
+    fn lists_stale(&self) -> bool {
+        let dom = &self.setup.domain;
+        let maxd = |a: &[Vector<D>], b: &[Vector<D>]| {
+            a.par_iter()
+                .zip(b.par_iter())
+                .map(|(x, y)| dom.displacement(x, y).norm_squared())
+                .reduce(|| 0.0, f64::max)
+                .sqrt()
+        };
+        let df = maxd(&self.setup.fluid.x, &self.x_ref);
+        let dw = if self.setup.wall_motion.iter().any(|m| m.is_some()) {
+            maxd(&self.setup.walls.x, &self.wx_ref)
+        } else {
+            0.0
+        };
+        // Two particles approach by at most df + max(df, dw).
+        df + df.max(dw) > self.skin
+    }
+
+    /// Places moving walls at time `t_s`.
+    fn move_walls(&mut self, t_s: f64) {
+        let s = &mut self.setup;
+        if s.wall_motion.iter().all(|m| m.is_none()) {
+            return;
+        }
+        for w in 0..s.walls.len() {
+            if let Some(m) = &s.wall_motion[s.walls.wall[w] as usize] {
+                s.walls.x[w] = s.walls.x0[w] + m.displacement(t_s);
+                s.walls.v[w] = m.velocity_at(t_s);
+            }
+        }
+    }
+
+    /// One force evaluation at the current state (both passes).
+    fn evaluate(&mut self) {
+        let s = &self.setup;
+        let ctx = ForceContext {
+            kernel: &s.kernel,
+            eos: &s.eos,
+            rheology: &s.rheology,
+            domain: &s.domain,
+            gravity: s.gravity,
+            alpha: s.case.sph.alpha,
+            xsph_epsilon: s.case.sph.xsph_epsilon,
+            repulsive: s.repulsive,
+            wall_conditions: &s.wall_conditions,
+            dx: s.dx,
+            dt_s: if self.dt_s > 0.0 { self.dt_s } else { f64::INFINITY },
+        };
+        strain_and_stress(&ctx, &s.fluid, &self.sigma_n, &s.walls, &self.nl_ff, &self.nl_fw, &mut self.derived);
+        momentum(&ctx, &s.fluid, &s.walls, &self.nl_ff, &self.nl_fw, &self.derived, &mut self.acc, &mut self.xsph);
+        self.force_evals += 1;
+    }
+
+    /// The time-step limits at the current state (from the last force evaluation).
+    pub fn last_limits_now(&self) -> Limits {
+        self.current_limits()
+    }
+
+    fn current_limits(&self) -> Limits {
+        let s = &self.setup;
+        limits(
+            s.kernel.smoothing_length(),
+            s.case.sph.viscous_dt_factor,
+            &self.acc,
+            &self.derived,
+            &s.fluid.rho,
+        )
+    }
+
+    /// Advances one step, never past `t_max_s`. On a failed health check the state is rolled
+    /// back to the start of the step (the last good state) and the divergence returned.
+    pub fn step(&mut self, t_max_s: f64) -> Result<(), Divergence> {
+        let t0 = self.time_s;
+        self.move_walls(t0);
+        if self.lists_stale() {
+            self.rebuild(true);
+        }
+        // Rates at n (the first step reuses the evaluation done in `new` or the last step's
+        // end state only if nothing moved; always re-evaluate for clarity).
+        self.evaluate();
+        let lim = self.current_limits();
+        let (mut dt, mut which) = choose(&lim, self.setup.case.sph.cfl);
+        self.last_limits = lim;
+        self.natural_dt = (dt, which);
+        if t0 + dt > t_max_s {
+            dt = (t_max_s - t0).max(0.0);
+            which = DtLimit::Output;
+        } else if t0 + 1.5 * dt > t_max_s {
+            // Avoid a sliver of a step before the target.
+            dt = 0.5 * (t_max_s - t0);
+            which = DtLimit::Output;
+        }
+        if !(dt >= self.bounds.dt_floor_s) {
+            return Err(self.divergence(format!(
+                "time step {dt:.3e} s fell below the floor {:.1e} s (limits: force {:.3e}, courant {:.3e}, viscous {:.3e} s)",
+                self.bounds.dt_floor_s, lim.force_s, lim.courant_s, lim.viscous_s
+            ), None));
+        }
+        self.dt_s = dt;
+        self.dt_limit = which;
+        {
+            let s = &mut self.setup;
+            self.start.save(&s.fluid.x, &s.fluid.v, &s.fluid.rho);
+            let der = &self.derived;
+            predict(&self.start, dt, &self.acc, |i| der[i].drho, &self.xsph, &s.domain, &mut s.fluid.x, &mut s.fluid.v, &mut s.fluid.rho);
+        }
+        self.move_walls(t0 + 0.5 * dt);
+        if self.lists_stale() {
+            self.rebuild(false);
+        }
+        self.evaluate();
+        {
+            let s = &mut self.setup;
+            let der = &self.derived;
+            correct(&self.start, dt, &self.acc, |i| der[i].drho, &self.xsph, &s.domain, &mut s.fluid.x, &mut s.fluid.v, &mut s.fluid.rho);
+            // Rheology state (VGM failure and contact angle, Eq. 26) with the half-step rates.
+            let rh = &s.rheology;
+            let sig = &self.sigma_n;
+            s.fluid.state.par_iter_mut().enumerate().for_each(|(i, st)| {
+                rh.advance(st, der[i].gamma_dot, sig[i], dt);
+            });
+        }
+        self.time_s = t0 + dt;
+        self.step += 1;
+        self.move_walls(self.time_s);
+        if let Err(e) = self.check_health() {
+            // Roll back to the last good state.
+            let s = &mut self.setup;
+            s.fluid.x.copy_from_slice(&self.start.x);
+            s.fluid.v.copy_from_slice(&self.start.v);
+            s.fluid.rho.copy_from_slice(&self.start.rho);
+            self.time_s = t0;
+            self.step -= 1;
+            self.move_walls(t0);
+            return Err(e);
+        }
+        Ok(())
+    }
+
+    fn divergence(&self, what: String, particle: Option<usize>) -> Divergence {
+        let f = &self.setup.fluid;
+        Divergence {
+            what,
+            particle: particle.map(|i| f.id[i]),
+            position: particle.map(|i| f.x[i].as_slice().to_vec()),
+            time_s: self.time_s,
+            step: self.step,
+        }
+    }
+
+    /// Cheap per-step checks: finite values, density band, particles inside the domain.
+    pub fn check_health(&self) -> Result<(), Divergence> {
+        let f = &self.setup.fluid;
+        let rho0 = self.setup.eos.rho0_kg_m3;
+        let (lo, hi) = self.bounds.density_ratio;
+        let dom = &self.setup.domain;
+        let bad = (0..f.len()).into_par_iter().find_first(|&i| {
+            let r = f.rho[i] / rho0;
+            !(f.x[i].iter().all(|c| c.is_finite()) && f.v[i].iter().all(|c| c.is_finite()) && r.is_finite())
+                || !(lo..=hi).contains(&r)
+                || !dom.contains(&f.x[i])
+        });
+        if let Some(i) = bad {
+            let r = f.rho[i] / rho0;
+            let what = if !(f.x[i].iter().all(|c| c.is_finite()) && f.v[i].iter().all(|c| c.is_finite()) && r.is_finite()) {
+                "non-finite position, velocity or density".to_string()
+            } else if !(lo..=hi).contains(&r) {
+                format!("density ratio rho/rho0 = {r:.4} outside the band [{lo}, {hi}]")
+            } else {
+                "particle left the domain".to_string()
+            };
+            return Err(self.divergence(what, Some(i)));
+        }
+        Ok(())
+    }
+}
