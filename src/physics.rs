@@ -129,6 +129,49 @@ pub fn strain_and_stress<const D: usize>(
         });
 }
 
+/// Wall pressure (Adami, Hu & Adams 2012, Eq. 27): each wall particle takes the
+/// Shepard-weighted pressure of its fluid neighbours plus the hydrostatic increment to its
+/// position, `p_w = [sum_f p_f W_wf + (g - a_w) . sum_f rho_f (x_w - x_f) W_wf] / sum_f W_wf`,
+/// and the density of that pressure (Eq. 11 inverted). Walls move at constant velocity, so
+/// `a_w = 0`. Writes `(p_w, rho_w)` per wall particle.
+pub fn wall_pressure<const D: usize>(
+    ctx: &ForceContext<'_, D>,
+    fluid: &Fluid<D>,
+    derived: &[Derived<D>],
+    walls: &Walls<D>,
+    nl_wf: &NeighbourList,
+    out: &mut [(f64, f64)],
+) {
+    let rc2 = ctx.kernel.support_radius().powi(2);
+    out.par_iter_mut()
+        .with_min_len(MIN_CHUNK)
+        .enumerate()
+        .for_each(|(w, o)| {
+            let xw = walls.x[w];
+            let mut sw = 0.0;
+            let mut sp = 0.0;
+            let mut sr = Vector::<D>::zeros();
+            for &f in nl_wf.of(w) {
+                let f = f as usize;
+                let r = ctx.domain.displacement(&xw, &fluid.x[f]);
+                let r2 = r.norm_squared();
+                if r2 >= rc2 {
+                    continue;
+                }
+                let wk = ctx.kernel.w(r2.sqrt());
+                sw += wk;
+                sp += derived[f].p * wk;
+                sr += r * (fluid.rho[f] * wk);
+            }
+            *o = if sw > 0.0 {
+                let p = (sp + ctx.gravity.dot(&sr)) / sw;
+                (p, ctx.eos.density(p))
+            } else {
+                (0.0, ctx.eos.rho0_kg_m3)
+            };
+        });
+}
+
 /// Pass 2: the momentum equation (Eq. 10) with artificial viscosity (Eq. 12), wall coupling,
 /// repulsion (Section 2.6), slip traction (Eq. 20) and gravity; also the XSPH correction.
 #[allow(clippy::too_many_arguments)]
@@ -139,6 +182,7 @@ pub fn momentum<const D: usize>(
     nl_ff: &NeighbourList,
     nl_fw: &NeighbourList,
     derived: &[Derived<D>],
+    wall_p: &[(f64, f64)],
     acc: &mut [Vector<D>],
     xsph: &mut [Vector<D>],
 ) {
@@ -208,14 +252,15 @@ pub fn momentum<const D: usize>(
                 // fluid particle's extra stress and its pressure extrapolated hydrostatically,
                 // p_w = p_i + rho_i g . (x_w - x_i), so a fluid at rest next to a wall sees a
                 // complete, linear pressure field (exact hydrostatics) and no truncation force.
-                let p_w = di.p - rho_i * ctx.gravity.dot(&r);
                 a += (tau_i * gw) * (2.0 * rho_i * wall_mass_factor);
                 // Eq. 12 against the wall particle (moving with the wall) damps wall-normal
                 // oscillations as between fluid particles.
                 let viw = vi - walls.v[w];
                 let vr = viw.dot(&r);
                 let pi_iw = if vr < 0.0 { -ctx.alpha * di.c * h * vr / (rho_i * (r2 + eta2)) } else { 0.0 };
-                a -= gw * (((di.p + p_w) * inv_rho_i2 + pi_iw) * rho_i * wall_mass_factor);
+                let (p_w, rho_w) = wall_p[w];
+                // Eq. 10 against the wall particle of mass rho_w V (Adami et al. 2012).
+                a -= gw * ((p_i + p_w / (rho_w * rho_w) + pi_iw) * rho_w * wall_mass_factor);
                 let n = &walls.normal[w];
                 if rr < r0 {
                     // Monaghan's force projected on the wall normal: no tangential

@@ -10,7 +10,7 @@ use crate::integrators::timestep::{choose, limits, DtLimit, Limits};
 use crate::kernel::Kernel;
 use crate::neighbours::{CellGrid, NeighbourList};
 use crate::particles::Derived;
-use crate::physics::{momentum, strain_and_stress, ForceContext};
+use crate::physics::{momentum, strain_and_stress, wall_pressure, ForceContext};
 use crate::setup::Setup;
 use rayon::prelude::*;
 use std::fmt;
@@ -79,6 +79,9 @@ pub struct Simulation<const D: usize> {
     grid_w: CellGrid<D>,
     nl_ff: NeighbourList,
     nl_fw: NeighbourList,
+    nl_wf: NeighbourList,
+    /// Pressure (Pa) and density (kg/m^3) of each wall particle.
+    pub wall_p: Vec<(f64, f64)>,
     x_ref: Vec<Vector<D>>,
     wx_ref: Vec<Vector<D>>,
     start: StepStart<D>,
@@ -122,6 +125,8 @@ impl<const D: usize> Simulation<D> {
             grid_w,
             nl_ff: NeighbourList::default(),
             nl_fw: NeighbourList::default(),
+            nl_wf: NeighbourList::default(),
+            wall_p: vec![(0.0, 0.0); setup.walls.len()],
             x_ref: Vec::new(),
             wx_ref: Vec::new(),
             start: StepStart::default(),
@@ -182,6 +187,7 @@ impl<const D: usize> Simulation<D> {
         self.nl_ff.build(&self.grid_f, &s.fluid.x, &s.fluid.x, self.list_radius, true);
         self.grid_w.bin(&s.walls.x);
         self.nl_fw.build(&self.grid_w, &s.walls.x, &s.fluid.x, self.list_radius, false);
+        self.nl_wf.build(&self.grid_f, &s.fluid.x, &s.walls.x, self.list_radius, false);
         self.x_ref.clear();
         self.x_ref.extend_from_slice(&s.fluid.x);
         self.wx_ref.clear();
@@ -239,7 +245,8 @@ impl<const D: usize> Simulation<D> {
             dt_s: if self.dt_s > 0.0 { self.dt_s } else { f64::INFINITY },
         };
         strain_and_stress(&ctx, &s.fluid, &self.sigma_n, &s.walls, &self.nl_ff, &self.nl_fw, &mut self.derived);
-        momentum(&ctx, &s.fluid, &s.walls, &self.nl_ff, &self.nl_fw, &self.derived, &mut self.acc, &mut self.xsph);
+        wall_pressure(&ctx, &s.fluid, &self.derived, &s.walls, &self.nl_wf, &mut self.wall_p);
+        momentum(&ctx, &s.fluid, &s.walls, &self.nl_ff, &self.nl_fw, &self.derived, &self.wall_p, &mut self.acc, &mut self.xsph);
         self.force_evals += 1;
     }
 
