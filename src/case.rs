@@ -112,6 +112,9 @@ pub struct SphConfig {
     /// Rows of wall particles (default: ceil(2 h / dx)).
     #[serde(default)]
     pub wall_layers: Option<usize>,
+    /// Viscous operator: "laplacian" (default) or "stress" (the stress route of Eq. 10).
+    #[serde(default)]
+    pub viscous_operator: crate::physics::ViscousOperator,
 }
 
 fn default_alpha() -> f64 {
@@ -143,6 +146,7 @@ impl Default for SphConfig {
             hydrostatic_init: true,
             repulsive: RepulsiveConfig::default(),
             wall_layers: None,
+            viscous_operator: Default::default(),
         }
     }
 }

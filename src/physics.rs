@@ -48,11 +48,29 @@ pub struct ForceContext<'a, const D: usize> {
     pub wall_conditions: &'a [WallCondition],
     /// Particle spacing dx (m).
     pub dx: f64,
+    /// How the viscous force is discretised.
+    pub viscous: ViscousOperator,
     /// Current time step (s), for Murata's stick constraint.
     pub dt_s: f64,
 }
 
 const MIN_CHUNK: usize = 64;
+
+/// The discretisation of the viscous force `div(tau)` in Eq. 10.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ViscousOperator {
+    /// Pairwise Laplacian with the particles' apparent viscosities (Morris et al. 1997 for
+    /// Newtonian fluids; Shao & Lo 2003 and Zhu et al. 2010, refs. [18] and [30] of the paper,
+    /// for non-Newtonian ones): `sum_j m_j (eta_i + eta_j)/(rho_i rho_j) (r.grad W)/(r^2 + 0.01 h^2) v_ij`.
+    /// No zero-energy modes; the default.
+    #[default]
+    Laplacian,
+    /// The stress route of Eq. 10 (Bui et al. 2008): `sum_j m_j (tau_i/rho_i^2 + tau_j/rho_j^2) . grad W`.
+    /// Two nested first derivatives: a zig-zag velocity mode has zero strain rate and is not
+    /// damped, so in start-up Poiseuille flow the profile decouples row by row.
+    Stress,
+}
 
 /// Pass 1: pressure, strain rate, rheology, extra stress and continuity. `sigma_n` is the
 /// per-particle normal stress (Pa) for pressure-dependent rheologies.
@@ -231,8 +249,16 @@ pub fn momentum<const D: usize>(
                     0.0
                 };
                 let scalar = p_i + dj.p * inv_rho_j2 + pi_ij;
-                let stress = tau_i + dj.tau * inv_rho_j2;
-                a += (stress * gw - gw * scalar) * mj;
+                match ctx.viscous {
+                    ViscousOperator::Laplacian => {
+                        let k = (di.viscosity + dj.viscosity) / (rho_i * rho_j) * r.dot(&gw) / (r2 + eta2);
+                        a += (vij * k - gw * scalar) * mj;
+                    }
+                    ViscousOperator::Stress => {
+                        let stress = tau_i + dj.tau * inv_rho_j2;
+                        a += (stress * gw - gw * scalar) * mj;
+                    }
+                }
                 if ctx.xsph_epsilon > 0.0 {
                     xs -= vij * (mj / (0.5 * (rho_i + rho_j)) * ctx.kernel.w(rr));
                 }
@@ -252,7 +278,17 @@ pub fn momentum<const D: usize>(
                 // fluid particle's extra stress and its pressure extrapolated hydrostatically,
                 // p_w = p_i + rho_i g . (x_w - x_i), so a fluid at rest next to a wall sees a
                 // complete, linear pressure field (exact hydrostatics) and no truncation force.
-                a += (tau_i * gw) * (2.0 * rho_i * wall_mass_factor);
+                match ctx.viscous {
+                    ViscousOperator::Laplacian => {
+                        let n = walls.normal[w];
+                        let d_i = (walls.depth[w] + r.dot(&n)).max(half_dx);
+                        let cond = ctx.wall_conditions[walls.wall[w] as usize];
+                        let ghost = cond.ghost_velocity(&vi, &walls.v[w], &n, walls.depth[w], d_i);
+                        let k = 2.0 * di.viscosity / rho_i * r.dot(&gw) / (r2 + eta2);
+                        a += (vi - ghost) * (k * wall_mass_factor);
+                    }
+                    ViscousOperator::Stress => a += (tau_i * gw) * (2.0 * rho_i * wall_mass_factor),
+                }
                 // Eq. 12 against the wall particle (moving with the wall) damps wall-normal
                 // oscillations as between fluid particles.
                 let viw = vi - walls.v[w];

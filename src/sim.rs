@@ -242,6 +242,7 @@ impl<const D: usize> Simulation<D> {
             repulsive: s.repulsive,
             wall_conditions: &s.wall_conditions,
             dx: s.dx,
+            viscous: s.case.sph.viscous_operator,
             dt_s: if self.dt_s > 0.0 { self.dt_s } else { f64::INFINITY },
         };
         strain_and_stress(&ctx, &s.fluid, &self.sigma_n, &s.walls, &self.nl_ff, &self.nl_fw, &mut self.derived);
