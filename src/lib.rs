@@ -19,4 +19,5 @@ pub mod rheology;
 pub mod run;
 pub mod setup;
 pub mod sim;
+pub mod validation;
 pub mod walls;
