@@ -4,6 +4,7 @@
 //! neighbour search ([`neighbours`]) -> physics ([`physics`]: [`eos`], [`kernel`], [`rheology`],
 //! [`walls`]) -> integrator ([`integrators`]) -> measurements ([`measure`]) -> outputs
 //! ([`output`], [`plot`]).
+pub mod bench;
 pub mod case;
 pub mod dim;
 pub mod eos;
@@ -19,5 +20,6 @@ pub mod rheology;
 pub mod run;
 pub mod setup;
 pub mod sim;
+pub mod validate;
 pub mod validation;
 pub mod walls;

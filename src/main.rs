@@ -1,12 +1,18 @@
 //! The `rheosph` command line: a thin layer over the library.
 
 use clap::{Parser, Subcommand};
+use rheosph::bench::{run_bench, BenchOptions};
 use rheosph::run::{check_file, run_file, RunOptions};
+use rheosph::validate::{run_validate, ValidateOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "rheosph", version, about = "SPH simulator of fresh concrete and mortar flow")]
+#[command(
+    name = "rheosph",
+    version,
+    about = "SPH simulator of fresh concrete and mortar flow"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -37,13 +43,45 @@ enum Command {
         /// The case file (TOML).
         case: PathBuf,
     },
+    /// Benchmark the reference 2D dam break (cases/bench_dam_break_2d.toml) with 1 and 2
+    /// threads: time to solution at 20k particles, throughput at 80k and 320k; writes
+    /// bench.md and bench.json.
+    Bench {
+        /// Output folder.
+        #[arg(long, default_value = "bench-out")]
+        out: PathBuf,
+        /// Run (a) to 0.03 s only, fewer steps, no 320k run.
+        #[arg(long)]
+        quick: bool,
+    },
+    /// Run the validation cases of cases/ and compare them with their references; writes
+    /// validation.md and one PNG per case, exits 1 if a check fails.
+    Validate {
+        /// Output folder.
+        #[arg(long, default_value = "validate-out")]
+        out: PathBuf,
+        /// Coarse variants (dx x 2) for a smoke run.
+        #[arg(long)]
+        quick: bool,
+    },
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
-        Command::Run { case, out, threads, quiet, end_time } => {
-            let opts = RunOptions { out_dir: out.clone(), threads, quiet, end_time_s: end_time };
+        Command::Run {
+            case,
+            out,
+            threads,
+            quiet,
+            end_time,
+        } => {
+            let opts = RunOptions {
+                out_dir: out.clone(),
+                threads,
+                quiet,
+                end_time_s: end_time,
+            };
             match run_file(&case, &opts) {
                 Ok(s) => {
                     if !quiet {
@@ -71,13 +109,34 @@ fn main() -> ExitCode {
                 println!("fluid particles: {}", r.fluid_particles);
                 println!("wall particles: {}", r.wall_particles);
                 println!("sound speed: {:.4} m/s", r.sound_speed_m_s);
-                println!("first time step: {:.4e} s (set by the {} limit)", r.first_dt_s, r.first_dt_limit);
+                println!(
+                    "first time step: {:.4e} s (set by the {} limit)",
+                    r.first_dt_s, r.first_dt_limit
+                );
                 println!("estimated steps: {:.3e}", r.estimated_steps);
                 ExitCode::SUCCESS
             }
             Err(e) => {
                 eprintln!("error: {e}");
                 ExitCode::from(e.exit_code() as u8)
+            }
+        },
+        Command::Bench { out, quick } => match run_bench(&BenchOptions {
+            out_dir: out,
+            quick,
+        }) {
+            Ok(_) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::FAILURE
+            }
+        },
+        Command::Validate { out, quick } => match run_validate(&ValidateOptions::new(out, quick)) {
+            Ok(r) if r.all_pass() => ExitCode::SUCCESS,
+            Ok(_) => ExitCode::FAILURE,
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::FAILURE
             }
         },
     }

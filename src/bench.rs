@@ -1,0 +1,361 @@
+//! `rheosph bench`: throughput and time to solution on the reference 2D dam break
+//! (`cases/bench_dam_break_2d.toml`: a water column 1 m x 2 m in a 4 m x 3 m tank).
+//!
+//! Runs, each with 1 and with 2 worker threads:
+//! - (a) the case at dx = 0.01 m (20,000 fluid particles) to its end time, 0.15 s (with
+//!   `--quick` [`QUICK_END_TIME_S`]), through [`run_case`] (outputs included, VTK off): the
+//!   time to solution;
+//! - (b) the same case at dx = 0.005 m (80k) and 0.0025 m (320k) for a fixed number of steps,
+//!   timed around the [`Simulation::step`](crate::sim::Simulation::step) calls only (setup
+//!   excluded).
+//!
+//! Each run gives one [`BenchRow`]; the table goes to stdout, `DIR/bench.md` and
+//! `DIR/bench.json`, with the 2-thread speed-up (ratio of particle-step rates) per case.
+
+use crate::case::Case;
+use crate::output::atomic::write_atomic;
+use crate::run::{build, run_case, RunOptions};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The benchmark case file, relative to the working directory.
+pub const CASE_FILE: &str = "cases/bench_dam_break_2d.toml";
+
+/// The shipped copy of [`CASE_FILE`], used when the file is not found (e.g. run from
+/// another directory).
+const CASE_TEXT: &str = include_str!("../cases/bench_dam_break_2d.toml");
+
+/// Thread counts every run is made with.
+pub const THREADS: [usize; 2] = [1, 2];
+
+/// With `--quick`, run (a) stops at this simulated time (s) instead of the case's end time.
+pub const QUICK_END_TIME_S: f64 = 0.03;
+
+/// The fixed-step runs (b): (dx in m, steps, steps with `--quick`; `None`: skipped).
+const FIXED_STEP_RUNS: [(f64, u64, Option<u64>); 2] = [(0.005, 40, Some(10)), (0.0025, 20, None)];
+
+/// How to benchmark.
+#[derive(Clone, Debug)]
+pub struct BenchOptions {
+    /// Output folder (`bench.md`, `bench.json`, the run folders under `runs/`).
+    pub out_dir: PathBuf,
+    /// Run (a) to [`QUICK_END_TIME_S`] only, fewer steps in (b), no 320k run.
+    pub quick: bool,
+}
+
+/// One benchmark run.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct BenchRow {
+    /// What was run.
+    pub case: String,
+    /// Worker threads.
+    pub threads: usize,
+    /// Fluid particles.
+    pub particles: usize,
+    /// Steps timed.
+    pub steps: u64,
+    /// Force evaluations timed (2 per step).
+    pub force_evaluations: u64,
+    /// Wall-clock time of the timed part (s).
+    pub wall_time_s: f64,
+    /// Particle-steps per second.
+    pub particle_steps_per_s: f64,
+    /// Particle force evaluations per second.
+    pub particle_force_evaluations_per_s: f64,
+}
+
+/// The speed-up of a case with 2 threads over 1 thread.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Speedup {
+    /// The case (as in [`BenchRow::case`]).
+    pub case: String,
+    /// Particle-steps/s with `threads` over particle-steps/s with 1 thread.
+    pub speedup: f64,
+    /// The thread count compared with 1.
+    pub threads: usize,
+}
+
+/// What `rheosph bench` measured (also `bench.json`).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct BenchReport {
+    /// One row per run.
+    pub rows: Vec<BenchRow>,
+    /// Speed-ups per case.
+    pub speedups: Vec<Speedup>,
+    /// Simulated end time of run (a) (s): the case's 0.15 s, or [`QUICK_END_TIME_S`].
+    pub time_to_solution_end_time_s: f64,
+    /// Wall time of run (a) per thread count: (threads, s).
+    pub time_to_solution_s: Vec<(usize, f64)>,
+    /// Cores the machine offers.
+    pub available_cores: usize,
+    /// Whether `--quick` was given.
+    pub quick: bool,
+}
+
+/// Loads the benchmark case from [`CASE_FILE`], or the shipped copy when it is absent.
+fn load_case() -> Result<(Case, PathBuf), String> {
+    let path = PathBuf::from(CASE_FILE);
+    if path.exists() {
+        return Case::load(&path)
+            .map(|c| (c, path))
+            .map_err(|e| e.to_string());
+    }
+    Case::from_toml(CASE_TEXT, &path)
+        .map(|c| (c, path))
+        .map_err(|e| e.to_string())
+}
+
+/// Throughputs from particle count, steps, force evaluations and wall time.
+fn row(
+    case: &str,
+    threads: usize,
+    particles: usize,
+    steps: u64,
+    evals: u64,
+    wall_s: f64,
+) -> BenchRow {
+    let w = wall_s.max(1e-9);
+    BenchRow {
+        case: case.to_string(),
+        threads,
+        particles,
+        steps,
+        force_evaluations: evals,
+        wall_time_s: wall_s,
+        particle_steps_per_s: particles as f64 * steps as f64 / w,
+        particle_force_evaluations_per_s: particles as f64 * evals as f64 / w,
+    }
+}
+
+/// Run (a): the case to its end time through [`run_case`].
+fn time_to_solution(
+    case: &Case,
+    path: &Path,
+    threads: usize,
+    out: &Path,
+) -> Result<BenchRow, String> {
+    let opts = RunOptions {
+        out_dir: out.to_path_buf(),
+        threads: Some(threads),
+        quiet: true,
+        end_time_s: None,
+    };
+    let s = run_case(case, path, &opts).map_err(|e| e.to_string())?;
+    let label = format!("dam break dx {} m to {} s", case.dx_m, case.end_time_s);
+    Ok(BenchRow {
+        case: label,
+        threads,
+        particles: s.fluid_particles,
+        steps: s.steps,
+        force_evaluations: s.force_evaluations,
+        wall_time_s: s.wall_time_s,
+        particle_steps_per_s: s.particle_steps_per_s,
+        particle_force_evaluations_per_s: s.particle_force_evaluations_per_s,
+    })
+}
+
+/// Run (b): `steps` unbounded steps at spacing `dx_m`, timed without the setup.
+fn fixed_steps(
+    case: &Case,
+    path: &Path,
+    dx_m: f64,
+    steps: u64,
+    threads: usize,
+) -> Result<BenchRow, String> {
+    let mut case = case.clone();
+    case.dx_m = dx_m;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| format!("cannot start threads: {e}"))?;
+    pool.install(|| {
+        let mut sim = build::<2>(&case, path).map_err(|e| e.to_string())?;
+        let (steps0, evals0) = (sim.step, sim.force_evals);
+        let t0 = Instant::now();
+        for _ in 0..steps {
+            sim.step(f64::INFINITY).map_err(|d| d.to_string())?;
+        }
+        let wall = t0.elapsed().as_secs_f64();
+        let label = format!("dam break dx {dx_m} m, {steps} steps");
+        Ok(row(
+            &label,
+            threads,
+            sim.n_fluid(),
+            sim.step - steps0,
+            sim.force_evals - evals0,
+            wall,
+        ))
+    })
+}
+
+/// Speed-ups of every case that has a 1-thread row, for each other thread count.
+pub fn speedups(rows: &[BenchRow]) -> Vec<Speedup> {
+    let mut out = Vec::new();
+    for base in rows.iter().filter(|r| r.threads == 1) {
+        for r in rows
+            .iter()
+            .filter(|r| r.case == base.case && r.threads != 1)
+        {
+            out.push(Speedup {
+                case: r.case.clone(),
+                speedup: r.particle_steps_per_s / base.particle_steps_per_s,
+                threads: r.threads,
+            });
+        }
+    }
+    out
+}
+
+/// The Markdown table of the runs, then the speed-ups.
+pub fn format_table(rows: &[BenchRow], speedups: &[Speedup]) -> String {
+    let mut s = String::new();
+    s.push_str(
+        "| case | threads | particles | steps | force evaluations | wall time (s) | particle-steps/s | particle-force-evaluations/s |\n",
+    );
+    s.push_str("|---|---:|---:|---:|---:|---:|---:|---:|\n");
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {:.3} | {:.3e} | {:.3e} |",
+            r.case,
+            r.threads,
+            r.particles,
+            r.steps,
+            r.force_evaluations,
+            r.wall_time_s,
+            r.particle_steps_per_s,
+            r.particle_force_evaluations_per_s
+        );
+    }
+    if !speedups.is_empty() {
+        s.push_str("\n| case | threads | speed-up over 1 thread |\n|---|---:|---:|\n");
+        for u in speedups {
+            let _ = writeln!(s, "| {} | {} | {:.2} |", u.case, u.threads, u.speedup);
+        }
+    }
+    s
+}
+
+/// Runs the benchmark, prints each row as it finishes (stderr) and the table (stdout), and
+/// writes `bench.md` and `bench.json` into the output folder.
+pub fn run_bench(opts: &BenchOptions) -> Result<BenchReport, String> {
+    let (case, path) = load_case()?;
+    let runs_dir = opts.out_dir.join("runs");
+    std::fs::create_dir_all(&runs_dir).map_err(|e| format!("{}: {e}", runs_dir.display()))?;
+    let mut rows = Vec::new();
+    let mut tts = Vec::new();
+    let progress = |r: &BenchRow| {
+        eprintln!(
+            "bench: {} with {} thread(s): {} particles, {} steps in {:.3} s ({:.3e} particle-steps/s)",
+            r.case, r.threads, r.particles, r.steps, r.wall_time_s, r.particle_steps_per_s
+        )
+    };
+    let mut case_a = case.clone();
+    if opts.quick {
+        case_a.end_time_s = QUICK_END_TIME_S;
+        case_a.output_interval_s = case_a.output_interval_s.min(QUICK_END_TIME_S);
+    }
+    for &t in &THREADS {
+        let out = runs_dir.join(format!("{}-{t}t", case.display_name()));
+        let r = time_to_solution(&case_a, &path, t, &out)?;
+        progress(&r);
+        tts.push((t, r.wall_time_s));
+        rows.push(r);
+    }
+    for &(dx, n, quick_n) in &FIXED_STEP_RUNS {
+        let n = match (opts.quick, quick_n) {
+            (false, _) => n,
+            (true, Some(q)) => q,
+            (true, None) => continue,
+        };
+        for &t in &THREADS {
+            let r = fixed_steps(&case, &path, dx, n, t)?;
+            progress(&r);
+            rows.push(r);
+        }
+    }
+    let sp = speedups(&rows);
+    let report = BenchReport {
+        rows,
+        speedups: sp,
+        time_to_solution_end_time_s: case_a.end_time_s,
+        time_to_solution_s: tts,
+        available_cores: std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1),
+        quick: opts.quick,
+    };
+    let table = format_table(&report.rows, &report.speedups);
+    let mut md = String::from("# rheosph bench\n\n");
+    let _ = writeln!(
+        md,
+        "Case `{CASE_FILE}`{}; {} cores available.\n",
+        if opts.quick { " (--quick)" } else { "" },
+        report.available_cores
+    );
+    md.push_str(&table);
+    md.push('\n');
+    for (t, w) in &report.time_to_solution_s {
+        let _ = writeln!(
+            md,
+            "Time to solution ({} s of dam break, {t} thread(s)): {w:.2} s  ",
+            case_a.end_time_s
+        );
+    }
+    write_atomic(&opts.out_dir.join("bench.md"), md.as_bytes()).map_err(|e| e.to_string())?;
+    let json = serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?;
+    write_atomic(&opts.out_dir.join("bench.json"), json.as_bytes()).map_err(|e| e.to_string())?;
+    print!("{table}");
+    for (t, w) in &report.time_to_solution_s {
+        println!(
+            "time to solution ({} to {} s, {t} thread(s)): {w:.2} s",
+            case.display_name(),
+            case_a.end_time_s
+        );
+    }
+    Ok(report)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table_has_a_row_per_run_and_the_speedup() {
+        let rows = vec![
+            row("c", 1, 1000, 10, 20, 2.0),
+            row("c", 2, 1000, 10, 20, 1.0),
+        ];
+        assert_eq!(rows[0].particle_steps_per_s, 5000.0);
+        assert_eq!(rows[0].particle_force_evaluations_per_s, 10000.0);
+        let sp = speedups(&rows);
+        assert_eq!(sp.len(), 1);
+        assert!((sp[0].speedup - 2.0).abs() < 1e-12);
+        let t = format_table(&rows, &sp);
+        let lines: Vec<&str> = t.lines().collect();
+        assert!(lines[0].starts_with("| case | threads | particles"), "{t}");
+        assert_eq!(
+            lines[2],
+            "| c | 1 | 1000 | 10 | 20 | 2.000 | 5.000e3 | 1.000e4 |"
+        );
+        assert_eq!(
+            lines[3],
+            "| c | 2 | 1000 | 10 | 20 | 1.000 | 1.000e4 | 2.000e4 |"
+        );
+        assert!(t.contains("| c | 2 | 2.00 |"), "{t}");
+        // Every table line has the same number of columns as its header.
+        assert!(
+            lines[..4].iter().all(|l| l.matches('|').count() == 9),
+            "{t}"
+        );
+    }
+
+    #[test]
+    fn shipped_case_is_the_reference_dam_break() {
+        let c = Case::from_toml(CASE_TEXT, Path::new(CASE_FILE)).expect("parses");
+        assert_eq!((c.dimension, c.dx_m, c.end_time_s), (2, 0.01, 0.15));
+        assert_eq!(c.fluid[0].max_m, vec![1.0, 2.0]);
+        assert!(!c.output.vtk);
+    }
+}

@@ -1,0 +1,118 @@
+//! Coarse versions of the engine's validation cases (validation.md section 2), fast enough
+//! for the default suite. The full-resolution comparisons run with `rheosph validate`.
+
+mod common;
+
+use common::{load, out_dir, run};
+use rheosph::validation::{
+    front_errors, hydrostatic_errors, martin_moyce, poiseuille_exact, profile_l2_errors, read_probe,
+    read_timeseries,
+};
+
+/// validation.md 2.1: a tank at rest. Source: p = rho g depth. Tolerance: 3 % at every probe
+/// point at least 2h below the free surface (top of the fluid block, y = 0.2 m) and 2h above
+/// the floor, at t = 0.5 s and 1 s; kinetic energy decays; mass conserved; no particle leaves
+/// the tank.
+#[test]
+fn hydrostatic_2d_coarse() {
+    let mut case = load("hydrostatic_2d.toml");
+    case.dx_m = 0.01;
+    let dir = out_dir("hydro2d");
+    run(&case, &dir, None);
+    let h = 1.3 * case.dx_m;
+    let samples = read_probe(&dir.join("probes/vertical.csv")).expect("probe");
+    for t in [0.5, 1.0] {
+        let errs = hydrostatic_errors(&samples, t, 1, 0.2, 0.0, 1000.0 * 9.81, 2.0 * h);
+        assert!(errs.len() >= 10, "{errs:?}");
+        for (y, e) in &errs {
+            assert!(e.abs() < 0.03, "t = {t}: pressure error {e:.4} at y = {y}");
+        }
+    }
+    let ke = read_timeseries(&dir.join("timeseries.csv"), "kinetic_energy_J").expect("ke");
+    let ke_max = ke.iter().map(|r| r.1).fold(0.0, f64::max);
+    let ke_end = ke.last().expect("rows").1;
+    assert!(ke_end < 0.1 * ke_max, "kinetic energy decays: end {ke_end:.3e}, max {ke_max:.3e}");
+    let mass = read_timeseries(&dir.join("timeseries.csv"), "mass_kg").expect("mass");
+    assert_eq!(mass.first().map(|m| m.1), mass.last().map(|m| m.1), "mass conserved exactly");
+    let front = read_timeseries(&dir.join("timeseries.csv"), "front_m").expect("front");
+    // front_m is the rightmost particle centre + dx/2.
+    assert!(
+        front.iter().all(|f| f.1 - 0.5 * case.dx_m <= 0.2),
+        "no particle beyond the right wall"
+    );
+}
+
+/// validation.md 2.1 in 3D, coarse (dx = 1 cm, 1000 particles): 3 % below 2h.
+#[test]
+fn hydrostatic_3d_coarse() {
+    let mut case = load("hydrostatic_3d.toml");
+    case.dx_m = 0.01;
+    case.end_time_s = 0.3;
+    case.probes[0].times_s = vec![0.3];
+    let dir = out_dir("hydro3d");
+    run(&case, &dir, None);
+    let samples = read_probe(&dir.join("probes/vertical.csv")).expect("probe");
+    let errs = hydrostatic_errors(&samples, 0.3, 2, 0.1, 0.0, 1000.0 * 9.81, 2.0 * 1.3 * case.dx_m);
+    assert!(errs.len() >= 3, "{errs:?}");
+    for (z, e) in &errs {
+        assert!(e.abs() < 0.03, "pressure error {e:.4} at z = {z}");
+    }
+}
+
+/// validation.md 2.2, Morris et al. (1997) start-up Poiseuille at L/40 (Morris' own
+/// resolution). The no-slip wall error is first order in dx (measured: steady L2 error 3.7 %
+/// at L/40, 1.9 % at L/80, the full-resolution case), so this coarse test allows 4 % at every
+/// probe time; `rheosph validate` checks 2 % at L/80.
+#[test]
+fn poiseuille_2d_coarse() {
+    let mut case = load("poiseuille_2d.toml");
+    case.dx_m = 2.5e-5;
+    let dir = out_dir("poiseuille");
+    run(&case, &dir, None);
+    let samples = read_probe(&dir.join("probes/profile.csv")).expect("probe");
+    let errs = profile_l2_errors(&samples, 1, 0, 0.0, 1e-3, |y, t| poiseuille_exact(y, t, 1e-3, 2e-4, 1e-6));
+    assert_eq!(errs.len(), 5);
+    for (t, e) in errs {
+        assert!(e < 0.04, "t = {t}: L2 error {e:.4}");
+    }
+}
+
+/// validation.md 2.4, Martin & Moyce (1952) at a/20 (half the shipped resolution). Source:
+/// the experimental front; tolerance from the issue: mean error below 13 % unshifted and below
+/// 4 % at every point after the best shift |s| <= 0.3, for 0.5 <= T <= 3.
+#[test]
+fn dam_break_2d_coarse() {
+    let mut case = load("dam_break_2d.toml");
+    case.dx_m = 0.05715 / 20.0;
+    case.output.vtk = false;
+    let dir = out_dir("dambreak");
+    run(&case, &dir, None);
+    let a: f64 = 0.05715;
+    let scale = (2.0 * 9.81 / a).sqrt();
+    let sim: Vec<(f64, f64)> = read_timeseries(&dir.join("timeseries.csv"), "front_m")
+        .expect("front")
+        .into_iter()
+        .map(|(t, x)| (t * scale, x / a))
+        .collect();
+    let e = front_errors(&sim, &martin_moyce(), 0.5, 3.0, 0.3).expect("overlap");
+    assert!(e.mean_unshifted < 0.13, "mean unshifted error {:.4}", e.mean_unshifted);
+    assert!(e.max_shifted < 0.04, "max error {:.4} after shift {:.3}", e.max_shifted, e.best_shift);
+}
+
+/// The coarse 3D dam break runs to T = 3 without losing particles (mass constant, run ok).
+#[test]
+fn dam_break_3d_runs() {
+    let mut case = load("dam_break_3d.toml");
+    case.output.vtk = false;
+    let dir = out_dir("dambreak3d");
+    let s = run(&case, &dir, None);
+    assert!(s.final_time_s >= 0.162 - 1e-9);
+    let mass = read_timeseries(&dir.join("timeseries.csv"), "mass_kg").expect("mass");
+    assert_eq!(mass.first().map(|m| m.1), mass.last().map(|m| m.1));
+    let front = read_timeseries(&dir.join("timeseries.csv"), "front_m").expect("front");
+    assert!(front.last().expect("row").1 > 2.5 * 0.05715, "the front advanced");
+    assert!(
+        front.iter().all(|f| f.1 - 0.5 * case.dx_m <= 6.0 * 0.05715),
+        "nothing beyond the far wall"
+    );
+}
