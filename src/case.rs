@@ -224,7 +224,7 @@ impl Case {
     pub fn from_toml(text: &str, file: &Path) -> Result<Case, CaseError> {
         toml::from_str::<Case>(text).map_err(|e| CaseError {
             file: file.to_path_buf(),
-            problems: vec![one_line(&e)],
+            problems: vec![one_line(&e, text)],
         })
     }
 
@@ -247,20 +247,25 @@ impl Case {
     }
 }
 
-/// A TOML error on one line: "line L, column C: message (key `k`)".
-fn one_line(e: &toml::de::Error) -> String {
+/// A TOML error on one line: "line L, column C: key `k`: message".
+fn one_line(e: &toml::de::Error, text: &str) -> String {
     let msg = e.message().replace('\n', " ");
     let mut s = String::new();
     if let Some(span) = e.span() {
-        // toml reports a byte span; the Display impl has line/column, extract it.
-        let disp = e.to_string();
-        if let Some(first) = disp.lines().next() {
-            if first.contains("line") {
-                s.push_str(first.trim_start_matches("TOML parse error at ").trim_end_matches(':'));
-                s.push_str(": ");
+        let start = span.start.min(text.len());
+        let line_no = text[..start].matches('\n').count() + 1;
+        let line_start = text[..start].rfind('\n').map_or(0, |k| k + 1);
+        let col = text[line_start..start].chars().count() + 1;
+        let _ = std::fmt::Write::write_fmt(&mut s, format_args!("line {line_no}, column {col}: "));
+        // Name the key whose value is at fault, if the span is on a `key = value` line and
+        // the message does not name it already.
+        let line = text[line_start..].lines().next().unwrap_or("");
+        if let Some((key, _)) = line.split_once('=') {
+            let key = key.trim();
+            if !key.is_empty() && !key.starts_with('[') && !msg.contains(key) {
+                let _ = std::fmt::Write::write_fmt(&mut s, format_args!("key `{key}`: "));
             }
         }
-        let _ = span;
     }
     s.push_str(msg.trim());
     s

@@ -132,6 +132,11 @@ fn pct(x: f64) -> String {
     format!("{:.2} %", 100.0 * x)
 }
 
+/// A Markdown table cell: `|` escaped, no line breaks.
+fn cell(s: &str) -> String {
+    s.replace('|', "\\|").replace('\n', " ")
+}
+
 /// The Markdown table of the checks.
 pub fn format_table(checks: &[Check]) -> String {
     let mut s =
@@ -140,10 +145,10 @@ pub fn format_table(checks: &[Check]) -> String {
         let _ = writeln!(
             s,
             "| {} | {} | {} | {} | {} |",
-            c.case,
-            c.check,
-            c.value.replace('|', "/"),
-            c.tolerance,
+            cell(&c.case),
+            cell(&c.check),
+            cell(&c.value),
+            cell(&c.tolerance),
             if c.pass { "PASS" } else { "FAIL" }
         );
     }
@@ -238,7 +243,7 @@ fn hydrostatic(
     if let Err(c) = run(&p, opts) {
         return out.checks.push(c);
     }
-    let check = "max |p - rho g depth| / (rho g depth) at the last probe time";
+    let check = "max rel. error of p against rho g depth at the last probe time";
     let h = p.case.h_over_dx * p.case.dx_m;
     match read_probe(&p.run_dir.join("probes").join("vertical.csv")) {
         Err(e) => out.checks.push(Check::fail(name, check, &e)),
@@ -396,7 +401,7 @@ fn dam_break_2d(opts: &ValidateOptions, out: &mut ValidateReport) {
             out.checks.push(Check::new(
                 name,
                 &format!(
-                    "front: max rel. error after the best shift (|shift| <= {FRONT_MAX_SHIFT})"
+                    "front: max rel. error after the best shift (abs(shift) <= {FRONT_MAX_SHIFT})"
                 ),
                 format!("{} (shift {:+.3})", pct(e.max_shifted), e.best_shift),
                 format!("< {}", pct(FRONT_MAX_SHIFTED)),
@@ -522,6 +527,8 @@ mod tests {
         assert_eq!(lines.len(), 4, "{t}");
         assert_eq!(lines[2], "| a | x | 1.00 % | < 3.00 % | PASS |");
         assert_eq!(lines[3], "| b | case file | case missing | - | FAIL |");
+        let t = format_table(&[Check::fail("c", "a|b", "x\ny")]);
+        assert_eq!(t.lines().nth(2), Some("| c | a\\|b | x y | - | FAIL |"));
     }
 
     #[test]
