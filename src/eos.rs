@@ -66,8 +66,8 @@ mod tests {
         let eos = Tait::new(1000.0, 20.0);
         let b = 20.0f64.powi(2) * 1000.0 / 7.0;
         assert!((eos.b_pa() - b).abs() < 1e-9);
-        for r in [0.98, 1.0, 1.001, 1.01, 1.05] {
-            let p = b * ((r as f64).powf(7.0) - 1.0);
+        for r in [0.98f64, 1.0, 1.001, 1.01, 1.05] {
+            let p = b * (r.powf(7.0) - 1.0);
             assert!((eos.pressure(1000.0 * r) - p).abs() <= 1e-12 * b);
             assert!((eos.density(p) - 1000.0 * r).abs() < 1e-9);
         }

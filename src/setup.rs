@@ -194,7 +194,7 @@ impl<const D: usize> Setup<D> {
             }
             None => {
                 let c = 10.0 * u.max((2.0 * gnorm * fluid_height_m).sqrt());
-                if !(c > 0.0) {
+                if c.is_nan() || c <= 0.0 {
                     pr.push(
                         "sph.sound_speed_m_s",
                         "is missing and cannot be derived (no gravity head and no sph.expected_speed_m_s): give one of them",

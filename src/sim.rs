@@ -282,6 +282,12 @@ impl<const D: usize> Simulation<D> {
         let (mut dt, mut which) = choose(&lim, self.setup.case.sph.cfl);
         self.last_limits = lim;
         self.natural_dt = (dt, which);
+        if dt.is_nan() || dt < self.bounds.dt_floor_s {
+            return Err(self.divergence(format!(
+                "time step {dt:.3e} s fell below the floor {:.1e} s (limits: force {:.3e}, courant {:.3e}, viscous {:.3e} s)",
+                self.bounds.dt_floor_s, lim.force_s, lim.courant_s, lim.viscous_s
+            ), None));
+        }
         if t0 + dt > t_max_s {
             dt = (t_max_s - t0).max(0.0);
             which = DtLimit::Output;
@@ -289,12 +295,6 @@ impl<const D: usize> Simulation<D> {
             // Avoid a sliver of a step before the target.
             dt = 0.5 * (t_max_s - t0);
             which = DtLimit::Output;
-        }
-        if !(dt >= self.bounds.dt_floor_s) {
-            return Err(self.divergence(format!(
-                "time step {dt:.3e} s fell below the floor {:.1e} s (limits: force {:.3e}, courant {:.3e}, viscous {:.3e} s)",
-                self.bounds.dt_floor_s, lim.force_s, lim.courant_s, lim.viscous_s
-            ), None));
         }
         self.dt_s = dt;
         self.dt_limit = which;
@@ -354,15 +354,15 @@ impl<const D: usize> Simulation<D> {
         let rho0 = self.setup.eos.rho0_kg_m3;
         let (lo, hi) = self.bounds.density_ratio;
         let dom = &self.setup.domain;
+        let finite = |i: usize| {
+            f.x[i].iter().all(|c| c.is_finite()) && f.v[i].iter().all(|c| c.is_finite()) && f.rho[i].is_finite()
+        };
         let bad = (0..f.len()).into_par_iter().find_first(|&i| {
-            let r = f.rho[i] / rho0;
-            !(f.x[i].iter().all(|c| c.is_finite()) && f.v[i].iter().all(|c| c.is_finite()) && r.is_finite())
-                || !(lo..=hi).contains(&r)
-                || !dom.contains(&f.x[i])
+            !finite(i) || !(lo..=hi).contains(&(f.rho[i] / rho0)) || !dom.contains(&f.x[i])
         });
         if let Some(i) = bad {
             let r = f.rho[i] / rho0;
-            let what = if !(f.x[i].iter().all(|c| c.is_finite()) && f.v[i].iter().all(|c| c.is_finite()) && r.is_finite()) {
+            let what = if !finite(i) {
                 "non-finite position, velocity or density".to_string()
             } else if !(lo..=hi).contains(&r) {
                 format!("density ratio rho/rho0 = {r:.4} outside the band [{lo}, {hi}]")
