@@ -96,6 +96,10 @@ pub struct Derived<const D: usize> {
     pub drho: f64,
     /// The largest |h v_ij . r_ij / r_ij^2| over the neighbours (m/s), Eq. 25.
     pub mu_max: f64,
+    /// p / rho^2 (m^2/s^2/(kg/m^3)... i.e. Pa m^6/kg^2), precomputed for the momentum pass.
+    pub p_over_rho2: f64,
+    /// 1 / rho (m^3/kg).
+    pub inv_rho: f64,
 }
 
 impl<const D: usize> Default for Derived<D> {
@@ -108,6 +112,8 @@ impl<const D: usize> Default for Derived<D> {
             viscosity: 0.0,
             drho: 0.0,
             mu_max: 0.0,
+            p_over_rho2: 0.0,
+            inv_rho: 0.0,
         }
     }
 }

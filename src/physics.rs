@@ -4,13 +4,15 @@
 //! 2. [`strain_and_stress`]: velocity gradient `L_i = sum_j V_j (v_j - v_i) (x) grad_i W_ij`
 //!    (fluid and wall neighbours, walls with their ghost velocity), strain rate `D = sym(L)`,
 //!    the invariant `gamma_dot` of Eq. 14 (of the deviatoric part), the apparent viscosity from
-//!    the rheology and the extra stress `tau = 2 eta_app dev(D)` (the stress route of Eq. 10, as
-//!    in Bui et al. 2008); the continuity equation Eq. 9, `drho_i/dt = sum_j m_j v_ij . grad_i W_ij`
-//!    over fluid neighbours (walls are repulsive only, as in the paper);
-//! 3. [`momentum`]: Eq. 10 on the total stress `P = -p I + tau` (Eq. 3) with Monaghan's
-//!    artificial viscosity `Pi_ij` (Eq. 12) added to the pressure term, gravity, wall particles'
-//!    viscous coupling (the fluid particle's stress mirrored), Monaghan's repulsive force
-//!    (Section 2.6) and Murata's slip traction (Eq. 20) on walls that use it.
+//!    the rheology and the extra stress `tau = 2 eta_app dev(D)`; the continuity equation Eq. 9,
+//!    `drho_i/dt = sum_j m_j v_ij . grad_i W_ij` over fluid neighbours plus the wall particles
+//!    (mirror mass, normal relative velocity only);
+//! 2b. [`wall_pressure`]: the wall particles' pressure (Adami et al. 2012);
+//! 3. [`momentum`]: Eq. 10 on the total stress `P = -p I + tau` (Eq. 3), the viscous part by the
+//!    selected [`ViscousOperator`], Monaghan's artificial viscosity `Pi_ij` (Eq. 12) added to the
+//!    pressure term, gravity, the wall particles' pressure and viscous coupling (ghost
+//!    velocities), Monaghan's repulsive force along the wall normal (Section 2.6) and Murata's
+//!    slip traction (Eq. 20) on walls that use it.
 //!
 //! Both passes are gather loops over each particle's neighbour list (no atomics), parallel with
 //! rayon, so the result does not depend on the thread count.
@@ -135,8 +137,11 @@ pub fn strain_and_stress<const D: usize>(
             let state = &fluid.state[i];
             let resp = ctx.rheology.response(gamma_dot, sigma_n[i], state);
             let rho = fluid.rho[i];
+            let p = ctx.eos.pressure(rho);
             *o = Derived {
-                p: ctx.eos.pressure(rho),
+                p,
+                p_over_rho2: p / (rho * rho),
+                inv_rho: 1.0 / rho,
                 c: ctx.eos.sound_speed(rho),
                 tau: dev * (2.0 * resp.viscosity_pa_s),
                 gamma_dot,
@@ -220,8 +225,9 @@ pub fn momentum<const D: usize>(
             let vi = fluid.v[i];
             let di = &derived[i];
             let rho_i = fluid.rho[i];
-            let inv_rho_i2 = 1.0 / (rho_i * rho_i);
-            let p_i = di.p * inv_rho_i2;
+            let inv_rho_i = di.inv_rho;
+            let inv_rho_i2 = inv_rho_i * inv_rho_i;
+            let p_i = di.p_over_rho2;
             let tau_i = di.tau * inv_rho_i2;
             let mut a = ctx.gravity;
             let mut xs = Vector::<D>::zeros();
@@ -235,32 +241,31 @@ pub fn momentum<const D: usize>(
                 let rr = r2.sqrt();
                 let gw = r * ctx.kernel.grad_factor(rr);
                 let dj = &derived[j];
-                let rho_j = fluid.rho[j];
-                let inv_rho_j2 = 1.0 / (rho_j * rho_j);
                 let mj = fluid.mass[j];
                 let vij = vi - fluid.v[j];
                 let vr = vij.dot(&r);
+                let inv_r2eta = 1.0 / (r2 + eta2);
                 // Eq. 12: Monaghan's artificial viscosity, only for approaching pairs.
                 let pi_ij = if vr < 0.0 {
                     let c_bar = 0.5 * (di.c + dj.c);
-                    let rho_bar = 0.5 * (rho_i + rho_j);
-                    -ctx.alpha * c_bar * h * vr / (rho_bar * (r2 + eta2))
+                    let rho_bar = 0.5 * (rho_i + fluid.rho[j]);
+                    -ctx.alpha * c_bar * h * vr * inv_r2eta / rho_bar
                 } else {
                     0.0
                 };
-                let scalar = p_i + dj.p * inv_rho_j2 + pi_ij;
+                let scalar = p_i + dj.p_over_rho2 + pi_ij;
                 match ctx.viscous {
                     ViscousOperator::Laplacian => {
-                        let k = (di.viscosity + dj.viscosity) / (rho_i * rho_j) * r.dot(&gw) / (r2 + eta2);
+                        let k = (di.viscosity + dj.viscosity) * inv_rho_i * dj.inv_rho * r.dot(&gw) * inv_r2eta;
                         a += (vij * k - gw * scalar) * mj;
                     }
                     ViscousOperator::Stress => {
-                        let stress = tau_i + dj.tau * inv_rho_j2;
+                        let stress = tau_i + dj.tau * (dj.inv_rho * dj.inv_rho);
                         a += (stress * gw - gw * scalar) * mj;
                     }
                 }
                 if ctx.xsph_epsilon > 0.0 {
-                    xs -= vij * (mj / (0.5 * (rho_i + rho_j)) * ctx.kernel.w(rr));
+                    xs -= vij * (mj / (0.5 * (rho_i + fluid.rho[j])) * ctx.kernel.w(rr));
                 }
             }
             // Walls: viscous coupling (fluid stress mirrored), repulsion, slip traction.

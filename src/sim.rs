@@ -152,6 +152,7 @@ impl<const D: usize> Simulation<D> {
         let (dt, lim) = choose(&sim.current_limits(), sim.setup.case.sph.cfl);
         sim.dt_s = dt;
         sim.dt_limit = lim;
+        sim.natural_dt = (dt, lim);
         Ok(sim)
     }
 
