@@ -115,6 +115,10 @@ pub struct SphConfig {
     /// Viscous operator: "laplacian" (default) or "stress" (the stress route of Eq. 10).
     #[serde(default)]
     pub viscous_operator: crate::physics::ViscousOperator,
+    /// How sigma_n is found per particle for pressure-dependent rheology: "overburden"
+    /// (default) or "pressure".
+    #[serde(default)]
+    pub sigma_n: crate::stress_state::SigmaNMode,
 }
 
 fn default_alpha() -> f64 {
@@ -147,6 +151,7 @@ impl Default for SphConfig {
             repulsive: RepulsiveConfig::default(),
             wall_layers: None,
             viscous_operator: Default::default(),
+            sigma_n: Default::default(),
         }
     }
 }
@@ -313,7 +318,10 @@ condition = { murata = { tau_sy_Pa = 2.0, eta_s_Pa_s_per_m = 100.0 } }
         assert_eq!(c.dimension, 2);
         assert_eq!(c.h_over_dx, 1.3);
         assert_eq!(c.walls[0].open, vec!["+y".to_string()]);
-        assert!(matches!(c.walls[0].condition, crate::walls::WallCondition::Murata { .. }));
+        assert!(matches!(
+            c.walls[0].condition,
+            crate::walls::WallCondition::Murata { .. }
+        ));
     }
 
     #[test]
@@ -327,17 +335,23 @@ condition = { murata = { tau_sy_Pa = 2.0, eta_s_Pa_s_per_m = 100.0 } }
 
     #[test]
     fn wrong_type_and_missing_key_are_named() {
-        let e = Case::from_toml(&MINIMAL.replace("dx_m = 0.01", "dx_m = \"small\""), Path::new("t.toml"))
-            .unwrap_err()
-            .to_string();
+        let e = Case::from_toml(
+            &MINIMAL.replace("dx_m = 0.01", "dx_m = \"small\""),
+            Path::new("t.toml"),
+        )
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("dx_m") || e.contains("invalid type"), "{e}");
         let e = Case::from_toml(&MINIMAL.replace("dx_m = 0.01", ""), Path::new("t.toml"))
             .unwrap_err()
             .to_string();
         assert!(e.contains("dx_m"), "{e}");
-        let e = Case::from_toml(&MINIMAL.replace("kind = \"tank\"", "kind = \"tunk\""), Path::new("t.toml"))
-            .unwrap_err()
-            .to_string();
+        let e = Case::from_toml(
+            &MINIMAL.replace("kind = \"tank\"", "kind = \"tunk\""),
+            Path::new("t.toml"),
+        )
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("tunk"), "{e}");
     }
 }

@@ -20,6 +20,7 @@ pub mod rheology;
 pub mod run;
 pub mod setup;
 pub mod sim;
+pub mod stress_state;
 pub mod validate;
 pub mod validation;
 pub mod walls;

@@ -33,7 +33,10 @@ pub fn bulk<const D: usize>(sim: &Simulation<D>) -> Bulk {
             let v2 = f.v[i].norm_squared();
             (0.5 * f.mass[i] * v2, v2, f.mass[i])
         })
-        .reduce(|| (0.0, 0.0, 0.0), |a, b| (a.0 + b.0, a.1.max(b.1), a.2 + b.2));
+        .reduce(
+            || (0.0, 0.0, 0.0),
+            |a, b| (a.0 + b.0, a.1.max(b.1), a.2 + b.2),
+        );
     Bulk {
         kinetic_energy_j: ke,
         max_speed_m_s: vmax.sqrt(),
@@ -67,7 +70,9 @@ pub fn front<const D: usize>(sim: &Simulation<D>, axis: usize) -> Option<f64> {
     (0..f.len())
         .filter(|&i| counts[i] >= FRONT_MIN_NEIGHBOURS)
         .map(|i| f.x[i][axis])
-        .fold(None, |acc: Option<f64>, x| Some(acc.map_or(x, |a| a.max(x))))
+        .fold(None, |acc: Option<f64>, x| {
+            Some(acc.map_or(x, |a| a.max(x)))
+        })
         .map(|x| x + 0.5 * sim.setup.dx)
 }
 

@@ -269,22 +269,19 @@ impl NeighbourList {
         let dom = grid.domain();
         let nq = queries.len();
         self.counts.resize(nq, 0);
-        self.counts
-            .par_iter_mut()
-            .enumerate()
-            .for_each(|(i, cnt)| {
-                let xi = &queries[i];
-                let mut c = 0u32;
-                grid.for_each_candidate(xi, |j| {
-                    if exclude_self && j as usize == i {
-                        return;
-                    }
-                    if dom.displacement(xi, &points[j as usize]).norm_squared() < r2 {
-                        c += 1;
-                    }
-                });
-                *cnt = c;
+        self.counts.par_iter_mut().enumerate().for_each(|(i, cnt)| {
+            let xi = &queries[i];
+            let mut c = 0u32;
+            grid.for_each_candidate(xi, |j| {
+                if exclude_self && j as usize == i {
+                    return;
+                }
+                if dom.displacement(xi, &points[j as usize]).norm_squared() < r2 {
+                    c += 1;
+                }
             });
+            *cnt = c;
+        });
         self.start.resize(nq + 1, 0);
         self.start[0] = 0;
         for i in 0..nq {
@@ -334,7 +331,9 @@ mod tests {
     }
 
     fn lcg(seed: &mut u64) -> f64 {
-        *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        *seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (*seed >> 11) as f64 / (1u64 << 53) as f64
     }
 

@@ -256,7 +256,11 @@ pub fn momentum<const D: usize>(
                 let scalar = p_i + dj.p_over_rho2 + pi_ij;
                 match ctx.viscous {
                     ViscousOperator::Laplacian => {
-                        let k = (di.viscosity + dj.viscosity) * inv_rho_i * dj.inv_rho * r.dot(&gw) * inv_r2eta;
+                        let k = (di.viscosity + dj.viscosity)
+                            * inv_rho_i
+                            * dj.inv_rho
+                            * r.dot(&gw)
+                            * inv_r2eta;
                         a += (vij * k - gw * scalar) * mj;
                     }
                     ViscousOperator::Stress => {
@@ -298,7 +302,11 @@ pub fn momentum<const D: usize>(
                 // oscillations as between fluid particles.
                 let viw = vi - walls.v[w];
                 let vr = viw.dot(&r);
-                let pi_iw = if vr < 0.0 { -ctx.alpha * di.c * h * vr / (rho_i * (r2 + eta2)) } else { 0.0 };
+                let pi_iw = if vr < 0.0 {
+                    -ctx.alpha * di.c * h * vr / (rho_i * (r2 + eta2))
+                } else {
+                    0.0
+                };
                 let (p_w, rho_w) = wall_p[w];
                 // Eq. 10 against the wall particle of mass rho_w V (Adami et al. 2012).
                 a -= gw * ((p_i + p_w / (rho_w * rho_w) + pi_iw) * rho_w * wall_mass_factor);

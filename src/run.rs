@@ -88,7 +88,10 @@ impl fmt::Display for RunError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             RunError::Case(e) => write!(f, "{e}"),
-            RunError::Diverged(d) => write!(f, "{d}; the last good state is in last_good/ of the output folder"),
+            RunError::Diverged(d) => write!(
+                f,
+                "{d}; the last good state is in last_good/ of the output folder"
+            ),
             RunError::Other(s) => write!(f, "{s}"),
         }
     }
@@ -113,7 +116,8 @@ fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool, RunError> {
     if let Some(t) = threads {
         b = b.num_threads(t.max(1));
     }
-    b.build().map_err(|e| RunError::Other(format!("cannot start threads: {e}")))
+    b.build()
+        .map_err(|e| RunError::Other(format!("cannot start threads: {e}")))
 }
 
 /// Runs a parsed case (`file` is used in messages).
@@ -129,10 +133,19 @@ pub fn run_case(case: &Case, file: &Path, opts: &RunOptions) -> Result<RunSummar
 /// Builds a simulation of dimension `D` from a case.
 pub fn build<const D: usize>(case: &Case, file: &Path) -> Result<Simulation<D>, RunError> {
     let setup = Setup::<D>::new(case, file).map_err(RunError::Case)?;
-    Simulation::new(setup).map_err(|e| RunError::Case(CaseError { file: file.to_path_buf(), problems: vec![e] }))
+    Simulation::new(setup).map_err(|e| {
+        RunError::Case(CaseError {
+            file: file.to_path_buf(),
+            problems: vec![e],
+        })
+    })
 }
 
-fn run_dim<const D: usize>(case: &Case, file: &Path, opts: &RunOptions) -> Result<RunSummary, RunError> {
+fn run_dim<const D: usize>(
+    case: &Case,
+    file: &Path,
+    opts: &RunOptions,
+) -> Result<RunSummary, RunError> {
     let mut sim = build::<D>(case, file)?;
     let end = opts.end_time_s.unwrap_or(case.end_time_s);
     let mut rec = Recorder::new(&opts.out_dir, &sim)?;
@@ -205,7 +218,8 @@ fn run_dim<const D: usize>(case: &Case, file: &Path, opts: &RunOptions) -> Resul
         last: rec.rows.last().cloned().unwrap_or_default(),
         case: case.clone(),
     };
-    let json = serde_json::to_string_pretty(&summary).map_err(|e| RunError::Other(e.to_string()))?;
+    let json =
+        serde_json::to_string_pretty(&summary).map_err(|e| RunError::Other(e.to_string()))?;
     write_atomic(&opts.out_dir.join("summary.json"), json.as_bytes())?;
     Ok(summary)
 }

@@ -110,8 +110,18 @@ impl<const D: usize> Setup<D> {
         let mut pr = Problems { list: Vec::new() };
         let dx = case.dx_m;
         pr.range("dx_m", dx, dx > 0.0, "> 0 m");
-        pr.range("h_over_dx", case.h_over_dx, (1.0..=2.5).contains(&case.h_over_dx), "in [1.0, 2.5]");
-        pr.range("end_time_s", case.end_time_s, case.end_time_s > 0.0, "> 0 s");
+        pr.range(
+            "h_over_dx",
+            case.h_over_dx,
+            (1.0..=2.5).contains(&case.h_over_dx),
+            "in [1.0, 2.5]",
+        );
+        pr.range(
+            "end_time_s",
+            case.end_time_s,
+            case.end_time_s > 0.0,
+            "> 0 s",
+        );
         pr.range(
             "output_interval_s",
             case.output_interval_s,
@@ -119,20 +129,48 @@ impl<const D: usize> Setup<D> {
             "> 0 s and <= end_time_s",
         );
         let sph = &case.sph;
-        pr.range("sph.alpha", sph.alpha, (0.0..=10.0).contains(&sph.alpha), "in [0, 10]");
-        pr.range("sph.cfl", sph.cfl, sph.cfl > 0.0 && sph.cfl <= 1.0, "in (0, 1]");
+        pr.range(
+            "sph.alpha",
+            sph.alpha,
+            (0.0..=10.0).contains(&sph.alpha),
+            "in [0, 10]",
+        );
+        pr.range(
+            "sph.cfl",
+            sph.cfl,
+            sph.cfl > 0.0 && sph.cfl <= 1.0,
+            "in (0, 1]",
+        );
         pr.range(
             "sph.viscous_dt_factor",
             sph.viscous_dt_factor,
             sph.viscous_dt_factor > 0.0 && sph.viscous_dt_factor <= 0.5,
             "in (0, 0.5]",
         );
-        pr.range("sph.xsph_epsilon", sph.xsph_epsilon, (0.0..=1.0).contains(&sph.xsph_epsilon), "in [0, 1]");
-        pr.range("sph.skin_over_h", sph.skin_over_h, (0.0..=1.0).contains(&sph.skin_over_h), "in [0, 1]");
+        pr.range(
+            "sph.xsph_epsilon",
+            sph.xsph_epsilon,
+            (0.0..=1.0).contains(&sph.xsph_epsilon),
+            "in [0, 1]",
+        );
+        pr.range(
+            "sph.skin_over_h",
+            sph.skin_over_h,
+            (0.0..=1.0).contains(&sph.skin_over_h),
+            "in [0, 1]",
+        );
         let rep = &sph.repulsive;
-        pr.range("sph.repulsive.r0_over_dx", rep.r0_over_dx, rep.r0_over_dx > 0.0 && rep.r0_over_dx <= 2.0, "in (0, 2]");
+        pr.range(
+            "sph.repulsive.r0_over_dx",
+            rep.r0_over_dx,
+            rep.r0_over_dx > 0.0 && rep.r0_over_dx <= 2.0,
+            "in (0, 2]",
+        );
         if rep.p1 <= rep.p2 || rep.p2 < 1 {
-            pr.push("sph.repulsive.p1", format!("= {}: must exceed p2 = {} >= 1", rep.p1, rep.p2));
+            pr.push(
+                "sph.repulsive.p1",
+                format!("= {}: must exceed p2 = {} >= 1", rep.p1, rep.p2),
+            );
         }
         if let Some(d) = rep.d_m2_s2 {
             pr.range("sph.repulsive.d_m2_s2", d, d > 0.0, "> 0 m^2/s^2");
@@ -140,7 +178,14 @@ impl<const D: usize> Setup<D> {
         let gravity = pr.vector::<D>("gravity_m_s2", &case.gravity_m_s2, "m/s^2");
         let flow_axis = axis_index(&case.flow_axis, D);
         if flow_axis.is_none() {
-            pr.push("flow_axis", format!("= {:?}: must be one of x, y{}", case.flow_axis, if D == 3 { ", z" } else { "" }));
+            pr.push(
+                "flow_axis",
+                format!(
+                    "= {:?}: must be one of x, y{}",
+                    case.flow_axis,
+                    if D == 3 { ", z" } else { "" }
+                ),
+            );
         }
         let lattice_origin = match &case.lattice_origin_m {
             Some(v) => pr.vector::<D>("lattice_origin_m", v, "m"),
@@ -151,13 +196,19 @@ impl<const D: usize> Setup<D> {
             Ok(m) => (Some(m.0), m.1, m.2),
             Err(errs) => {
                 for e in errs {
-                    pr.list.push(format!("key `material.{}`", e.to_string().trim_start_matches("material.")));
+                    pr.list.push(format!(
+                        "key `material.{}`",
+                        e.to_string().trim_start_matches("material.")
+                    ));
                 }
                 (None, 1000.0, None)
             }
         };
         if case.fluid.is_empty() {
-            pr.push("fluid", "is empty: give at least one [[fluid]] block (an empty domain cannot run)");
+            pr.push(
+                "fluid",
+                "is empty: give at least one [[fluid]] block (an empty domain cannot run)",
+            );
         }
         // Fluid blocks.
         let mut blocks = Vec::new();
@@ -170,7 +221,13 @@ impl<const D: usize> Setup<D> {
             };
             if let (Some(lo), Some(hi), Some(vel)) = (lo, hi, vel) {
                 if (0..D).any(|k| hi[k] - lo[k] < dx) {
-                    pr.push(&format!("fluid[{b}].max_m"), format!("= {:?}: must exceed min_m by at least dx on every axis", f.max_m));
+                    pr.push(
+                        &format!("fluid[{b}].max_m"),
+                        format!(
+                            "= {:?}: must exceed min_m by at least dx on every axis",
+                            f.max_m
+                        ),
+                    );
                 } else {
                     blocks.push((lo, hi, vel));
                 }
@@ -178,10 +235,20 @@ impl<const D: usize> Setup<D> {
         }
         let g = gravity.unwrap_or_else(Vector::<D>::zeros);
         let gnorm = g.norm();
-        let up = if gnorm > 0.0 { -g / gnorm } else { Vector::<D>::zeros() };
+        let up = if gnorm > 0.0 {
+            -g / gnorm
+        } else {
+            Vector::<D>::zeros()
+        };
         let fluid_height_m = blocks
             .iter()
-            .map(|(lo, hi, _)| if gnorm > 0.0 { ((hi - lo).abs()).dot(&up.abs()) } else { 0.0 })
+            .map(|(lo, hi, _)| {
+                if gnorm > 0.0 {
+                    ((hi - lo).abs()).dot(&up.abs())
+                } else {
+                    0.0
+                }
+            })
             .fold(0.0, f64::max);
         let u = sph.expected_speed_m_s.unwrap_or(0.0);
         if let Some(u) = sph.expected_speed_m_s {
@@ -203,12 +270,17 @@ impl<const D: usize> Setup<D> {
                 c
             }
         };
-        let rep_d = rep
-            .d_m2_s2
-            .unwrap_or_else(|| (5.0 * gnorm * fluid_height_m).max(u * u).max((0.1 * c0).powi(2)));
+        let rep_d = rep.d_m2_s2.unwrap_or_else(|| {
+            (5.0 * gnorm * fluid_height_m)
+                .max(u * u)
+                .max((0.1 * c0).powi(2))
+        });
         // Walls.
         let h = case.h_over_dx * dx;
-        let default_layers = case.sph.wall_layers.unwrap_or(((2.0 * h / dx) - 1e-9).ceil() as usize);
+        let default_layers = case
+            .sph
+            .wall_layers
+            .unwrap_or(((2.0 * h / dx) - 1e-9).ceil() as usize);
         let mut wall_conditions = Vec::new();
         let mut wall_motion = Vec::new();
         for (k, w) in case.walls.iter().enumerate() {
@@ -248,24 +320,40 @@ impl<const D: usize> Setup<D> {
             let vol = dx.powi(D as i32);
             let mut budget: f64 = 0.0;
             for (lo, hi, _) in &blocks {
-                budget += (0..D).map(|k| ((hi[k] - lo[k]) / dx).max(0.0) + 1.0).product::<f64>();
+                budget += (0..D)
+                    .map(|k| ((hi[k] - lo[k]) / dx).max(0.0) + 1.0)
+                    .product::<f64>();
             }
             if budget > 2.0e8 {
                 pr.push("dx_m", format!("= {dx}: gives about {budget:.3e} particles, over the 2e8 this build allows"));
             } else {
                 for (lo, hi, vel) in &blocks {
                     let top = if gnorm > 0.0 {
-                        (0..D).map(|k| if up[k] > 0.0 { hi[k] * up[k] } else { lo[k] * up[k] }).sum::<f64>()
+                        (0..D)
+                            .map(|k| {
+                                if up[k] > 0.0 {
+                                    hi[k] * up[k]
+                                } else {
+                                    lo[k] * up[k]
+                                }
+                            })
+                            .sum::<f64>()
                     } else {
                         0.0
                     };
-                    let i0: Vec<i64> = (0..D).map(|k| ((lo[k] - origin[k]) / dx - 0.5 - 1e-9).ceil() as i64).collect();
-                    let i1: Vec<i64> = (0..D).map(|k| ((hi[k] - origin[k]) / dx - 0.5 + 1e-9).floor() as i64).collect();
+                    let i0: Vec<i64> = (0..D)
+                        .map(|k| ((lo[k] - origin[k]) / dx - 0.5 - 1e-9).ceil() as i64)
+                        .collect();
+                    let i1: Vec<i64> = (0..D)
+                        .map(|k| ((hi[k] - origin[k]) / dx - 0.5 + 1e-9).floor() as i64)
+                        .collect();
                     let n: Vec<i64> = (0..D).map(|k| (i1[k] - i0[k] + 1).max(0)).collect();
                     let total: i64 = n.iter().product();
                     let mut idx = vec![0i64; D];
                     for _ in 0..total {
-                        let x = Vector::<D>::from_fn(|k, _| origin[k] + ((i0[k] + idx[k]) as f64 + 0.5) * dx);
+                        let x = Vector::<D>::from_fn(|k, _| {
+                            origin[k] + ((i0[k] + idx[k]) as f64 + 0.5) * dx
+                        });
                         for k in 0..D {
                             idx[k] += 1;
                             if idx[k] < n[k] {
@@ -303,16 +391,37 @@ impl<const D: usize> Setup<D> {
                 for a in &dc.periodic {
                     match axis_index(a, D) {
                         Some(k) => periodic[k] = true,
-                        None => pr.push("domain.periodic", format!("= {a:?}: allowed axes are x, y{}", if D == 3 { ", z" } else { "" })),
+                        None => pr.push(
+                            "domain.periodic",
+                            format!(
+                                "= {a:?}: allowed axes are x, y{}",
+                                if D == 3 { ", z" } else { "" }
+                            ),
+                        ),
                     }
                 }
                 match (lo, hi) {
-                    (Some(lo), Some(hi)) if (0..D).all(|k| hi[k] > lo[k]) => Domain { min: lo, max: hi, periodic },
+                    (Some(lo), Some(hi)) if (0..D).all(|k| hi[k] > lo[k]) => Domain {
+                        min: lo,
+                        max: hi,
+                        periodic,
+                    },
                     (Some(_), Some(_)) => {
-                        pr.push("domain.max_m", format!("= {:?}: must exceed domain.min_m on every axis", dc.max_m));
-                        Domain { min: Vector::<D>::zeros(), max: Vector::<D>::from_element(1.0), periodic }
+                        pr.push(
+                            "domain.max_m",
+                            format!("= {:?}: must exceed domain.min_m on every axis", dc.max_m),
+                        );
+                        Domain {
+                            min: Vector::<D>::zeros(),
+                            max: Vector::<D>::from_element(1.0),
+                            periodic,
+                        }
                     }
-                    _ => Domain { min: Vector::<D>::zeros(), max: Vector::<D>::from_element(1.0), periodic },
+                    _ => Domain {
+                        min: Vector::<D>::zeros(),
+                        max: Vector::<D>::from_element(1.0),
+                        periodic,
+                    },
                 }
             }
             None => {
@@ -336,12 +445,19 @@ impl<const D: usize> Setup<D> {
                     hi = Vector::<D>::from_element(1.0);
                 }
                 let pad = (hi - lo) * 0.25 + Vector::<D>::from_element(4.0 * h);
-                Domain { min: lo - pad, max: hi + pad, periodic: [false; D] }
+                Domain {
+                    min: lo - pad,
+                    max: hi + pad,
+                    periodic: [false; D],
+                }
             }
         };
         for (i, x) in fluid.x.iter().enumerate() {
             if !domain.contains(x) {
-                pr.push("fluid", format!("particle {i} at {:?} lies outside the domain", x.as_slice()));
+                pr.push(
+                    "fluid",
+                    format!("particle {i} at {:?} lies outside the domain", x.as_slice()),
+                );
                 break;
             }
         }
@@ -351,24 +467,47 @@ impl<const D: usize> Setup<D> {
             let a = pr.vector::<D>(&format!("probes[{k}].start_m"), &p.start_m, "m");
             let b = pr.vector::<D>(&format!("probes[{k}].end_m"), &p.end_m, "m");
             if p.points < 2 {
-                pr.push(&format!("probes[{k}].points"), format!("= {}: must be >= 2", p.points));
+                pr.push(
+                    &format!("probes[{k}].points"),
+                    format!("= {}: must be >= 2", p.points),
+                );
             }
-            if p.name.is_empty() || !p.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-') {
-                pr.push(&format!("probes[{k}].name"), format!("= {:?}: must be non-empty letters, digits, _ or -", p.name));
+            if p.name.is_empty()
+                || !p
+                    .name
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+            {
+                pr.push(
+                    &format!("probes[{k}].name"),
+                    format!("= {:?}: must be non-empty letters, digits, _ or -", p.name),
+                );
             }
             let mut times = p.times_s.clone();
             if times.iter().any(|t| !t.is_finite() || *t < 0.0) {
-                pr.push(&format!("probes[{k}].times_s"), format!("= {times:?}: must be >= 0 s"));
+                pr.push(
+                    &format!("probes[{k}].times_s"),
+                    format!("= {times:?}: must be >= 0 s"),
+                );
             }
             times.sort_by(f64::total_cmp);
             if let (Some(a), Some(b)) = (a, b) {
                 let n = p.points.max(2);
-                let points = (0..n).map(|i| a + (b - a) * (i as f64 / (n - 1) as f64)).collect();
-                probes.push(Probe { name: p.name.clone(), points, times_s: times });
+                let points = (0..n)
+                    .map(|i| a + (b - a) * (i as f64 / (n - 1) as f64))
+                    .collect();
+                probes.push(Probe {
+                    name: p.name.clone(),
+                    points,
+                    times_s: times,
+                });
             }
         }
         if !pr.list.is_empty() {
-            return Err(CaseError { file: file.to_path_buf(), problems: pr.list });
+            return Err(CaseError {
+                file: file.to_path_buf(),
+                problems: pr.list,
+            });
         }
         let rheology = rheology.ok_or_else(|| CaseError {
             file: file.to_path_buf(),
@@ -387,7 +526,12 @@ impl<const D: usize> Setup<D> {
             walls,
             wall_conditions,
             wall_motion,
-            repulsive: Repulsive { d: rep_d, r0: rep.r0_over_dx * dx, p1: rep.p1, p2: rep.p2 },
+            repulsive: Repulsive {
+                d: rep_d,
+                r0: rep.r0_over_dx * dx,
+                p1: rep.p1,
+                p2: rep.p2,
+            },
             probes,
             flow_axis: flow_axis.unwrap_or(0),
             fluid_height_m,

@@ -32,7 +32,11 @@ pub struct Divergence {
 
 impl fmt::Display for Divergence {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "run diverged at t = {:.6e} s (step {}): {}", self.time_s, self.step, self.what)?;
+        write!(
+            f,
+            "run diverged at t = {:.6e} s (step {}): {}",
+            self.time_s, self.step, self.what
+        )?;
         if let Some(p) = self.particle {
             write!(f, " (particle {p}")?;
             if let Some(x) = &self.position {
@@ -148,6 +152,7 @@ impl<const D: usize> Simulation<D> {
             setup,
         };
         sim.rebuild(true);
+        sim.update_sigma_n();
         sim.evaluate();
         let (dt, lim) = choose(&sim.current_limits(), sim.setup.case.sph.cfl);
         sim.dt_s = dt;
@@ -185,10 +190,23 @@ impl<const D: usize> Simulation<D> {
             perm(&mut self.sigma_n);
         }
         self.grid_f.bin(&s.fluid.x);
-        self.nl_ff.build(&self.grid_f, &s.fluid.x, &s.fluid.x, self.list_radius, true);
+        self.nl_ff
+            .build(&self.grid_f, &s.fluid.x, &s.fluid.x, self.list_radius, true);
         self.grid_w.bin(&s.walls.x);
-        self.nl_fw.build(&self.grid_w, &s.walls.x, &s.fluid.x, self.list_radius, false);
-        self.nl_wf.build(&self.grid_f, &s.fluid.x, &s.walls.x, self.list_radius, false);
+        self.nl_fw.build(
+            &self.grid_w,
+            &s.walls.x,
+            &s.fluid.x,
+            self.list_radius,
+            false,
+        );
+        self.nl_wf.build(
+            &self.grid_f,
+            &s.fluid.x,
+            &s.walls.x,
+            self.list_radius,
+            false,
+        );
         self.x_ref.clear();
         self.x_ref.extend_from_slice(&s.fluid.x);
         self.wx_ref.clear();
@@ -213,6 +231,15 @@ impl<const D: usize> Simulation<D> {
         };
         // Two particles approach by at most df + max(df, dw).
         df + df.max(dw) > self.skin
+    }
+
+    /// Recomputes sigma_n per particle (only for rheologies that use it).
+    pub fn update_sigma_n(&mut self) {
+        if self.setup.rheology.uses_sigma_n() {
+            let mut out = std::mem::take(&mut self.sigma_n);
+            crate::stress_state::compute(self, self.setup.case.sph.sigma_n, &mut out);
+            self.sigma_n = out;
+        }
     }
 
     /// Places moving walls at time `t_s`.
@@ -244,11 +271,40 @@ impl<const D: usize> Simulation<D> {
             wall_conditions: &s.wall_conditions,
             dx: s.dx,
             viscous: s.case.sph.viscous_operator,
-            dt_s: if self.dt_s > 0.0 { self.dt_s } else { f64::INFINITY },
+            dt_s: if self.dt_s > 0.0 {
+                self.dt_s
+            } else {
+                f64::INFINITY
+            },
         };
-        strain_and_stress(&ctx, &s.fluid, &self.sigma_n, &s.walls, &self.nl_ff, &self.nl_fw, &mut self.derived);
-        wall_pressure(&ctx, &s.fluid, &self.derived, &s.walls, &self.nl_wf, &mut self.wall_p);
-        momentum(&ctx, &s.fluid, &s.walls, &self.nl_ff, &self.nl_fw, &self.derived, &self.wall_p, &mut self.acc, &mut self.xsph);
+        strain_and_stress(
+            &ctx,
+            &s.fluid,
+            &self.sigma_n,
+            &s.walls,
+            &self.nl_ff,
+            &self.nl_fw,
+            &mut self.derived,
+        );
+        wall_pressure(
+            &ctx,
+            &s.fluid,
+            &self.derived,
+            &s.walls,
+            &self.nl_wf,
+            &mut self.wall_p,
+        );
+        momentum(
+            &ctx,
+            &s.fluid,
+            &s.walls,
+            &self.nl_ff,
+            &self.nl_fw,
+            &self.derived,
+            &self.wall_p,
+            &mut self.acc,
+            &mut self.xsph,
+        );
         self.force_evals += 1;
     }
 
@@ -276,6 +332,7 @@ impl<const D: usize> Simulation<D> {
         if self.lists_stale() {
             self.rebuild(true);
         }
+        self.update_sigma_n();
         // Rates at n (the first step reuses the evaluation done in `new` or the last step's
         // end state only if nothing moved; always re-evaluate for clarity).
         self.evaluate();
@@ -303,7 +360,17 @@ impl<const D: usize> Simulation<D> {
             let s = &mut self.setup;
             self.start.save(&s.fluid.x, &s.fluid.v, &s.fluid.rho);
             let der = &self.derived;
-            predict(&self.start, dt, &self.acc, |i| der[i].drho, &self.xsph, &s.domain, &mut s.fluid.x, &mut s.fluid.v, &mut s.fluid.rho);
+            predict(
+                &self.start,
+                dt,
+                &self.acc,
+                |i| der[i].drho,
+                &self.xsph,
+                &s.domain,
+                &mut s.fluid.x,
+                &mut s.fluid.v,
+                &mut s.fluid.rho,
+            );
         }
         self.move_walls(t0 + 0.5 * dt);
         if self.lists_stale() {
@@ -313,13 +380,27 @@ impl<const D: usize> Simulation<D> {
         {
             let s = &mut self.setup;
             let der = &self.derived;
-            correct(&self.start, dt, &self.acc, |i| der[i].drho, &self.xsph, &s.domain, &mut s.fluid.x, &mut s.fluid.v, &mut s.fluid.rho);
+            correct(
+                &self.start,
+                dt,
+                &self.acc,
+                |i| der[i].drho,
+                &self.xsph,
+                &s.domain,
+                &mut s.fluid.x,
+                &mut s.fluid.v,
+                &mut s.fluid.rho,
+            );
             // Rheology state (VGM failure and contact angle, Eq. 26) with the half-step rates.
             let rh = &s.rheology;
             let sig = &self.sigma_n;
-            s.fluid.state.par_iter_mut().enumerate().for_each(|(i, st)| {
-                rh.advance(st, der[i].gamma_dot, sig[i], dt);
-            });
+            s.fluid
+                .state
+                .par_iter_mut()
+                .enumerate()
+                .for_each(|(i, st)| {
+                    rh.advance(st, der[i].gamma_dot, sig[i], dt);
+                });
         }
         self.time_s = t0 + dt;
         self.step += 1;
@@ -356,7 +437,9 @@ impl<const D: usize> Simulation<D> {
         let (lo, hi) = self.bounds.density_ratio;
         let dom = &self.setup.domain;
         let finite = |i: usize| {
-            f.x[i].iter().all(|c| c.is_finite()) && f.v[i].iter().all(|c| c.is_finite()) && f.rho[i].is_finite()
+            f.x[i].iter().all(|c| c.is_finite())
+                && f.v[i].iter().all(|c| c.is_finite())
+                && f.rho[i].is_finite()
         };
         let bad = (0..f.len()).into_par_iter().find_first(|&i| {
             !finite(i) || !(lo..=hi).contains(&(f.rho[i] / rho0)) || !dom.contains(&f.x[i])

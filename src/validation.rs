@@ -31,9 +31,20 @@ pub fn read_probe(path: &Path) -> Result<Vec<ProbeSample>, String> {
         let f: Result<Vec<f64>, _> = l.split(',').map(|s| s.trim().parse::<f64>()).collect();
         let f = f.map_err(|e| format!("{} line {}: {e}", path.display(), k + 2))?;
         if f.len() != 2 + 2 * d {
-            return Err(format!("{} line {}: {} columns, expected {}", path.display(), k + 2, f.len(), 2 + 2 * d));
+            return Err(format!(
+                "{} line {}: {} columns, expected {}",
+                path.display(),
+                k + 2,
+                f.len(),
+                2 + 2 * d
+            ));
         }
-        out.push(ProbeSample { time_s: f[0], x: f[1..1 + d].to_vec(), v: f[1 + d..1 + 2 * d].to_vec(), p: f[1 + 2 * d] });
+        out.push(ProbeSample {
+            time_s: f[0],
+            x: f[1..1 + d].to_vec(),
+            v: f[1 + d..1 + 2 * d].to_vec(),
+            p: f[1 + 2 * d],
+        });
     }
     Ok(out)
 }
@@ -42,9 +53,19 @@ pub fn read_probe(path: &Path) -> Result<Vec<ProbeSample>, String> {
 pub fn read_timeseries(path: &Path, column: &str) -> Result<Vec<(f64, f64)>, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().ok_or("empty time series")?.split(',').collect();
-    let ti = header.iter().position(|h| *h == "time_s").ok_or("no time_s column")?;
-    let ci = header.iter().position(|h| *h == column).ok_or_else(|| format!("no {column} column"))?;
+    let header: Vec<&str> = lines
+        .next()
+        .ok_or("empty time series")?
+        .split(',')
+        .collect();
+    let ti = header
+        .iter()
+        .position(|h| *h == "time_s")
+        .ok_or("no time_s column")?;
+    let ci = header
+        .iter()
+        .position(|h| *h == column)
+        .ok_or_else(|| format!("no {column} column"))?;
     let mut out = Vec::new();
     for l in lines {
         let f: Vec<&str> = l.split(',').collect();
@@ -132,17 +153,27 @@ pub fn martin_moyce() -> Vec<(f64, f64)> {
         .filter(|l| l.starts_with(|c: char| c.is_ascii_digit()))
         .filter_map(|l| {
             let mut f = l.split(',');
-            Some((f.next()?.trim().parse().ok()?, f.next()?.trim().parse().ok()?))
+            Some((
+                f.next()?.trim().parse().ok()?,
+                f.next()?.trim().parse().ok()?,
+            ))
         })
         .collect()
 }
 
 /// Linear interpolation in a sorted (x, y) table; `None` outside it.
 pub fn interp(table: &[(f64, f64)], x: f64) -> Option<f64> {
-    table.windows(2).find(|w| w[0].0 <= x && x <= w[1].0).map(|w| {
-        let s = if w[1].0 > w[0].0 { (x - w[0].0) / (w[1].0 - w[0].0) } else { 0.0 };
-        w[0].1 + s * (w[1].1 - w[0].1)
-    })
+    table
+        .windows(2)
+        .find(|w| w[0].0 <= x && x <= w[1].0)
+        .map(|w| {
+            let s = if w[1].0 > w[0].0 {
+                (x - w[0].0) / (w[1].0 - w[0].0)
+            } else {
+                0.0
+            };
+            w[0].1 + s * (w[1].1 - w[0].1)
+        })
 }
 
 /// The front errors of a dam-break run against the experiment for `t_lo <= T <= t_hi`.
@@ -162,8 +193,18 @@ pub struct FrontErrors {
 
 /// Compares a simulated front curve (T, Z) with the experiment (T, Z) on `[t_lo, t_hi]`,
 /// searching shifts in steps of 0.001 within `max_shift`.
-pub fn front_errors(sim: &[(f64, f64)], exp: &[(f64, f64)], t_lo: f64, t_hi: f64, max_shift: f64) -> Option<FrontErrors> {
-    let pts: Vec<(f64, f64)> = exp.iter().copied().filter(|&(t, _)| t >= t_lo && t <= t_hi).collect();
+pub fn front_errors(
+    sim: &[(f64, f64)],
+    exp: &[(f64, f64)],
+    t_lo: f64,
+    t_hi: f64,
+    max_shift: f64,
+) -> Option<FrontErrors> {
+    let pts: Vec<(f64, f64)> = exp
+        .iter()
+        .copied()
+        .filter(|&(t, _)| t >= t_lo && t <= t_hi)
+        .collect();
     let mut points = Vec::new();
     let mut errs = Vec::new();
     for &(t, z) in &pts {
@@ -187,7 +228,13 @@ pub fn front_errors(sim: &[(f64, f64)], exp: &[(f64, f64)], t_lo: f64, t_hi: f64
             }
         }
     }
-    Some(FrontErrors { mean_unshifted, max_unshifted, best_shift: best.1, max_shifted: best.0, points })
+    Some(FrontErrors {
+        mean_unshifted,
+        max_unshifted,
+        best_shift: best.1,
+        max_shifted: best.0,
+        points,
+    })
 }
 
 #[cfg(test)]

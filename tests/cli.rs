@@ -9,8 +9,10 @@ fn bin() -> Command {
 }
 
 fn case_text() -> String {
-    std::fs::read_to_string(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("cases/hydrostatic_2d.toml"))
-        .expect("case")
+    std::fs::read_to_string(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("cases/hydrostatic_2d.toml"),
+    )
+    .expect("case")
 }
 
 fn write_case(tag: &str, text: &str) -> PathBuf {
@@ -23,7 +25,10 @@ fn write_case(tag: &str, text: &str) -> PathBuf {
 fn check(tag: &str, text: &str) -> (i32, String) {
     let p = write_case(tag, text);
     let out = bin().arg("check").arg(&p).output().expect("run");
-    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned())
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
 }
 
 #[test]
@@ -36,7 +41,10 @@ fn missing_key_is_named() {
 
 #[test]
 fn wrong_type_is_named() {
-    let (code, err) = check("type", &case_text().replace("dx_m = 0.005", "dx_m = \"fine\""));
+    let (code, err) = check(
+        "type",
+        &case_text().replace("dx_m = 0.005", "dx_m = \"fine\""),
+    );
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("dx_m") || err.contains("line 3"), "{err}");
     assert_eq!(err.trim().lines().count(), 1, "{err}");
@@ -44,14 +52,23 @@ fn wrong_type_is_named() {
 
 #[test]
 fn negative_dx_is_named_with_value_and_range() {
-    let (code, err) = check("negdx", &case_text().replace("dx_m = 0.005", "dx_m = -0.005"));
+    let (code, err) = check(
+        "negdx",
+        &case_text().replace("dx_m = 0.005", "dx_m = -0.005"),
+    );
     assert_eq!(code, 2, "{err}");
-    assert!(err.contains("dx_m") && err.contains("-0.005") && err.contains("> 0"), "{err}");
+    assert!(
+        err.contains("dx_m") && err.contains("-0.005") && err.contains("> 0"),
+        "{err}"
+    );
 }
 
 #[test]
 fn unknown_key_is_named() {
-    let (code, err) = check("unknown", &case_text().replace("dx_m = 0.005", "dx_m = 0.005\nd_x_m = 1"));
+    let (code, err) = check(
+        "unknown",
+        &case_text().replace("dx_m = 0.005", "dx_m = 0.005\nd_x_m = 1"),
+    );
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("d_x_m"), "{err}");
     assert_eq!(err.trim().lines().count(), 1, "{err}");
@@ -64,7 +81,10 @@ fn several_problems_are_reported_at_once() {
         .replace("end_time_s = 1.0", "end_time_s = -1.0");
     let (code, err) = check("several", &text);
     assert_eq!(code, 2, "{err}");
-    assert!(err.contains("h_over_dx") && err.contains("end_time_s"), "{err}");
+    assert!(
+        err.contains("h_over_dx") && err.contains("end_time_s"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -91,16 +111,33 @@ fn run_writes_the_documented_outputs() {
     let p = write_case("run", &text);
     let out_dir = std::env::temp_dir().join(format!("rheosph-cli-out-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out_dir);
-    let out = bin().arg("run").arg(&p).arg("--out").arg(&out_dir).arg("--quiet").output().expect("run");
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = bin()
+        .arg("run")
+        .arg(&p)
+        .arg("--out")
+        .arg(&out_dir)
+        .arg("--quiet")
+        .output()
+        .expect("run");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let ts = std::fs::read_to_string(out_dir.join("timeseries.csv")).expect("timeseries");
     assert!(ts.starts_with("time_s,step,dt_s,"), "{ts}");
     for col in ["kinetic_energy_J", "max_speed_m_s", "mass_kg", "front_m"] {
         assert!(ts.lines().next().unwrap_or("").contains(col), "{col}");
     }
     let probe = std::fs::read_to_string(out_dir.join("probes/vertical.csv")).expect("probe");
-    assert!(probe.starts_with("time_s,x_m,y_m,vx_m_s,vy_m_s,p_Pa"), "{probe}");
+    assert!(
+        probe.starts_with("time_s,x_m,y_m,vx_m_s,vy_m_s,p_Pa"),
+        "{probe}"
+    );
     assert!(out_dir.join("particles.pvd").exists() && out_dir.join("walls.pvd").exists());
     let summary = std::fs::read_to_string(out_dir.join("summary.json")).expect("summary");
-    assert!(summary.contains("particle_steps_per_s") && summary.contains("\"steps\""), "{summary}");
+    assert!(
+        summary.contains("particle_steps_per_s") && summary.contains("\"steps\""),
+        "{summary}"
+    );
 }

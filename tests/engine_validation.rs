@@ -5,8 +5,8 @@ mod common;
 
 use common::{load, out_dir, run};
 use rheosph::validation::{
-    front_errors, hydrostatic_errors, martin_moyce, poiseuille_exact, profile_l2_errors, read_probe,
-    read_timeseries,
+    front_errors, hydrostatic_errors, martin_moyce, poiseuille_exact, profile_l2_errors,
+    read_probe, read_timeseries,
 };
 
 /// validation.md 2.1: a tank at rest. Source: p = rho g depth. Tolerance: 3 % at every probe
@@ -31,9 +31,16 @@ fn hydrostatic_2d_coarse() {
     let ke = read_timeseries(&dir.join("timeseries.csv"), "kinetic_energy_J").expect("ke");
     let ke_max = ke.iter().map(|r| r.1).fold(0.0, f64::max);
     let ke_end = ke.last().expect("rows").1;
-    assert!(ke_end < 0.1 * ke_max, "kinetic energy decays: end {ke_end:.3e}, max {ke_max:.3e}");
+    assert!(
+        ke_end < 0.1 * ke_max,
+        "kinetic energy decays: end {ke_end:.3e}, max {ke_max:.3e}"
+    );
     let mass = read_timeseries(&dir.join("timeseries.csv"), "mass_kg").expect("mass");
-    assert_eq!(mass.first().map(|m| m.1), mass.last().map(|m| m.1), "mass conserved exactly");
+    assert_eq!(
+        mass.first().map(|m| m.1),
+        mass.last().map(|m| m.1),
+        "mass conserved exactly"
+    );
     let front = read_timeseries(&dir.join("timeseries.csv"), "front_m").expect("front");
     // front_m is the rightmost particle centre + dx/2.
     assert!(
@@ -52,7 +59,15 @@ fn hydrostatic_3d_coarse() {
     let dir = out_dir("hydro3d");
     run(&case, &dir, None);
     let samples = read_probe(&dir.join("probes/vertical.csv")).expect("probe");
-    let errs = hydrostatic_errors(&samples, 0.3, 2, 0.1, 0.0, 1000.0 * 9.81, 2.0 * 1.3 * case.dx_m);
+    let errs = hydrostatic_errors(
+        &samples,
+        0.3,
+        2,
+        0.1,
+        0.0,
+        1000.0 * 9.81,
+        2.0 * 1.3 * case.dx_m,
+    );
     assert!(errs.len() >= 3, "{errs:?}");
     for (z, e) in &errs {
         assert!(e.abs() < 0.03, "pressure error {e:.4} at z = {z}");
@@ -70,7 +85,9 @@ fn poiseuille_2d_coarse() {
     let dir = out_dir("poiseuille");
     run(&case, &dir, None);
     let samples = read_probe(&dir.join("probes/profile.csv")).expect("probe");
-    let errs = profile_l2_errors(&samples, 1, 0, 0.0, 1e-3, |y, t| poiseuille_exact(y, t, 1e-3, 2e-4, 1e-6));
+    let errs = profile_l2_errors(&samples, 1, 0, 0.0, 1e-3, |y, t| {
+        poiseuille_exact(y, t, 1e-3, 2e-4, 1e-6)
+    });
     assert_eq!(errs.len(), 5);
     for (t, e) in errs {
         assert!(e < 0.04, "t = {t}: L2 error {e:.4}");
@@ -95,8 +112,17 @@ fn dam_break_2d_coarse() {
         .map(|(t, x)| (t * scale, x / a))
         .collect();
     let e = front_errors(&sim, &martin_moyce(), 0.5, 3.0, 0.3).expect("overlap");
-    assert!(e.mean_unshifted < 0.13, "mean unshifted error {:.4}", e.mean_unshifted);
-    assert!(e.max_shifted < 0.04, "max error {:.4} after shift {:.3}", e.max_shifted, e.best_shift);
+    assert!(
+        e.mean_unshifted < 0.13,
+        "mean unshifted error {:.4}",
+        e.mean_unshifted
+    );
+    assert!(
+        e.max_shifted < 0.04,
+        "max error {:.4} after shift {:.3}",
+        e.max_shifted,
+        e.best_shift
+    );
 }
 
 /// The coarse 3D dam break runs to T = 3 without losing particles (mass constant, run ok).
@@ -110,7 +136,10 @@ fn dam_break_3d_runs() {
     let mass = read_timeseries(&dir.join("timeseries.csv"), "mass_kg").expect("mass");
     assert_eq!(mass.first().map(|m| m.1), mass.last().map(|m| m.1));
     let front = read_timeseries(&dir.join("timeseries.csv"), "front_m").expect("front");
-    assert!(front.last().expect("row").1 > 2.5 * 0.05715, "the front advanced");
+    assert!(
+        front.last().expect("row").1 > 2.5 * 0.05715,
+        "the front advanced"
+    );
     assert!(
         front.iter().all(|f| f.1 - 0.5 * case.dx_m <= 6.0 * 0.05715),
         "nothing beyond the far wall"

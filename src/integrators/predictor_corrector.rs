@@ -102,7 +102,11 @@ mod tests {
         };
         let a = vec![Vector::<2>::new(0.0, -9.81)];
         let xs = vec![Vector::<2>::zeros()];
-        let (mut x, mut v, mut rho) = (vec![Vector::<2>::zeros()], vec![Vector::<2>::new(1.0, 2.0)], vec![1000.0]);
+        let (mut x, mut v, mut rho) = (
+            vec![Vector::<2>::zeros()],
+            vec![Vector::<2>::new(1.0, 2.0)],
+            vec![1000.0],
+        );
         let mut s = StepStart::default();
         let dt = 0.01;
         for _ in 0..100 {

@@ -63,7 +63,11 @@ pub fn limits<const D: usize>(
         .zip(derived.par_iter())
         .zip(rho.par_iter())
         .map(|((a, d), &r)| {
-            let ratio = if d.viscosity > 0.0 { d.viscosity / r } else { 0.0 };
+            let ratio = if d.viscosity > 0.0 {
+                d.viscosity / r
+            } else {
+                0.0
+            };
             (a.norm(), d.c + d.mu_max, ratio)
         })
         .reduce(
@@ -71,9 +75,17 @@ pub fn limits<const D: usize>(
             |x, y| (x.0.max(y.0), x.1.max(y.1), x.2.max(y.2)),
         );
     Limits {
-        force_s: if amax > 0.0 { (h / amax).sqrt() } else { f64::INFINITY },
+        force_s: if amax > 0.0 {
+            (h / amax).sqrt()
+        } else {
+            f64::INFINITY
+        },
         courant_s: if cv > 0.0 { h / cv } else { f64::INFINITY },
-        viscous_s: if visc > 0.0 { viscous_factor * h * h / visc } else { f64::INFINITY },
+        viscous_s: if visc > 0.0 {
+            viscous_factor * h * h / visc
+        } else {
+            f64::INFINITY
+        },
     }
 }
 

@@ -34,7 +34,8 @@ pub struct Row {
 }
 
 /// Columns of `timeseries.csv`, in order (a public interface: add, never rename).
-pub const TIMESERIES_HEADER: &str = "time_s,step,dt_s,dt_limit,kinetic_energy_J,max_speed_m_s,mass_kg,front_m";
+pub const TIMESERIES_HEADER: &str =
+    "time_s,step,dt_s,dt_limit,kinetic_energy_J,max_speed_m_s,mass_kg,front_m";
 
 /// Writes the outputs of one run as it goes.
 pub struct Recorder {
@@ -77,7 +78,12 @@ impl Recorder {
             walls_move: sim.setup.wall_motion.iter().any(|m| m.is_some()),
             frame: 0,
             rows: Vec::new(),
-            probe_text: sim.setup.probes.iter().map(|p| (p.name.clone(), header.clone())).collect(),
+            probe_text: sim
+                .setup
+                .probes
+                .iter()
+                .map(|p| (p.name.clone(), header.clone()))
+                .collect(),
             probe_next: vec![0; sim.setup.probes.len()],
         })
     }
@@ -93,20 +99,30 @@ impl Recorder {
     }
 
     /// Samples probes whose next time has been reached (within 1e-12 s).
-    pub fn sample_probes<const D: usize>(&mut self, sim: &Simulation<D>, at_output: bool) -> io::Result<()> {
+    pub fn sample_probes<const D: usize>(
+        &mut self,
+        sim: &Simulation<D>,
+        at_output: bool,
+    ) -> io::Result<()> {
         let t = sim.time_s;
         let mut dirty = false;
         for (k, p) in sim.setup.probes.iter().enumerate() {
             let due = if p.times_s.is_empty() {
                 at_output
             } else {
-                p.times_s.get(self.probe_next[k]).is_some_and(|&pt| t >= pt - 1e-12)
+                p.times_s
+                    .get(self.probe_next[k])
+                    .is_some_and(|&pt| t >= pt - 1e-12)
             };
             if !due {
                 continue;
             }
             if !p.times_s.is_empty() {
-                while p.times_s.get(self.probe_next[k]).is_some_and(|&pt| t >= pt - 1e-12) {
+                while p
+                    .times_s
+                    .get(self.probe_next[k])
+                    .is_some_and(|&pt| t >= pt - 1e-12)
+                {
                     self.probe_next[k] += 1;
                 }
             }
@@ -129,7 +145,10 @@ impl Recorder {
         }
         if dirty {
             for (name, text) in &self.probe_text {
-                write_atomic(&self.dir.join("probes").join(format!("{name}.csv")), text.as_bytes())?;
+                write_atomic(
+                    &self.dir.join("probes").join(format!("{name}.csv")),
+                    text.as_bytes(),
+                )?;
             }
         }
         Ok(())
@@ -156,7 +175,14 @@ impl Recorder {
             let _ = writeln!(
                 csv,
                 "{:.9e},{},{:.6e},{},{:.9e},{:.9e},{:.9e},{:.9e}",
-                r.time_s, r.step, r.dt_s, r.dt_limit, r.kinetic_energy_j, r.max_speed_m_s, r.mass_kg, r.front_m
+                r.time_s,
+                r.step,
+                r.dt_s,
+                r.dt_limit,
+                r.kinetic_energy_j,
+                r.max_speed_m_s,
+                r.mass_kg,
+                r.front_m
             );
         }
         write_atomic(&self.dir.join("timeseries.csv"), csv.as_bytes())?;
@@ -169,7 +195,11 @@ impl Recorder {
     }
 
     /// Writes the particle (and, when they move or at the first frame, wall) VTU files.
-    pub fn write_snapshot<const D: usize>(&mut self, sim: &Simulation<D>, tag: &str) -> io::Result<()> {
+    pub fn write_snapshot<const D: usize>(
+        &mut self,
+        sim: &Simulation<D>,
+        tag: &str,
+    ) -> io::Result<()> {
         let s = &sim.setup;
         let f = &s.fluid;
         let pts: Vec<[f64; 3]> = f.x.iter().map(to_3d).collect();
@@ -184,7 +214,9 @@ impl Recorder {
         let mut theta = Vec::with_capacity(f.len());
         let mut failed = Vec::with_capacity(f.len());
         for i in 0..f.len() {
-            let r = s.rheology.response(sim.derived[i].gamma_dot, sim.sigma_n[i], &f.state[i]);
+            let r = s
+                .rheology
+                .response(sim.derived[i].gamma_dot, sim.sigma_n[i], &f.state[i]);
             tau.push(r.tau_pa);
             yield_stress.push(r.yield_stress_pa);
             eta_t.push(r.eta_t_pa_s);
@@ -192,18 +224,54 @@ impl Recorder {
             failed.push(f.state[i].failed as i32);
         }
         let fields = [
-            Field { name: "velocity", data: FieldData::Vector(&vel) },
-            Field { name: "pressure", data: FieldData::Scalar(&p) },
-            Field { name: "density", data: FieldData::Scalar(&f.rho) },
-            Field { name: "gamma_dot", data: FieldData::Scalar(&gd) },
-            Field { name: "viscosity", data: FieldData::Scalar(&visc) },
-            Field { name: "tau", data: FieldData::Scalar(&tau) },
-            Field { name: "sigma_n", data: FieldData::Scalar(&sim.sigma_n) },
-            Field { name: "tau_f_star", data: FieldData::Scalar(&yield_stress) },
-            Field { name: "eta_t", data: FieldData::Scalar(&eta_t) },
-            Field { name: "theta", data: FieldData::Scalar(&theta) },
-            Field { name: "failed", data: FieldData::Int(&failed) },
-            Field { name: "id", data: FieldData::Int(&id) },
+            Field {
+                name: "velocity",
+                data: FieldData::Vector(&vel),
+            },
+            Field {
+                name: "pressure",
+                data: FieldData::Scalar(&p),
+            },
+            Field {
+                name: "density",
+                data: FieldData::Scalar(&f.rho),
+            },
+            Field {
+                name: "gamma_dot",
+                data: FieldData::Scalar(&gd),
+            },
+            Field {
+                name: "viscosity",
+                data: FieldData::Scalar(&visc),
+            },
+            Field {
+                name: "tau",
+                data: FieldData::Scalar(&tau),
+            },
+            Field {
+                name: "sigma_n",
+                data: FieldData::Scalar(&sim.sigma_n),
+            },
+            Field {
+                name: "tau_f_star",
+                data: FieldData::Scalar(&yield_stress),
+            },
+            Field {
+                name: "eta_t",
+                data: FieldData::Scalar(&eta_t),
+            },
+            Field {
+                name: "theta",
+                data: FieldData::Scalar(&theta),
+            },
+            Field {
+                name: "failed",
+                data: FieldData::Int(&failed),
+            },
+            Field {
+                name: "id",
+                data: FieldData::Int(&id),
+            },
         ];
         let rel = format!("particles/particles_{tag}.vtu");
         write_vtu_at_time(&self.dir.join(&rel), sim.time_s, &pts, &fields)?;
@@ -216,10 +284,22 @@ impl Recorder {
             let wn: Vec<[f64; 3]> = w.normal.iter().map(to_3d).collect();
             let wid: Vec<i32> = w.wall.iter().map(|&k| k as i32).collect();
             let fields = [
-                Field { name: "velocity", data: FieldData::Vector(&wv) },
-                Field { name: "normal", data: FieldData::Vector(&wn) },
-                Field { name: "depth", data: FieldData::Scalar(&w.depth) },
-                Field { name: "wall", data: FieldData::Int(&wid) },
+                Field {
+                    name: "velocity",
+                    data: FieldData::Vector(&wv),
+                },
+                Field {
+                    name: "normal",
+                    data: FieldData::Vector(&wn),
+                },
+                Field {
+                    name: "depth",
+                    data: FieldData::Scalar(&w.depth),
+                },
+                Field {
+                    name: "wall",
+                    data: FieldData::Int(&wid),
+                },
             ];
             let rel = format!("walls/walls_{tag}.vtu");
             write_vtu_at_time(&self.dir.join(&rel), sim.time_s, &wp, &fields)?;

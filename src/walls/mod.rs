@@ -147,7 +147,11 @@ fn wall_candidates<const D: usize>(
             if (0..D).any(|k| hi[k] <= lo[k]) {
                 errs.push((
                     format!("{p}.max_m"),
-                    format!("{:?}: must exceed min_m {:?} on every axis", hi.as_slice(), lo.as_slice()),
+                    format!(
+                        "{:?}: must exceed min_m {:?} on every axis",
+                        hi.as_slice(),
+                        lo.as_slice()
+                    ),
                 ));
                 return out;
             }
@@ -157,7 +161,10 @@ fn wall_candidates<const D: usize>(
                     Some(f) => open.push(f),
                     None => errs.push((
                         format!("{p}.open"),
-                        format!("{o:?}: allowed faces are +x -x +y -y{}", if D == 3 { " +z -z" } else { "" }),
+                        format!(
+                            "{o:?}: allowed faces are +x -x +y -y{}",
+                            if D == 3 { " +z -z" } else { "" }
+                        ),
                     )),
                 }
             }
@@ -177,7 +184,10 @@ fn wall_candidates<const D: usize>(
             }
             let total: i64 = n.iter().product();
             if total > 50_000_000 {
-                errs.push((p.clone(), "wall too large for dx: over 5e7 lattice nodes".into()));
+                errs.push((
+                    p.clone(),
+                    "wall too large for dx: over 5e7 lattice nodes".into(),
+                ));
                 return out;
             }
             let mut idx = [0i64; D];
@@ -245,7 +255,9 @@ fn wall_candidates<const D: usize>(
                     for (k, s) in e.iter().enumerate() {
                         match vec_key::<D>(&Some(s.clone()), &format!("{p}.edges_m[{k}]"), errs) {
                             Some(x) if x.norm() > 0.0 => v.push(x),
-                            Some(_) => errs.push((format!("{p}.edges_m[{k}]"), "zero length".into())),
+                            Some(_) => {
+                                errs.push((format!("{p}.edges_m[{k}]"), "zero length".into()))
+                            }
                             None => {}
                         }
                     }
@@ -314,7 +326,8 @@ pub fn build_walls<const D: usize>(
     let mut seen: HashSet<[i64; D]> = HashSet::new();
     for (wi, w) in walls.iter().enumerate() {
         for (x, n, depth) in wall_candidates(w, wi, dx, lattice_origin, default_layers, &mut errs) {
-            let key: [i64; D] = std::array::from_fn(|k| ((x[k] - lattice_origin[k]) / (0.25 * dx)).round() as i64);
+            let key: [i64; D] =
+                std::array::from_fn(|k| ((x[k] - lattice_origin[k]) / (0.25 * dx)).round() as i64);
             if !seen.insert(key) {
                 continue;
             }
@@ -385,7 +398,10 @@ mod tests {
         let w = build_walls::<2>(&[p], 0.1, &Vector::<2>::zeros(), 2).expect("walls");
         assert_eq!(w.len(), 20);
         assert!(w.x.iter().all(|x| x[1] < 0.0));
-        assert!(w.normal.iter().all(|n| (n - Vector::<2>::new(0.0, 1.0)).norm() < 1e-12));
+        assert!(w
+            .normal
+            .iter()
+            .all(|n| (n - Vector::<2>::new(0.0, 1.0)).norm() < 1e-12));
     }
 
     #[test]

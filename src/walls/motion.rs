@@ -45,12 +45,18 @@ impl MotionConfig {
                 )
             })?;
         if !self.start_s.is_finite() || self.start_s < 0.0 {
-            return Err((format!("{prefix}.start_s"), format!("{}: must be >= 0 s", self.start_s)));
+            return Err((
+                format!("{prefix}.start_s"),
+                format!("{}: must be >= 0 s", self.start_s),
+            ));
         }
         let mut duration = f64::INFINITY;
         if let Some(d) = self.stop_after_m {
             if !(d > 0.0 && d.is_finite()) {
-                return Err((format!("{prefix}.stop_after_m"), format!("{d}: must be > 0 m")));
+                return Err((
+                    format!("{prefix}.stop_after_m"),
+                    format!("{d}: must be > 0 m"),
+                ));
             }
             let speed = v.norm();
             if speed > 0.0 {
@@ -59,7 +65,10 @@ impl MotionConfig {
         }
         if let Some(t) = self.stop_after_s {
             if !(t > 0.0 && t.is_finite()) {
-                return Err((format!("{prefix}.stop_after_s"), format!("{t}: must be > 0 s")));
+                return Err((
+                    format!("{prefix}.stop_after_s"),
+                    format!("{t}: must be > 0 s"),
+                ));
             }
             duration = duration.min(t);
         }

@@ -69,7 +69,10 @@ impl WallCondition {
         } = *self
         {
             if !(tau_sy_pa >= 0.0 && tau_sy_pa.is_finite()) {
-                return Err(("condition.murata.tau_sy_Pa".into(), format!("{tau_sy_pa}: must be >= 0 Pa")));
+                return Err((
+                    "condition.murata.tau_sy_Pa".into(),
+                    format!("{tau_sy_pa}: must be >= 0 Pa"),
+                ));
             }
             if !(eta_s_pa_s_per_m >= 0.0 && eta_s_pa_s_per_m.is_finite()) {
                 return Err((
@@ -131,7 +134,8 @@ mod tests {
         let g = 2.0;
         let (d_i, depth) = (0.3, 0.7);
         let v_i = V::new(g * d_i, 0.0);
-        let ghost = WallCondition::NoSlip.ghost_velocity(&v_i, &V::zeros(), &V::new(0.0, 1.0), depth, d_i);
+        let ghost =
+            WallCondition::NoSlip.ghost_velocity(&v_i, &V::zeros(), &V::new(0.0, 1.0), depth, d_i);
         assert!((ghost[0] - (-g * depth)).abs() < 1e-12);
     }
 
@@ -139,7 +143,8 @@ mod tests {
     #[test]
     fn free_slip_keeps_tangential() {
         let v_i = V::new(1.5, -0.2);
-        let g = WallCondition::FreeSlip.ghost_velocity(&v_i, &V::zeros(), &V::new(0.0, 1.0), 0.5, 0.5);
+        let g =
+            WallCondition::FreeSlip.ghost_velocity(&v_i, &V::zeros(), &V::new(0.0, 1.0), 0.5, 0.5);
         assert!((g - V::new(1.5, 0.2)).norm() < 1e-12);
     }
 
@@ -150,7 +155,10 @@ mod tests {
         let (tau_sy, eta_s, am) = (2.0, 100.0, 0.01);
         // Stick: drive 1 m/s^2 < tau_sy * A/m = 0.02? no: 1 > 0.02 -> use small drive.
         let a = murata_acceleration(tau_sy, eta_s, &V::zeros(), &V::new(0.01, 0.0), am, 1e-3);
-        assert!((a + V::new(0.01, 0.0)).norm() < 1e-15, "sticks: cancels the drive");
+        assert!(
+            (a + V::new(0.01, 0.0)).norm() < 1e-15,
+            "sticks: cancels the drive"
+        );
         // Terminal: drive = (tau_sy + eta_s v) A/m at v = 0.5: 0.02 + 0.5 = 0.52
         let v = V::new(0.5, 0.0);
         let a = murata_acceleration(tau_sy, eta_s, &v, &V::new(0.52, 0.0), am, 1e-3);

@@ -7,7 +7,9 @@ use std::path::{Path, PathBuf};
 
 /// The path of a shipped case file.
 pub fn case_path(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("cases").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("cases")
+        .join(name)
 }
 
 /// Loads a shipped case.
@@ -24,6 +26,11 @@ pub fn out_dir(tag: &str) -> PathBuf {
 
 /// Runs a case quietly into `dir`.
 pub fn run(case: &Case, dir: &Path, threads: Option<usize>) -> RunSummary {
-    let opts = RunOptions { out_dir: dir.to_path_buf(), threads, quiet: true, end_time_s: None };
+    let opts = RunOptions {
+        out_dir: dir.to_path_buf(),
+        threads,
+        quiet: true,
+        end_time_s: None,
+    };
     run_case(case, Path::new("test.toml"), &opts).unwrap_or_else(|e| panic!("{e}"))
 }
