@@ -7,8 +7,8 @@
 //!    the rheology and the extra stress `tau = 2 eta_app dev(D)`; the continuity equation Eq. 9,
 //!    `drho_i/dt = sum_j m_j v_ij . grad_i W_ij` over fluid neighbours plus the wall particles
 //!    (mirror mass, normal relative velocity only);
-//! 2b. [`wall_pressure`]: the wall particles' pressure (Adami et al. 2012);
-//! 3. [`momentum`]: Eq. 10 on the total stress `P = -p I + tau` (Eq. 3), the viscous part by the
+//! 3. [`wall_pressure`]: the wall particles' pressure (Adami et al. 2012);
+//! 4. [`momentum`]: Eq. 10 on the total stress `P = -p I + tau` (Eq. 3), the viscous part by the
 //!    selected [`ViscousOperator`], Monaghan's artificial viscosity `Pi_ij` (Eq. 12) added to the
 //!    pressure term, gravity, the wall particles' pressure and viscous coupling (ghost
 //!    velocities), Monaghan's repulsive force along the wall normal (Section 2.6) and Murata's
