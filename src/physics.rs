@@ -283,10 +283,8 @@ pub fn momentum<const D: usize>(
                 }
                 let rr = r2.sqrt();
                 let gw = r * ctx.kernel.grad_factor(rr);
-                // Mirror stress: the wall particle (mass rho_i V, density rho_i) carries the
-                // fluid particle's extra stress and its pressure extrapolated hydrostatically,
-                // p_w = p_i + rho_i g . (x_w - x_i), so a fluid at rest next to a wall sees a
-                // complete, linear pressure field (exact hydrostatics) and no truncation force.
+                // Viscous coupling: the Laplacian form against the wall particle's ghost
+                // velocity, or (stress route) the fluid particle's extra stress mirrored onto it.
                 match ctx.viscous {
                     ViscousOperator::Laplacian => {
                         let n = walls.normal[w];
