@@ -56,6 +56,9 @@ pub struct Case {
     /// Output options.
     #[serde(default)]
     pub output: OutputConfig,
+    /// The L-flow test geometry (adds a fluid block, the box and the gate; see `lflow`).
+    #[serde(default)]
+    pub lflow: Option<crate::lflow::LflowConfig>,
 }
 
 fn default_h_over_dx() -> f64 {
@@ -167,6 +170,11 @@ pub struct FluidBlock {
     /// Initial velocity (m/s), default zero.
     #[serde(default)]
     pub velocity_m_s: Option<Vec<f64>>,
+    /// Initial velocity gradient (1/s): `dimension` rows, row a = d v_a / d x_b, so that
+    /// v(x) = velocity_m_s + G (x - min_m). Default zero (e.g. a Couette profile:
+    /// `[[0, 10], [0, 0]]`).
+    #[serde(default)]
+    pub velocity_gradient_1_s: Option<Vec<Vec<f64>>>,
 }
 
 /// `[[probes]]`: a line probe sampling SPH-interpolated velocity and pressure.

@@ -64,6 +64,27 @@ enum Command {
         #[arg(long)]
         quick: bool,
     },
+    /// The paper's L-flow study: the nine cases of cases/lflow/ (series 1-3 x VGM, Bingham,
+    /// VGM without slip resistance), then DIR/report.md with the table, the findings and the
+    /// plots (Figs. 7-12).
+    #[command(alias = "paper")]
+    Lflow {
+        /// Report folder.
+        #[arg(long, default_value = "report")]
+        out: PathBuf,
+        /// Override dx of every case (m); default: the paper's 3.2 mm.
+        #[arg(long)]
+        dx: Option<f64>,
+        /// Override the end time of every case (s).
+        #[arg(long)]
+        end_time: Option<f64>,
+        /// Runs at a time (default: the number of cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Only these cases (repeatable), e.g. --only series1_vgm.
+        #[arg(long)]
+        only: Vec<String>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -131,6 +152,33 @@ fn main() -> ExitCode {
                 ExitCode::FAILURE
             }
         },
+        Command::Lflow {
+            out,
+            dx,
+            end_time,
+            jobs,
+            only,
+        } => {
+            let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+            let opts = rheosph::lflow_report::LflowOptions {
+                out_dir: out.clone(),
+                dx_m: dx,
+                end_time_s: end_time,
+                jobs: jobs.unwrap_or(cores).max(1),
+                threads_per_job: (cores / jobs.unwrap_or(cores).max(1)).max(1),
+                only,
+            };
+            match rheosph::lflow_report::run_lflow(&opts) {
+                Ok(_) => {
+                    println!("report: {}", out.join("report.md").display());
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::FAILURE
+                }
+            }
+        }
         Command::Validate { out, quick } => match run_validate(&ValidateOptions::new(out, quick)) {
             Ok(r) if r.all_pass() => ExitCode::SUCCESS,
             Ok(_) => ExitCode::FAILURE,

@@ -102,3 +102,51 @@ pub fn interpolate<const D: usize>(sim: &Simulation<D>, x: &Vector<D>) -> Option
     }
     Some((v / wsum, p / wsum))
 }
+
+/// Height above the floor (m) within which a particle counts for the flow distance: the
+/// paper's tape line lies on the channel floor, so only the layer touching it is measured.
+pub const FLOOR_BAND_DX: f64 = 3.0;
+
+/// The L-flow flow distance (m): the front along x of the fluid touching the channel floor
+/// (centres within [`FLOOR_BAND_DX`] dx of it, at least [`FRONT_MIN_NEIGHBOURS`] neighbours),
+/// plus dx/2, measured from `origin_x_m` (the gate's downstream face); 0 before the fluid
+/// passes the gate.
+pub fn flow_distance<const D: usize>(sim: &Simulation<D>, origin_x_m: f64, floor_y_m: f64) -> f64 {
+    let f = &sim.setup.fluid;
+    let dx = sim.setup.dx;
+    let counts = neighbour_counts(sim);
+    let x = (0..f.len())
+        .filter(|&i| {
+            counts[i] >= FRONT_MIN_NEIGHBOURS && f.x[i][1] - floor_y_m < FLOOR_BAND_DX * dx
+        })
+        .map(|i| f.x[i][0])
+        .fold(f64::NEG_INFINITY, f64::max);
+    (x + 0.5 * dx - origin_x_m).max(0.0)
+}
+
+/// Means of the VGM yield stress tau_f* (Pa) and plastic viscosity eta_t (Pa s) over the
+/// particles that are failed (on the Eq. 17 branch) and moving faster than `speed_m_s`
+/// (Fig. 12 of the paper), and how many there are. For the other models every moving particle
+/// counts (their yield stress and plastic viscosity are constants). NaN when there are none.
+pub fn failed_means<const D: usize>(sim: &Simulation<D>, speed_m_s: f64) -> (f64, f64, usize) {
+    let s = &sim.setup;
+    let f = &s.fluid;
+    let (mut st, mut se, mut n) = (0.0, 0.0, 0usize);
+    for i in 0..f.len() {
+        let failed = f.state[i].failed || !matches!(s.rheology, crate::rheology::Rheology::Vgm(_));
+        if !failed || f.v[i].norm() <= speed_m_s {
+            continue;
+        }
+        let r = s
+            .rheology
+            .response(sim.derived[i].gamma_dot, sim.sigma_n[i], &f.state[i]);
+        st += r.yield_stress_pa;
+        se += r.eta_t_pa_s;
+        n += 1;
+    }
+    if n == 0 {
+        (f64::NAN, f64::NAN, 0)
+    } else {
+        (st / n as f64, se / n as f64, n)
+    }
+}

@@ -122,7 +122,7 @@ pub fn strain_and_stress<const D: usize>(
                 }
                 let gw = r * ctx.kernel.grad_factor(r2.sqrt());
                 let n = walls.normal[w];
-                let d_i = (walls.depth[w] + r.dot(&n)).max(half_dx);
+                let d_i = (r.dot(&n) - walls.depth[w]).max(half_dx);
                 let cond = ctx.wall_conditions[walls.wall[w] as usize];
                 let ghost = cond.ghost_velocity(&vi, &walls.v[w], &n, walls.depth[w], d_i);
                 l -= ((vi - ghost) * wall_volume) * gw.transpose();
@@ -288,7 +288,7 @@ pub fn momentum<const D: usize>(
                 match ctx.viscous {
                     ViscousOperator::Laplacian => {
                         let n = walls.normal[w];
-                        let d_i = (walls.depth[w] + r.dot(&n)).max(half_dx);
+                        let d_i = (r.dot(&n) - walls.depth[w]).max(half_dx);
                         let cond = ctx.wall_conditions[walls.wall[w] as usize];
                         let ghost = cond.ghost_velocity(&vi, &walls.v[w], &n, walls.depth[w], d_i);
                         let k = 2.0 * di.viscosity / rho_i * r.dot(&gw) / (r2 + eta2);
@@ -310,12 +310,20 @@ pub fn momentum<const D: usize>(
                 a -= gw * ((p_i + p_w / (rho_w * rho_w) + pi_iw) * rho_w * wall_mass_factor);
                 let n = &walls.normal[w];
                 if rr < r0 {
-                    // Monaghan's force projected on the wall normal: no tangential
-                    // (friction-like) component from the particle corrugation.
-                    a += n * (r.dot(n) * ctx.repulsive.factor(rr));
+                    // Monaghan's force projected on the wall normal for a particle in front of
+                    // the wall particle: no tangential (friction-like) component from the
+                    // particle corrugation. Beside or behind it (at the edges and corners of
+                    // blocks, such as the bottom of a rising gate) the normal says nothing about
+                    // the approach direction: there the force is Monaghan's radial one.
+                    let rn = r.dot(n);
+                    if rn > 0.5 * rr {
+                        a += n * (rn * ctx.repulsive.factor(rr));
+                    } else {
+                        a += r * ctx.repulsive.factor(rr);
+                    }
                 }
                 if let WallCondition::Murata { .. } = ctx.wall_conditions[walls.wall[w] as usize] {
-                    let d_i = walls.depth[w] + r.dot(&walls.normal[w]);
+                    let d_i = r.dot(&walls.normal[w]) - walls.depth[w];
                     if d_i < ctx.dx + half_dx && nearest_slip.is_none_or(|(b, _, _)| r2 < b) {
                         nearest_slip = Some((r2, w, d_i));
                     }

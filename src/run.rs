@@ -58,6 +58,12 @@ pub struct RunSummary {
     pub final_time_s: f64,
     /// The last time-series row.
     pub last: Row,
+    /// When the flow stopped (s): the first output time after the flow started at which
+    /// `flow_velocity_m_s` was below the stop speed (0.015 m/s, the paper's criterion; L-flow:
+    /// `lflow.stop_speed_m_s`). None if it never did.
+    pub flow_stop_time_s: Option<f64>,
+    /// `flow_distance_m` at the end of the run (m).
+    pub final_flow_distance_m: f64,
     /// The case as read.
     pub case: Case,
 }
@@ -122,12 +128,77 @@ fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool, RunError> {
 
 /// Runs a parsed case (`file` is used in messages).
 pub fn run_case(case: &Case, file: &Path, opts: &RunOptions) -> Result<RunSummary, RunError> {
+    run_case_observed(case, file, opts, &mut |_| {})
+}
+
+/// The particles at one output time, dimension-free, for reports and plots.
+#[derive(Clone, Debug, Default)]
+pub struct Snapshot {
+    /// Simulated time (s).
+    pub time_s: f64,
+    /// Positions (m), padded to 3 components.
+    pub x: Vec<[f64; 3]>,
+    /// Speed (m/s).
+    pub speed_m_s: Vec<f64>,
+    /// Yield stress tau_f* (VGM; tau0 for Bingham) (Pa).
+    pub tau_f_star_pa: Vec<f64>,
+    /// Plastic viscosity eta_t (VGM; eta_b for Bingham) (Pa s).
+    pub eta_t_pa_s: Vec<f64>,
+    /// Failed (VGM, on the Eq. 17 branch).
+    pub failed: Vec<bool>,
+}
+
+impl Snapshot {
+    /// The snapshot of a simulation's current state.
+    pub fn of<const D: usize>(sim: &Simulation<D>) -> Self {
+        let s = &sim.setup;
+        let f = &s.fluid;
+        let mut out = Snapshot {
+            time_s: sim.time_s,
+            ..Default::default()
+        };
+        for i in 0..f.len() {
+            let r = s
+                .rheology
+                .response(sim.derived[i].gamma_dot, sim.sigma_n[i], &f.state[i]);
+            out.x.push(crate::dim::to_3d(&f.x[i]));
+            out.speed_m_s.push(f.v[i].norm());
+            out.tau_f_star_pa.push(r.yield_stress_pa);
+            out.eta_t_pa_s.push(r.eta_t_pa_s);
+            out.failed.push(f.state[i].failed);
+        }
+        out
+    }
+}
+
+/// Runs a case like [`run_case`], calling `observer` with each time-series row and a way to
+/// take a [`Snapshot`] at every output time.
+pub fn run_case_observed(
+    case: &Case,
+    file: &Path,
+    opts: &RunOptions,
+    observer: &mut (dyn FnMut(&Observation<'_>) + Send),
+) -> Result<RunSummary, RunError> {
     let dim = dimension_of(case, file).map_err(RunError::Case)?;
     let pool = pool(opts.threads)?;
     pool.install(|| match dim {
-        2 => run_dim::<2>(case, file, opts),
-        _ => run_dim::<3>(case, file, opts),
+        2 => run_dim::<2>(case, file, opts, observer),
+        _ => run_dim::<3>(case, file, opts, observer),
     })
+}
+
+/// What an observer of [`run_case_observed`] sees at an output time.
+pub struct Observation<'a> {
+    /// The time-series row just written.
+    pub row: &'a Row,
+    snapshot: &'a dyn Fn() -> Snapshot,
+}
+
+impl Observation<'_> {
+    /// The particles now (computed on demand).
+    pub fn snapshot(&self) -> Snapshot {
+        (self.snapshot)()
+    }
 }
 
 /// Builds a simulation of dimension `D` from a case.
@@ -145,11 +216,16 @@ fn run_dim<const D: usize>(
     case: &Case,
     file: &Path,
     opts: &RunOptions,
+    observer: &mut (dyn FnMut(&Observation<'_>) + Send),
 ) -> Result<RunSummary, RunError> {
     let mut sim = build::<D>(case, file)?;
     let end = opts.end_time_s.unwrap_or(case.end_time_s);
     let mut rec = Recorder::new(&opts.out_dir, &sim)?;
-    rec.record(&sim)?;
+    let row = rec.record(&sim)?;
+    observer(&Observation {
+        row: &row,
+        snapshot: &|| Snapshot::of(&sim),
+    });
     let bar = if opts.quiet {
         ProgressBar::hidden()
     } else {
@@ -182,9 +258,18 @@ fn run_dim<const D: usize>(
         }
         rec.sample_probes(&sim, false)?;
         if sim.time_s >= next_out - 1e-12 || sim.time_s >= end - 1e-12 {
-            rec.record(&sim)?;
+            let row = rec.record(&sim)?;
+            observer(&Observation {
+                row: &row,
+                snapshot: &|| Snapshot::of(&sim),
+            });
             while next_out <= sim.time_s + 1e-12 {
                 next_out += interval;
+            }
+            if rec.flow_stop_time_s.is_some()
+                && sim.setup.lflow.is_some_and(|l| l.stop_when_arrested)
+            {
+                break;
             }
         }
         if sim.step % 50 == 0 {
@@ -216,6 +301,8 @@ fn run_dim<const D: usize>(
         h_m: sim.setup.dx * case.h_over_dx,
         final_time_s: sim.time_s,
         last: rec.rows.last().cloned().unwrap_or_default(),
+        flow_stop_time_s: rec.flow_stop_time_s,
+        final_flow_distance_m: rec.rows.last().map_or(0.0, |r| r.flow_distance_m),
         case: case.clone(),
     };
     let json =

@@ -67,6 +67,8 @@ pub struct Setup<const D: usize> {
     pub flow_axis: usize,
     /// Tallest fluid column along gravity (m).
     pub fluid_height_m: f64,
+    /// L-flow measurement places (cases with `[lflow]`).
+    pub lflow: Option<crate::lflow::LflowMeasure>,
 }
 
 struct Problems {
@@ -108,6 +110,19 @@ impl<const D: usize> Setup<D> {
     /// Validates and resolves a case; every problem found is reported.
     pub fn new(case: &Case, file: &Path) -> Result<Self, CaseError> {
         let mut pr = Problems { list: Vec::new() };
+        let expanded;
+        let mut lflow = None;
+        let case = match &case.lflow {
+            Some(l) => {
+                for (key, msg) in l.validate(case.dx_m) {
+                    pr.push(&key, msg);
+                }
+                lflow = Some(l.measure(case.dx_m));
+                expanded = l.expand(case);
+                &expanded
+            }
+            None => case,
+        };
         let dx = case.dx_m;
         pr.range("dx_m", dx, dx > 0.0, "> 0 m");
         pr.range(
@@ -159,6 +174,14 @@ impl<const D: usize> Setup<D> {
             (0.0..=1.0).contains(&sph.skin_over_h),
             "in [0, 1]",
         );
+        if let crate::stress_state::SigmaNMode::UniformPa(v) = sph.sigma_n {
+            pr.range(
+                "sph.sigma_n.uniform_pa",
+                v,
+                v >= 0.0 && v.is_finite(),
+                ">= 0 Pa",
+            );
+        }
         let rep = &sph.repulsive;
         pr.range(
             "sph.repulsive.r0_over_dx",
@@ -219,6 +242,24 @@ impl<const D: usize> Setup<D> {
                 Some(v) => pr.vector::<D>(&format!("fluid[{b}].velocity_m_s"), v, "m/s"),
                 None => Some(Vector::<D>::zeros()),
             };
+            let mut grad = crate::dim::Tensor::<D>::zeros();
+            if let Some(rows) = &f.velocity_gradient_1_s {
+                let key = format!("fluid[{b}].velocity_gradient_1_s");
+                if rows.len() != D || rows.iter().any(|r| r.len() != D) {
+                    pr.push(
+                        &key,
+                        format!("= {rows:?}: must be {D} rows of {D} numbers (1/s)"),
+                    );
+                } else if rows.iter().flatten().any(|c| !c.is_finite()) {
+                    pr.push(&key, format!("= {rows:?}: must be finite numbers (1/s)"));
+                } else {
+                    for a in 0..D {
+                        for c in 0..D {
+                            grad[(a, c)] = rows[a][c];
+                        }
+                    }
+                }
+            }
             if let (Some(lo), Some(hi), Some(vel)) = (lo, hi, vel) {
                 if (0..D).any(|k| hi[k] - lo[k] < dx) {
                     pr.push(
@@ -229,7 +270,7 @@ impl<const D: usize> Setup<D> {
                         ),
                     );
                 } else {
-                    blocks.push((lo, hi, vel));
+                    blocks.push((lo, hi, vel, grad));
                 }
             }
         }
@@ -242,7 +283,7 @@ impl<const D: usize> Setup<D> {
         };
         let fluid_height_m = blocks
             .iter()
-            .map(|(lo, hi, _)| {
+            .map(|(lo, hi, _, _)| {
                 if gnorm > 0.0 {
                     ((hi - lo).abs()).dot(&up.abs())
                 } else {
@@ -287,7 +328,29 @@ impl<const D: usize> Setup<D> {
             if let Err((key, msg)) = w.condition.validate() {
                 pr.push(&format!("walls[{k}].{key}"), format!("= {msg}"));
             }
-            wall_conditions.push(w.condition);
+            let condition = match w.condition {
+                WallCondition::MurataMaterial => match slip_preset {
+                    Some(sp) => WallCondition::Murata {
+                        tau_sy_pa: sp.tau_sy_pa,
+                        eta_s_pa_s_per_m: sp.eta_s_pa_s_per_m,
+                    },
+                    None => {
+                        pr.push(
+                            &format!("walls[{k}].condition"),
+                            "= \"murata-material\": the material has no slip parameters (give `material.tau_sy_pa` and `material.eta_s_pa_s_per_m`, or a preset)",
+                        );
+                        WallCondition::FreeSlip
+                    }
+                },
+                c => c,
+            };
+            wall_conditions.push(condition);
+            if w.surface_velocity_m_s.is_some() && w.motion.is_some() {
+                pr.push(
+                    &format!("walls[{k}].surface_velocity_m_s"),
+                    "cannot be combined with `motion` (a moving wall's surface moves with it)",
+                );
+            }
             match &w.motion {
                 None => wall_motion.push(None),
                 Some(m) => match m.resolve::<D>(&format!("walls[{k}].motion")) {
@@ -303,7 +366,23 @@ impl<const D: usize> Setup<D> {
         if dx > 0.0 && dx.is_finite() {
             if let Some(origin) = lattice_origin {
                 match build_walls::<D>(&case.walls, dx, &origin, default_layers) {
-                    Ok(w) => walls = w,
+                    Ok(w) => {
+                        walls = w;
+                        // Surface velocities of fixed walls (conveyor, Couette plates).
+                        for (k, wc) in case.walls.iter().enumerate() {
+                            let Some(sv) = &wc.surface_velocity_m_s else {
+                                continue;
+                            };
+                            let key = format!("walls[{k}].surface_velocity_m_s");
+                            if let Some(u) = pr.vector::<D>(&key, sv, "m/s") {
+                                for i in 0..walls.len() {
+                                    if walls.wall[i] as usize == k {
+                                        walls.v[i] = u;
+                                    }
+                                }
+                            }
+                        }
+                    }
                     Err(errs) => {
                         for (key, msg) in errs {
                             pr.push(&key, msg);
@@ -319,7 +398,7 @@ impl<const D: usize> Setup<D> {
         if let (Some(origin), true) = (lattice_origin, dx > 0.0 && dx.is_finite()) {
             let vol = dx.powi(D as i32);
             let mut budget: f64 = 0.0;
-            for (lo, hi, _) in &blocks {
+            for (lo, hi, _, _) in &blocks {
                 budget += (0..D)
                     .map(|k| ((hi[k] - lo[k]) / dx).max(0.0) + 1.0)
                     .product::<f64>();
@@ -327,7 +406,7 @@ impl<const D: usize> Setup<D> {
             if budget > 2.0e8 {
                 pr.push("dx_m", format!("= {dx}: gives about {budget:.3e} particles, over the 2e8 this build allows"));
             } else {
-                for (lo, hi, vel) in &blocks {
+                for (lo, hi, vel, grad) in &blocks {
                     let top = if gnorm > 0.0 {
                         (0..D)
                             .map(|k| {
@@ -369,7 +448,7 @@ impl<const D: usize> Setup<D> {
                         };
                         fluid.id.push(fluid.x.len() as u32);
                         fluid.x.push(x);
-                        fluid.v.push(*vel);
+                        fluid.v.push(*vel + *grad * (x - *lo));
                         fluid.rho.push(rho);
                         fluid.mass.push(rho * vol);
                         if let Some(r) = rheology_ok.as_ref() {
@@ -515,6 +594,7 @@ impl<const D: usize> Setup<D> {
         })?;
         Ok(Self {
             case: case.clone(),
+            lflow,
             dx,
             kernel: CubicSpline::new(h),
             eos,

@@ -10,13 +10,15 @@
 //!   (lagged by one force evaluation), clamped at >= 0: `sigma_n = max(0, sum_j V_j p_j W_ij /
 //!   sum_j V_j W_ij)` including the particle itself. The isotropic pressure is the mean normal
 //!   stress; it carries the dynamic part of the pressure too.
+//! - `{ uniform_pa = S }`: the same sigma_n = S everywhere (a rheometer's imposed normal load;
+//!   used by the simple-shear validation).
 
 use crate::kernel::Kernel;
 use crate::sim::Simulation;
 use rayon::prelude::*;
 
 /// How sigma_n is found per particle.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Deserialize, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Default, serde::Deserialize, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum SigmaNMode {
     /// rho0 |g| times the depth below the free surface above the particle.
@@ -24,6 +26,10 @@ pub enum SigmaNMode {
     Overburden,
     /// The smoothed compressive pressure, clamped at >= 0.
     Pressure,
+    /// One value (Pa) for every particle, as in a rheometer under a set normal load (simple
+    /// shear tests); `sigma_n = { uniform_pa = 1000.0 }`.
+    #[serde(rename = "uniform_pa")]
+    UniformPa(f64),
 }
 
 /// Computes sigma_n (Pa) for every fluid particle into `out`.
@@ -32,6 +38,7 @@ pub fn compute<const D: usize>(sim: &Simulation<D>, mode: SigmaNMode, out: &mut 
     let f = &s.fluid;
     out.resize(f.len(), 0.0);
     match mode {
+        SigmaNMode::UniformPa(v) => out.iter_mut().for_each(|o| *o = v),
         SigmaNMode::Overburden => {
             let g = s.gravity.norm();
             if g == 0.0 || f.is_empty() {

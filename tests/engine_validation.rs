@@ -75,9 +75,8 @@ fn hydrostatic_3d_coarse() {
 }
 
 /// validation.md 2.2, Morris et al. (1997) start-up Poiseuille at L/40 (Morris' own
-/// resolution). The no-slip wall error is first order in dx (measured: steady L2 error 3.7 %
-/// at L/40, 1.9 % at L/80, the full-resolution case), so this coarse test allows 4 % at every
-/// probe time; `rheosph validate` checks 2 % at L/80.
+/// resolution): L2 error below 2 % at every probe time (the tolerance; measured
+/// 0.03-0.18 % since the ghost-velocity distance fix).
 #[test]
 fn poiseuille_2d_coarse() {
     let mut case = load("poiseuille_2d.toml");
@@ -88,9 +87,10 @@ fn poiseuille_2d_coarse() {
     let errs = profile_l2_errors(&samples, 1, 0, 0.0, 1e-3, |y, t| {
         poiseuille_exact(y, t, 1e-3, 2e-4, 1e-6)
     });
+    eprintln!("poiseuille L2 errors {errs:?}");
     assert_eq!(errs.len(), 5);
     for (t, e) in errs {
-        assert!(e < 0.04, "t = {t}: L2 error {e:.4}");
+        assert!(e < 0.02, "t = {t}: L2 error {e:.4}");
     }
 }
 

@@ -5,7 +5,7 @@
 use super::atomic::write_atomic;
 use super::vtk::{write_vtu_at_time, Field, FieldData, PvdSeries};
 use crate::dim::to_3d;
-use crate::measure::{bulk, front, interpolate};
+use crate::measure::{bulk, failed_means, flow_distance, front, interpolate};
 use crate::sim::Simulation;
 use std::fmt::Write as _;
 use std::io;
@@ -31,11 +31,24 @@ pub struct Row {
     pub mass_kg: f64,
     /// Front along the flow axis (m).
     pub front_m: f64,
+    /// Flow distance (m): L-flow cases, the front on the channel floor from the gate's
+    /// downstream face (`measure::flow_distance`); other cases, `front_m` minus its initial value.
+    pub flow_distance_m: f64,
+    /// Rate of change of `flow_distance_m` (m/s), backward difference over the last
+    /// [`FLOW_VELOCITY_WINDOW_S`] (or one output interval if longer).
+    pub flow_velocity_m_s: f64,
+    /// Mean tau_f* (Pa) over failed particles moving faster than the flow-stop speed (Fig. 12).
+    pub mean_tau_f_star_pa: f64,
+    /// Mean eta_t (Pa s) over the same particles (Fig. 12).
+    pub mean_eta_t_pa_s: f64,
 }
 
+/// Window of the backward difference of `flow_velocity_m_s` (s): smooths the particle-scale
+/// jumps of the front (one dx at a time).
+pub const FLOW_VELOCITY_WINDOW_S: f64 = 0.1;
+
 /// Columns of `timeseries.csv`, in order (a public interface: add, never rename).
-pub const TIMESERIES_HEADER: &str =
-    "time_s,step,dt_s,dt_limit,kinetic_energy_J,max_speed_m_s,mass_kg,front_m";
+pub const TIMESERIES_HEADER: &str = "time_s,step,dt_s,dt_limit,kinetic_energy_J,max_speed_m_s,mass_kg,front_m,flow_distance_m,flow_velocity_m_s,mean_tau_f_star_Pa,mean_eta_t_Pa_s";
 
 /// Writes the outputs of one run as it goes.
 pub struct Recorder {
@@ -49,6 +62,10 @@ pub struct Recorder {
     pub rows: Vec<Row>,
     probe_text: Vec<(String, String)>,
     probe_next: Vec<usize>,
+    front0: Option<f64>,
+    /// First output time at which the flow counts as stopped (s): the flow has started
+    /// (distance above 2 dx) and its velocity is below the stop speed.
+    pub flow_stop_time_s: Option<f64>,
 }
 
 impl Recorder {
@@ -85,6 +102,8 @@ impl Recorder {
                 .map(|p| (p.name.clone(), header.clone()))
                 .collect(),
             probe_next: vec![0; sim.setup.probes.len()],
+            front0: None,
+            flow_stop_time_s: None,
         })
     }
 
@@ -157,6 +176,38 @@ impl Recorder {
     /// Records one output time: a time-series row and the snapshots.
     pub fn record<const D: usize>(&mut self, sim: &Simulation<D>) -> io::Result<Row> {
         let b = bulk(sim);
+        let front_m = front(sim, sim.setup.flow_axis).unwrap_or(f64::NAN);
+        let dx = sim.setup.dx;
+        let (flow_distance_m, stop_speed) = match &sim.setup.lflow {
+            Some(l) => (
+                flow_distance(sim, l.gate_face_x_m, l.floor_y_m),
+                l.stop_speed_m_s,
+            ),
+            None => {
+                let f0 = *self.front0.get_or_insert(front_m);
+                (front_m - f0, 0.015)
+            }
+        };
+        let window = FLOW_VELOCITY_WINDOW_S.max(sim.setup.case.output_interval_s);
+        let t = sim.time_s;
+        let flow_velocity_m_s = self
+            .rows
+            .iter()
+            .rev()
+            .find(|r| r.time_s <= t - window + 1e-9)
+            .or(self.rows.first())
+            .filter(|r| r.time_s < t)
+            .map_or(0.0, |r| {
+                (flow_distance_m - r.flow_distance_m) / (t - r.time_s)
+            });
+        if self.flow_stop_time_s.is_none()
+            && flow_distance_m > 2.0 * dx
+            && t >= window
+            && flow_velocity_m_s.abs() < stop_speed
+        {
+            self.flow_stop_time_s = Some(t);
+        }
+        let (mean_tau_f_star_pa, mean_eta_t_pa_s, _) = failed_means(sim, stop_speed);
         let row = Row {
             time_s: sim.time_s,
             step: sim.step,
@@ -165,7 +216,11 @@ impl Recorder {
             kinetic_energy_j: b.kinetic_energy_j,
             max_speed_m_s: b.max_speed_m_s,
             mass_kg: b.mass_kg,
-            front_m: front(sim, sim.setup.flow_axis).unwrap_or(f64::NAN),
+            front_m,
+            flow_distance_m,
+            flow_velocity_m_s,
+            mean_tau_f_star_pa,
+            mean_eta_t_pa_s,
         };
         self.rows.push(row.clone());
         let mut csv = String::with_capacity(64 * (self.rows.len() + 1));
@@ -174,7 +229,7 @@ impl Recorder {
         for r in &self.rows {
             let _ = writeln!(
                 csv,
-                "{:.9e},{},{:.6e},{},{:.9e},{:.9e},{:.9e},{:.9e}",
+                "{:.9e},{},{:.6e},{},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e}",
                 r.time_s,
                 r.step,
                 r.dt_s,
@@ -182,7 +237,11 @@ impl Recorder {
                 r.kinetic_energy_j,
                 r.max_speed_m_s,
                 r.mass_kg,
-                r.front_m
+                r.front_m,
+                r.flow_distance_m,
+                r.flow_velocity_m_s,
+                r.mean_tau_f_star_pa,
+                r.mean_eta_t_pa_s
             );
         }
         write_atomic(&self.dir.join("timeseries.csv"), csv.as_bytes())?;

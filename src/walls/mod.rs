@@ -71,6 +71,11 @@ pub struct WallConfig {
     /// Prescribed motion (none: fixed).
     #[serde(default)]
     pub motion: Option<MotionConfig>,
+    /// Velocity of the wall surface (m/s) of a wall that does not move, like a conveyor belt or
+    /// the plates of a Couette cell: the fluid sees it through the tangential condition and the
+    /// wall terms; the particles stay in place. Tangential to the wall; not with `motion`.
+    #[serde(default)]
+    pub surface_velocity_m_s: Option<Vec<f64>>,
 }
 
 /// A problem with a wall entry: (key, message).
@@ -362,6 +367,7 @@ mod tests {
             layers: Some(3),
             condition: WallCondition::NoSlip,
             motion: None,
+            surface_velocity_m_s: None,
         }
     }
 

@@ -12,7 +12,9 @@
 //! - `murata`: free-slip for the viscous coupling plus Murata's visco-plastic slip traction
 //!   (Eq. 20) `tau_s = eta_s v_s + tau_sy` on fluid particles next to the wall, opposing their
 //!   slip velocity `v_s` relative to the wall, with `eta_s` in Pa s/m (validation.md: Eq. 20
-//!   only balances in these units).
+//!   only balances in these units);
+//! - `murata-material`: `murata` with the `[material]` table's `tau_sy_pa` and
+//!   `eta_s_pa_s_per_m` (the presets carry Table 2's values).
 
 use crate::dim::Vector;
 use serde::Deserialize;
@@ -35,6 +37,9 @@ pub enum WallCondition {
         #[serde(rename = "eta_s_Pa_s_per_m", alias = "eta_s_pa_s_per_m")]
         eta_s_pa_s_per_m: f64,
     },
+    /// Murata's law with the material's `tau_sy_pa` / `eta_s_pa_s_per_m` (a preset's Table 2
+    /// values): resolved into [`WallCondition::Murata`] when the case is set up.
+    MurataMaterial,
 }
 
 impl WallCondition {
@@ -54,7 +59,9 @@ impl WallCondition {
         let rel = v_i - v_w;
         match self {
             WallCondition::NoSlip => v_w - rel * ratio,
-            WallCondition::FreeSlip | WallCondition::Murata { .. } => {
+            WallCondition::FreeSlip
+            | WallCondition::Murata { .. }
+            | WallCondition::MurataMaterial => {
                 let un = n * rel.dot(n);
                 v_w + (rel - un) - un * ratio
             }
