@@ -140,6 +140,8 @@ fn time_to_solution(
         threads: Some(threads),
         quiet: true,
         end_time_s: None,
+        overwrite: true,
+        checkpoint_every_s: None,
     };
     let s = run_case(case, path, &opts).map_err(|e| e.to_string())?;
     let label = format!("dam break dx {} m to {} s", case.dx_m, case.end_time_s);

@@ -56,6 +56,44 @@ pub struct Case {
     /// Output options.
     #[serde(default)]
     pub output: OutputConfig,
+    /// Bounds of the per-step health checks.
+    #[serde(default)]
+    pub health: HealthConfig,
+}
+
+/// `[health]`: when a run counts as diverged (exit status 3).
+#[derive(Clone, Debug, Deserialize, serde::Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct HealthConfig {
+    /// Smallest allowed density ratio rho/rho0 (default 0.5).
+    #[serde(default = "default_ratio_min")]
+    pub density_ratio_min: f64,
+    /// Largest allowed density ratio rho/rho0 (default 1.5).
+    #[serde(default = "default_ratio_max")]
+    pub density_ratio_max: f64,
+    /// Smallest acceptable time step (s) (default 1e-12).
+    #[serde(default = "default_dt_floor")]
+    pub dt_floor_s: f64,
+}
+
+fn default_ratio_min() -> f64 {
+    0.5
+}
+fn default_ratio_max() -> f64 {
+    1.5
+}
+fn default_dt_floor() -> f64 {
+    1e-12
+}
+
+impl Default for HealthConfig {
+    fn default() -> Self {
+        Self {
+            density_ratio_min: default_ratio_min(),
+            density_ratio_max: default_ratio_max(),
+            dt_floor_s: default_dt_floor(),
+        }
+    }
 }
 
 fn default_h_over_dx() -> f64 {
@@ -226,10 +264,53 @@ impl std::error::Error for CaseError {}
 
 impl Case {
     /// Parses a case from TOML text (`file` is used in messages only).
+    ///
+    /// The parser stops at the first schema error (unknown key, wrong type, missing key); to
+    /// report more than one, the line at fault is blanked out and the text parsed again, up to
+    /// [`MAX_SCHEMA_PROBLEMS`] times, as long as the fault is on a one-line `key = value`. A
+    /// "missing" error for a key already reported is not repeated.
     pub fn from_toml(text: &str, file: &Path) -> Result<Case, CaseError> {
-        toml::from_str::<Case>(text).map_err(|e| CaseError {
+        let first = match toml::from_str::<Case>(text) {
+            Ok(c) => return Ok(c),
+            Err(e) => e,
+        };
+        let mut problems = vec![one_line(&first, text)];
+        let mut keys: Vec<String> = fault_key(&first, text).into_iter().collect();
+        let mut work = text.to_string();
+        let mut err = first;
+        while problems.len() < MAX_SCHEMA_PROBLEMS {
+            let Some(blanked) = blank_fault_line(&err, &work) else {
+                break;
+            };
+            work = blanked;
+            match toml::from_str::<Case>(&work) {
+                Ok(_) => break,
+                Err(e) => {
+                    let msg = e.message();
+                    // A syntax error from blanking (e.g. a broken multi-line value) ends it.
+                    if e.span().is_none() && !msg.starts_with("missing field") {
+                        break;
+                    }
+                    if let Some(missing) = missing_field(msg) {
+                        if keys.iter().any(|k| k == missing) {
+                            break;
+                        }
+                    }
+                    if let Some(k) = fault_key(&e, &work) {
+                        keys.push(k);
+                    }
+                    let line = one_line(&e, &work);
+                    if problems.contains(&line) {
+                        break;
+                    }
+                    problems.push(line);
+                    err = e;
+                }
+            }
+        }
+        Err(CaseError {
             file: file.to_path_buf(),
-            problems: vec![one_line(&e, text)],
+            problems,
         })
     }
 
@@ -252,12 +333,66 @@ impl Case {
     }
 }
 
+/// At most this many schema problems are reported from one case file.
+pub const MAX_SCHEMA_PROBLEMS: usize = 20;
+
+/// The key named by a "missing field `k`" message.
+fn missing_field(msg: &str) -> Option<&str> {
+    let rest = msg.strip_prefix("missing field `")?;
+    rest.split('`').next()
+}
+
+/// The byte range of the line holding the error's span, if any.
+fn fault_line(e: &toml::de::Error, text: &str) -> Option<(usize, usize)> {
+    let span = e.span()?;
+    let mut start = span.start.min(text.len());
+    while !text.is_char_boundary(start) {
+        start -= 1;
+    }
+    let line_start = text[..start].rfind('\n').map_or(0, |k| k + 1);
+    let line_end = text[start..].find('\n').map_or(text.len(), |k| start + k);
+    Some((line_start, line_end))
+}
+
+/// The key of the `key = value` line at fault, if the error is on one.
+fn fault_key(e: &toml::de::Error, text: &str) -> Option<String> {
+    let (a, b) = fault_line(e, text)?;
+    let line = text.get(a..b)?;
+    let (key, _) = line.split_once('=')?;
+    let key = key.trim();
+    (!key.is_empty() && !key.starts_with('[')).then(|| key.to_string())
+}
+
+/// The text with the `key = value` line at fault replaced by an empty line, or `None` when
+/// the fault is not on such a line (a table header, a multi-line value, no position).
+fn blank_fault_line(e: &toml::de::Error, text: &str) -> Option<String> {
+    let (a, b) = fault_line(e, text)?;
+    let line = text.get(a..b)?;
+    let trimmed = line.trim_start();
+    if trimmed.starts_with('[') || !line.contains('=') || line.contains("[[") {
+        return None;
+    }
+    // Brackets and braces must balance on the line (a one-line value).
+    let opens = line.matches(['[', '{']).count();
+    let closes = line.matches([']', '}']).count();
+    if opens != closes {
+        return None;
+    }
+    let mut out = String::with_capacity(text.len());
+    out.push_str(&text[..a]);
+    out.push_str(&text[b..]);
+    Some(out)
+}
+
 /// A TOML error on one line: "line L, column C: key `k`: message".
 fn one_line(e: &toml::de::Error, text: &str) -> String {
     let msg = e.message().replace('\n', " ");
     let mut s = String::new();
     if let Some(span) = e.span() {
-        let start = span.start.min(text.len());
+        let mut start = span.start.min(text.len());
+        while !text.is_char_boundary(start) {
+            start -= 1;
+        }
         let line_no = text[..start].matches('\n').count() + 1;
         let line_start = text[..start].rfind('\n').map_or(0, |k| k + 1);
         let col = text[line_start..start].chars().count() + 1;

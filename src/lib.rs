@@ -6,9 +6,12 @@
 //! ([`output`], [`plot`]).
 pub mod bench;
 pub mod case;
+pub mod checkpoint;
 pub mod dim;
 pub mod eos;
+pub mod input_checks;
 pub mod integrators;
+pub mod interrupt;
 pub mod kernel;
 pub mod measure;
 pub mod neighbours;

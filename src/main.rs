@@ -2,7 +2,7 @@
 
 use clap::{Parser, Subcommand};
 use rheosph::bench::{run_bench, BenchOptions};
-use rheosph::run::{check_file, run_file, RunOptions};
+use rheosph::run::{check_file, resume_dir, run_file, RunOptions};
 use rheosph::validate::{run_validate, ValidateOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -20,13 +20,28 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run a case file.
+    /// Run a case file, or continue an interrupted run with --resume. Exit status: 0 done,
+    /// 1 I/O error, 2 bad case file or options (or a refused output folder), 3 the run
+    /// diverged (last good state in DIR/last_good/), 130 interrupted by Ctrl-C or SIGTERM (a
+    /// checkpoint was written; continue with --resume DIR).
     Run {
-        /// The case file (TOML).
-        case: PathBuf,
-        /// Output folder.
-        #[arg(long)]
-        out: PathBuf,
+        /// The case file (TOML). With --resume it is optional: the case stored in the
+        /// checkpoint is used, and a case given must be the same case.
+        #[arg(required_unless_present = "resume")]
+        case: Option<PathBuf>,
+        /// Output folder; must not exist or be empty, unless --overwrite.
+        #[arg(long, required_unless_present = "resume", conflicts_with = "resume")]
+        out: Option<PathBuf>,
+        /// Replace the outputs of an earlier run in the output folder.
+        #[arg(long, conflicts_with = "resume")]
+        overwrite: bool,
+        /// Write a checkpoint to OUT/checkpoint/latest.bin every SECONDS of simulated time
+        /// (and at the end of the run).
+        #[arg(long, value_name = "SECONDS")]
+        checkpoint_every: Option<f64>,
+        /// Continue the run in DIR from its latest checkpoint, appending to its outputs.
+        #[arg(long, value_name = "DIR")]
+        resume: Option<PathBuf>,
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
@@ -72,17 +87,34 @@ fn main() -> ExitCode {
         Command::Run {
             case,
             out,
+            overwrite,
+            checkpoint_every,
+            resume,
             threads,
             quiet,
             end_time,
         } => {
+            if let Err(e) = rheosph::interrupt::install_handler() {
+                eprintln!("warning: {e}; Ctrl-C will stop the run without a checkpoint");
+            }
+            let out = resume.clone().or(out).unwrap_or_default();
             let opts = RunOptions {
                 out_dir: out.clone(),
                 threads,
                 quiet,
                 end_time_s: end_time,
+                overwrite,
+                checkpoint_every_s: checkpoint_every,
             };
-            match run_file(&case, &opts) {
+            let result = match (&resume, &case) {
+                (Some(dir), case) => resume_dir(dir, case.as_deref(), &opts),
+                (None, Some(case)) => run_file(case, &opts),
+                (None, None) => {
+                    eprintln!("error: give a case file, or --resume DIR");
+                    return ExitCode::from(2);
+                }
+            };
+            match result {
                 Ok(s) => {
                     if !quiet {
                         eprintln!(

@@ -14,7 +14,7 @@ use rayon::prelude::*;
 pub const FRONT_MIN_NEIGHBOURS: usize = 3;
 
 /// Bulk quantities of the fluid.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[derive(Clone, Debug, PartialEq, Default)]
 pub struct Bulk {
     /// Total kinetic energy (J; J/m in 2D).
     pub kinetic_energy_j: f64,
@@ -22,25 +22,67 @@ pub struct Bulk {
     pub max_speed_m_s: f64,
     /// Total mass (kg; kg/m in 2D).
     pub mass_kg: f64,
+    /// Total momentum, `dimension` components (kg m/s; kg/s in 2D, per metre of depth).
+    pub momentum_kg_m_s: Vec<f64>,
+    /// `-sum_i m_i g . x_i` (J; J/m in 2D), the potential energy up to a constant; subtract
+    /// its initial value for the potential energy relative to the initial state.
+    pub potential_j: f64,
 }
 
-/// Kinetic energy, speed and mass.
+/// Particles per chunk of the deterministic sums (fixed, so results never depend on the
+/// thread count).
+const SUM_CHUNK: usize = 4096;
+
+/// Kinetic energy, speed, mass, momentum and potential energy.
+///
+/// Deterministic: the sums run over the particles in the order of their ids (not their
+/// storage order, which changes when particles are sorted by cell), in fixed chunks of
+/// [`SUM_CHUNK`] summed serially and combined in order. The result is bit-identical for any
+/// thread count, and the total mass, a sum of constant particle masses in a fixed order, is
+/// the same at every output.
 pub fn bulk<const D: usize>(sim: &Simulation<D>) -> Bulk {
     let f = &sim.setup.fluid;
-    let (ke, vmax, m) = (0..f.len())
-        .into_par_iter()
-        .map(|i| {
-            let v2 = f.v[i].norm_squared();
-            (0.5 * f.mass[i] * v2, v2, f.mass[i])
+    let g = sim.setup.gravity;
+    // Storage index of each id.
+    let mut by_id = vec![0u32; f.len()];
+    for (k, &id) in f.id.iter().enumerate() {
+        if let Some(slot) = by_id.get_mut(id as usize) {
+            *slot = k as u32;
+        }
+    }
+    // Per chunk: kinetic energy, max v^2, mass, potential, momentum.
+    type Acc<const D: usize> = (f64, f64, f64, f64, Vector<D>);
+    let chunks: Vec<Acc<D>> = by_id
+        .par_chunks(SUM_CHUNK)
+        .map(|ids| {
+            let mut a: Acc<D> = (0.0, 0.0, 0.0, 0.0, Vector::<D>::zeros());
+            for &k in ids {
+                let k = k as usize;
+                let m = f.mass[k];
+                let v2 = f.v[k].norm_squared();
+                a.0 += 0.5 * m * v2;
+                a.1 = a.1.max(v2);
+                a.2 += m;
+                a.3 -= m * g.dot(&f.x[k]);
+                a.4 += f.v[k] * m;
+            }
+            a
         })
-        .reduce(
-            || (0.0, 0.0, 0.0),
-            |a, b| (a.0 + b.0, a.1.max(b.1), a.2 + b.2),
-        );
+        .collect();
+    let mut t: Acc<D> = (0.0, 0.0, 0.0, 0.0, Vector::<D>::zeros());
+    for c in &chunks {
+        t.0 += c.0;
+        t.1 = t.1.max(c.1);
+        t.2 += c.2;
+        t.3 += c.3;
+        t.4 += c.4;
+    }
     Bulk {
-        kinetic_energy_j: ke,
-        max_speed_m_s: vmax.sqrt(),
-        mass_kg: m,
+        kinetic_energy_j: t.0,
+        max_speed_m_s: t.1.sqrt(),
+        mass_kg: t.2,
+        momentum_kg_m_s: t.4.as_slice().to_vec(),
+        potential_j: t.3,
     }
 }
 

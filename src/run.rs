@@ -1,7 +1,18 @@
 //! Running a case end to end: load, set up, step to the end time with outputs at every output
 //! interval, progress on stderr, `summary.json` at the end.
+//!
+//! Robustness (README "Robustness: checkpoints, resume, exit codes"):
+//! - a fresh run refuses an existing non-empty output folder unless `overwrite` is set (then
+//!   the outputs a run writes are removed first; other files are left alone);
+//! - with `checkpoint_every_s`, a checkpoint ([`crate::checkpoint`]) is written after the first
+//!   step at or past every multiple of it and at the end; checkpoints never change the steps;
+//! - an interruption ([`crate::interrupt`]) is honoured between steps: a checkpoint is written
+//!   and the run returns [`RunError::Interrupted`] (exit status 130);
+//! - [`resume_dir`] continues from the latest checkpoint of an output folder, bit for bit as if
+//!   the run had not stopped, extending its outputs.
 
 use crate::case::{Case, CaseError};
+use crate::checkpoint::{self, Checkpoint};
 use crate::integrators::timestep::choose;
 use crate::output::atomic::write_atomic;
 use crate::output::run_output::{Recorder, Row};
@@ -23,6 +34,11 @@ pub struct RunOptions {
     pub quiet: bool,
     /// Overrides the case's end time (s).
     pub end_time_s: Option<f64>,
+    /// Allow a fresh run into an existing non-empty output folder (its run outputs are removed
+    /// first). Without it such a folder is refused (exit status 2).
+    pub overwrite: bool,
+    /// Write a checkpoint every this many seconds of simulated time (and at the end).
+    pub checkpoint_every_s: Option<f64>,
 }
 
 /// What a finished run reports (also `summary.json`).
@@ -69,16 +85,32 @@ pub enum RunError {
     Case(CaseError),
     /// The run diverged (exit 3); the last good state was written.
     Diverged(Divergence),
+    /// A bad command line or output folder: a refused folder, an option out of range, no or
+    /// a mismatching checkpoint to resume from (exit 2).
+    Usage(String),
+    /// Stopped by Ctrl-C or SIGTERM after writing a checkpoint (exit 130).
+    Interrupted {
+        /// Simulated time reached (s).
+        time_s: f64,
+        /// Steps taken.
+        step: u64,
+        /// The output folder (resume with `rheosph run --resume DIR`).
+        out_dir: PathBuf,
+    },
     /// I/O or setup failure (exit 1).
     Other(String),
 }
+
+/// Exit status of an interrupted run (128 + SIGINT, the shell's convention).
+pub const EXIT_INTERRUPTED: i32 = 130;
 
 impl RunError {
     /// Process exit status.
     pub fn exit_code(&self) -> i32 {
         match self {
-            RunError::Case(_) => 2,
+            RunError::Case(_) | RunError::Usage(_) => 2,
             RunError::Diverged(_) => 3,
+            RunError::Interrupted { .. } => EXIT_INTERRUPTED,
             RunError::Other(_) => 1,
         }
     }
@@ -91,6 +123,21 @@ impl fmt::Display for RunError {
             RunError::Diverged(d) => write!(
                 f,
                 "{d}; the last good state is in last_good/ of the output folder"
+            ),
+            RunError::Usage(s) => write!(f, "{s}"),
+            RunError::Interrupted {
+                time_s,
+                step,
+                out_dir,
+            } => write!(
+                f,
+                "interrupted at t = {time_s:.6e} s (step {step}); checkpoint written to {}; \
+                 continue with: rheosph run --resume {}",
+                out_dir
+                    .join(checkpoint::FOLDER)
+                    .join(checkpoint::LATEST)
+                    .display(),
+                out_dir.display()
             ),
             RunError::Other(s) => write!(f, "{s}"),
         }
@@ -123,11 +170,130 @@ fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool, RunError> {
 /// Runs a parsed case (`file` is used in messages).
 pub fn run_case(case: &Case, file: &Path, opts: &RunOptions) -> Result<RunSummary, RunError> {
     let dim = dimension_of(case, file).map_err(RunError::Case)?;
+    check_options(opts)?;
     let pool = pool(opts.threads)?;
     pool.install(|| match dim {
-        2 => run_dim::<2>(case, file, opts),
-        _ => run_dim::<3>(case, file, opts),
+        2 => run_dim::<2>(case, file, opts, None),
+        _ => run_dim::<3>(case, file, opts, None),
     })
+}
+
+/// Continues the run in `dir` from its latest checkpoint, writing into `dir` (`opts.out_dir`
+/// and `opts.overwrite` are ignored). The case is the one stored in the checkpoint; when
+/// `case_file` is given it must be the same case (same values; comments, layout and the file
+/// name may differ) or the resume is refused. `opts.end_time_s` may extend the run; without a
+/// new `checkpoint_every_s` the checkpoint interval of the original run is kept.
+pub fn resume_dir(
+    dir: &Path,
+    case_file: Option<&Path>,
+    opts: &RunOptions,
+) -> Result<RunSummary, RunError> {
+    check_options(opts)?;
+    let (ck_path, ck) = checkpoint::find_latest(dir).map_err(RunError::Usage)?;
+    let (case, file) = match case_file {
+        Some(p) => {
+            let c = Case::load(p).map_err(RunError::Case)?;
+            if checkpoint::case_hash(&c) != ck.case_hash {
+                return Err(RunError::Usage(format!(
+                    "{}: this case differs from the one the checkpoint {} was written for ({}); \
+                     resume without a case file to use the stored one",
+                    p.display(),
+                    ck_path.display(),
+                    ck.case_file
+                )));
+            }
+            (c, p.to_path_buf())
+        }
+        None => {
+            let c: Case = serde_json::from_str(&ck.case_json).map_err(|e| {
+                RunError::Usage(format!(
+                    "{}: the stored case cannot be read: {e}",
+                    ck_path.display()
+                ))
+            })?;
+            (c, PathBuf::from(&ck.case_file))
+        }
+    };
+    let dim = dimension_of(&case, &file).map_err(RunError::Case)?;
+    let mut o = opts.clone();
+    o.out_dir = dir.to_path_buf();
+    if o.checkpoint_every_s.is_none() {
+        o.checkpoint_every_s = ck.checkpoint_every_s;
+    }
+    let pool = pool(o.threads)?;
+    pool.install(|| match dim {
+        2 => run_dim::<2>(&case, &file, &o, Some(ck)),
+        _ => run_dim::<3>(&case, &file, &o, Some(ck)),
+    })
+}
+
+fn check_options(opts: &RunOptions) -> Result<(), RunError> {
+    if let Some(t) = opts.end_time_s {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(RunError::Usage(format!(
+                "--end-time = {t}: must be a finite number > 0 s"
+            )));
+        }
+    }
+    if let Some(t) = opts.checkpoint_every_s {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(RunError::Usage(format!(
+                "--checkpoint-every = {t}: must be a finite number > 0 s of simulated time"
+            )));
+        }
+    }
+    if opts.threads == Some(0) {
+        return Err(RunError::Usage("--threads = 0: must be >= 1".into()));
+    }
+    Ok(())
+}
+
+/// The files and folders a run writes into its output folder (what `overwrite` removes).
+pub const RUN_OUTPUTS: [&str; 9] = [
+    "timeseries.csv",
+    "summary.json",
+    "particles.pvd",
+    "walls.pvd",
+    "particles",
+    "walls",
+    "probes",
+    "last_good",
+    checkpoint::FOLDER,
+];
+
+/// Refuses an existing non-empty output folder unless `overwrite`; with it, removes the
+/// outputs of an earlier run ([`RUN_OUTPUTS`]).
+pub fn prepare_out_dir(dir: &Path, overwrite: bool) -> Result<(), RunError> {
+    if !dir.exists() {
+        return Ok(());
+    }
+    if !dir.is_dir() {
+        return Err(RunError::Usage(format!(
+            "--out {}: exists and is not a folder",
+            dir.display()
+        )));
+    }
+    let non_empty = std::fs::read_dir(dir)?.next().is_some();
+    if !non_empty {
+        return Ok(());
+    }
+    if !overwrite {
+        return Err(RunError::Usage(format!(
+            "--out {}: the output folder exists and is not empty; give --overwrite to replace \
+             its outputs, --resume {} to continue the run in it, or another folder",
+            dir.display(),
+            dir.display()
+        )));
+    }
+    for name in RUN_OUTPUTS {
+        let p = dir.join(name);
+        if p.is_dir() {
+            std::fs::remove_dir_all(&p)?;
+        } else if p.exists() {
+            std::fs::remove_file(&p)?;
+        }
+    }
+    Ok(())
 }
 
 /// Builds a simulation of dimension `D` from a case.
@@ -145,11 +311,36 @@ fn run_dim<const D: usize>(
     case: &Case,
     file: &Path,
     opts: &RunOptions,
+    resume: Option<Checkpoint>,
 ) -> Result<RunSummary, RunError> {
     let mut sim = build::<D>(case, file)?;
     let end = opts.end_time_s.unwrap_or(case.end_time_s);
-    let mut rec = Recorder::new(&opts.out_dir, &sim)?;
-    rec.record(&sim)?;
+    let interval = case.output_interval_s;
+    let every = opts.checkpoint_every_s;
+    let (mut rec, mut next_out, mut next_ckpt) = match resume {
+        None => {
+            prepare_out_dir(&opts.out_dir, opts.overwrite)?;
+            let mut rec = Recorder::new(&opts.out_dir, &sim)?;
+            rec.record(&sim)?;
+            (rec, interval, every)
+        }
+        Some(ck) => {
+            checkpoint::apply(&ck, &mut sim).map_err(|e| {
+                RunError::Usage(format!(
+                    "{}: the checkpoint does not fit the case: {e}",
+                    opts.out_dir.display()
+                ))
+            })?;
+            let mut rec = Recorder::new(&opts.out_dir, &sim)?;
+            rec.restore(ck.recorder)?;
+            let next_ckpt = match (every, ck.next_checkpoint_s, ck.checkpoint_every_s) {
+                (Some(e), Some(n), Some(old)) if e == old => Some(n),
+                (Some(e), _, _) => Some(sim.time_s + e),
+                (None, _, _) => None,
+            };
+            (rec, ck.next_output_s, next_ckpt)
+        }
+    };
     let bar = if opts.quiet {
         ProgressBar::hidden()
     } else {
@@ -160,12 +351,23 @@ fn run_dim<const D: usize>(
         );
         b
     };
-    let interval = case.output_interval_s;
-    let mut next_out = interval;
     let t_start = Instant::now();
     let steps0 = sim.step;
     let evals0 = sim.force_evals;
+    let save = |sim: &Simulation<D>, rec: &Recorder, next_out: f64, next_ckpt: Option<f64>| {
+        let ck = checkpoint::capture(sim, file, rec.state(), next_out, every, next_ckpt);
+        checkpoint::write(&opts.out_dir, &ck)
+    };
     while sim.time_s < end - 1e-12 {
+        if crate::interrupt::requested() {
+            bar.abandon();
+            save(&sim, &rec, next_out, next_ckpt)?;
+            return Err(RunError::Interrupted {
+                time_s: sim.time_s,
+                step: sim.step,
+                out_dir: opts.out_dir.clone(),
+            });
+        }
         let mut target = next_out.min(end);
         if let Some(tp) = rec.next_probe_time(&sim) {
             if tp > sim.time_s + 1e-12 {
@@ -187,6 +389,16 @@ fn run_dim<const D: usize>(
                 next_out += interval;
             }
         }
+        if let (Some(nc), Some(e)) = (next_ckpt, every) {
+            if sim.time_s >= nc - 1e-12 {
+                let mut n = nc;
+                while n <= sim.time_s + 1e-12 {
+                    n += e;
+                }
+                next_ckpt = Some(n);
+                save(&sim, &rec, next_out, next_ckpt)?;
+            }
+        }
         if sim.step % 50 == 0 {
             bar.set_position(((sim.time_s / end) * 1000.0) as u64);
             bar.set_message(format!(
@@ -194,6 +406,9 @@ fn run_dim<const D: usize>(
                 sim.time_s, end, sim.step, sim.dt_s, sim.dt_limit
             ));
         }
+    }
+    if every.is_some() {
+        save(&sim, &rec, next_out, next_ckpt)?;
     }
     bar.finish_and_clear();
     let wall = t_start.elapsed().as_secs_f64();

@@ -12,6 +12,7 @@
 use crate::case::{axis_index, Case, CaseError};
 use crate::dim::{from_slice, Vector};
 use crate::eos::Tait;
+use crate::input_checks;
 use crate::kernel::CubicSpline;
 use crate::neighbours::Domain;
 use crate::particles::{Fluid, Walls};
@@ -128,6 +129,9 @@ impl<const D: usize> Setup<D> {
             case.output_interval_s > 0.0 && case.output_interval_s <= case.end_time_s.max(0.0),
             "> 0 s and <= end_time_s",
         );
+        for (k, m) in input_checks::health(&case.health) {
+            pr.push(&k, m);
+        }
         let sph = &case.sph;
         pr.range(
             "sph.alpha",
@@ -212,6 +216,7 @@ impl<const D: usize> Setup<D> {
         }
         // Fluid blocks.
         let mut blocks = Vec::new();
+        let mut block_boxes = Vec::new();
         for (b, f) in case.fluid.iter().enumerate() {
             let lo = pr.vector::<D>(&format!("fluid[{b}].min_m"), &f.min_m, "m");
             let hi = pr.vector::<D>(&format!("fluid[{b}].max_m"), &f.max_m, "m");
@@ -230,8 +235,12 @@ impl<const D: usize> Setup<D> {
                     );
                 } else {
                     blocks.push((lo, hi, vel));
+                    block_boxes.push((b, lo, hi));
                 }
             }
+        }
+        for (k, m) in input_checks::blocks_inside_tanks::<D>(case, &block_boxes) {
+            pr.push(&k, m);
         }
         let g = gravity.unwrap_or_else(Vector::<D>::zeros);
         let gnorm = g.norm();
@@ -318,14 +327,9 @@ impl<const D: usize> Setup<D> {
         let rheology_ok = rheology.clone();
         if let (Some(origin), true) = (lattice_origin, dx > 0.0 && dx.is_finite()) {
             let vol = dx.powi(D as i32);
-            let mut budget: f64 = 0.0;
-            for (lo, hi, _) in &blocks {
-                budget += (0..D)
-                    .map(|k| ((hi[k] - lo[k]) / dx).max(0.0) + 1.0)
-                    .product::<f64>();
-            }
-            if budget > 2.0e8 {
-                pr.push("dx_m", format!("= {dx}: gives about {budget:.3e} particles, over the 2e8 this build allows"));
+            let estimate = input_checks::estimate_fluid_particles::<D>(case);
+            if let Some((k, m)) = input_checks::memory::<D>(case, estimate, walls.len() as f64) {
+                pr.push(&k, m);
             } else {
                 for (lo, hi, vel) in &blocks {
                     let top = if gnorm > 0.0 {
@@ -452,6 +456,14 @@ impl<const D: usize> Setup<D> {
                 }
             }
         };
+        if case.domain.is_some() {
+            for (k, m) in input_checks::blocks_inside_domain::<D>(&block_boxes, &domain) {
+                pr.push(&k, m);
+            }
+        }
+        if let Some((k, m)) = input_checks::overlap::<D>(case, &fluid, &walls, &domain, dx) {
+            pr.push(&k, m);
+        }
         for (i, x) in fluid.x.iter().enumerate() {
             if !domain.contains(x) {
                 pr.push(

@@ -148,7 +148,13 @@ impl<const D: usize> Simulation<D> {
             },
             force_evals: 0,
             rebuilds: 0,
-            bounds: HealthBounds::default(),
+            bounds: HealthBounds {
+                density_ratio: (
+                    setup.case.health.density_ratio_min,
+                    setup.case.health.density_ratio_max,
+                ),
+                dt_floor_s: setup.case.health.dt_floor_s,
+            },
             setup,
         };
         sim.rebuild(true);
@@ -212,6 +218,32 @@ impl<const D: usize> Simulation<D> {
         self.wx_ref.clear();
         self.wx_ref.extend_from_slice(&s.walls.x);
         self.rebuilds += 1;
+    }
+
+    /// The positions (fluid, walls) the neighbour lists were last built from: the Verlet
+    /// reference of [`lists_stale`](Self::lists_stale). Stored in checkpoints.
+    pub fn list_reference(&self) -> (&[Vector<D>], &[Vector<D>]) {
+        (&self.x_ref, &self.wx_ref)
+    }
+
+    /// Rebuilds the cell grids and neighbour lists from the given reference positions, without
+    /// reordering particles, and keeps them as the Verlet reference (resuming from a
+    /// checkpoint: the lists are then exactly those the interrupted run had, and go stale at
+    /// the same steps). The current positions are left as they are.
+    pub fn rebuild_lists_from(
+        &mut self,
+        x_ref: Vec<Vector<D>>,
+        wx_ref: Vec<Vector<D>>,
+    ) -> Result<(), String> {
+        if x_ref.len() != self.setup.fluid.len() || wx_ref.len() != self.setup.walls.len() {
+            return Err("reference positions do not match the particle counts".into());
+        }
+        let x = std::mem::replace(&mut self.setup.fluid.x, x_ref);
+        let wx = std::mem::replace(&mut self.setup.walls.x, wx_ref);
+        self.rebuild(false);
+        self.setup.fluid.x = x;
+        self.setup.walls.x = wx;
+        Ok(())
     }
 
     fn lists_stale(&self) -> bool {

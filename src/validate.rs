@@ -190,6 +190,8 @@ fn run(p: &Prepared, opts: &ValidateOptions) -> Result<RunSummary, Check> {
         threads: opts.threads,
         quiet: true,
         end_time_s: None,
+        overwrite: true,
+        checkpoint_every_s: None,
     };
     eprintln!(
         "validate: running {} (dx {} m) into {}",

@@ -12,7 +12,7 @@ use std::io;
 use std::path::{Path, PathBuf};
 
 /// One row of `timeseries.csv`.
-#[derive(Clone, Debug, PartialEq, Default, serde::Serialize)]
+#[derive(Clone, Debug, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct Row {
     /// Simulated time (s).
     pub time_s: f64,
@@ -31,11 +31,51 @@ pub struct Row {
     pub mass_kg: f64,
     /// Front along the flow axis (m).
     pub front_m: f64,
+    /// Total momentum, `dimension` components (kg m/s; per metre of depth in 2D).
+    pub momentum_kg_m_s: Vec<f64>,
+    /// Potential energy in the body force relative to the initial state,
+    /// `-sum_i m_i g . (x_i - x_i(0))` (J; J/m in 2D).
+    pub potential_energy_j: f64,
+    /// Kinetic plus potential energy (J; J/m in 2D); what it loses is dissipated (viscosity,
+    /// artificial viscosity, wall friction) or stored in the compression of the fluid.
+    pub total_energy_j: f64,
 }
 
-/// Columns of `timeseries.csv`, in order (a public interface: add, never rename).
+/// The first columns of `timeseries.csv`, in order (a public interface: add, never rename).
+/// The full header is [`timeseries_header`].
 pub const TIMESERIES_HEADER: &str =
     "time_s,step,dt_s,dt_limit,kinetic_energy_J,max_speed_m_s,mass_kg,front_m";
+
+/// The header of `timeseries.csv` in `dimension` dimensions: [`TIMESERIES_HEADER`], then the
+/// momentum components `momentum_x_kg_m_s`, `momentum_y_kg_m_s` (and `momentum_z_kg_m_s` in
+/// 3D), `potential_energy_J` and `total_energy_J`.
+pub fn timeseries_header(dimension: usize) -> String {
+    let mut h = TIMESERIES_HEADER.to_string();
+    for a in ["x", "y", "z"].iter().take(dimension) {
+        h.push_str(&format!(",momentum_{a}_kg_m_s"));
+    }
+    h.push_str(",potential_energy_J,total_energy_J");
+    h
+}
+
+/// What a [`Recorder`] must carry over a checkpoint to continue its outputs exactly.
+#[derive(Clone, Debug, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct RecorderState {
+    /// Next snapshot number.
+    pub frame: usize,
+    /// The time-series rows so far.
+    pub rows: Vec<Row>,
+    /// Entries of `particles.pvd`: (time, relative file).
+    pub particles_pvd: Vec<(f64, String)>,
+    /// Entries of `walls.pvd`.
+    pub walls_pvd: Vec<(f64, String)>,
+    /// Text of each probe file so far: (name, CSV text).
+    pub probe_text: Vec<(String, String)>,
+    /// Index of the next sample time of each probe.
+    pub probe_next: Vec<usize>,
+    /// `-sum m g . x` of the first recorded state (J), the zero of `potential_energy_J`.
+    pub potential_ref_j: Option<f64>,
+}
 
 /// Writes the outputs of one run as it goes.
 pub struct Recorder {
@@ -49,6 +89,8 @@ pub struct Recorder {
     pub rows: Vec<Row>,
     probe_text: Vec<(String, String)>,
     probe_next: Vec<usize>,
+    potential_ref_j: Option<f64>,
+    dimension: usize,
 }
 
 impl Recorder {
@@ -85,7 +127,49 @@ impl Recorder {
                 .map(|p| (p.name.clone(), header.clone()))
                 .collect(),
             probe_next: vec![0; sim.setup.probes.len()],
+            potential_ref_j: None,
+            dimension: D,
         })
+    }
+
+    /// The state to store in a checkpoint.
+    pub fn state(&self) -> RecorderState {
+        RecorderState {
+            frame: self.frame,
+            rows: self.rows.clone(),
+            particles_pvd: self.particles.entries().to_vec(),
+            walls_pvd: self.walls.entries().to_vec(),
+            probe_text: self.probe_text.clone(),
+            probe_next: self.probe_next.clone(),
+            potential_ref_j: self.potential_ref_j,
+        }
+    }
+
+    /// Continues from a checkpointed state: later outputs extend the stored rows, series and
+    /// probe files (anything written after the checkpoint is overwritten).
+    pub fn restore(&mut self, st: RecorderState) -> io::Result<()> {
+        if st.probe_next.len() != self.probe_next.len()
+            || st.probe_text.len() != self.probe_text.len()
+        {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidData,
+                "checkpoint: the probes do not match the case",
+            ));
+        }
+        self.frame = st.frame;
+        self.rows = st.rows;
+        self.particles = PvdSeries::new();
+        for (t, f) in &st.particles_pvd {
+            self.particles.push(*t, f);
+        }
+        self.walls = PvdSeries::new();
+        for (t, f) in &st.walls_pvd {
+            self.walls.push(*t, f);
+        }
+        self.probe_text = st.probe_text;
+        self.probe_next = st.probe_next;
+        self.potential_ref_j = st.potential_ref_j;
+        Ok(())
     }
 
     /// The next probe time after `t_s` among all probes (for landing steps on it).
@@ -157,6 +241,8 @@ impl Recorder {
     /// Records one output time: a time-series row and the snapshots.
     pub fn record<const D: usize>(&mut self, sim: &Simulation<D>) -> io::Result<Row> {
         let b = bulk(sim);
+        let pe_ref = *self.potential_ref_j.get_or_insert(b.potential_j);
+        let pe = b.potential_j - pe_ref;
         let row = Row {
             time_s: sim.time_s,
             step: sim.step,
@@ -166,13 +252,16 @@ impl Recorder {
             max_speed_m_s: b.max_speed_m_s,
             mass_kg: b.mass_kg,
             front_m: front(sim, sim.setup.flow_axis).unwrap_or(f64::NAN),
+            momentum_kg_m_s: b.momentum_kg_m_s.clone(),
+            potential_energy_j: pe,
+            total_energy_j: b.kinetic_energy_j + pe,
         };
         self.rows.push(row.clone());
-        let mut csv = String::with_capacity(64 * (self.rows.len() + 1));
-        csv.push_str(TIMESERIES_HEADER);
+        let mut csv = String::with_capacity(160 * (self.rows.len() + 1));
+        csv.push_str(&timeseries_header(self.dimension));
         csv.push('\n');
         for r in &self.rows {
-            let _ = writeln!(
+            let _ = write!(
                 csv,
                 "{:.9e},{},{:.6e},{},{:.9e},{:.9e},{:.9e},{:.9e}",
                 r.time_s,
@@ -183,6 +272,14 @@ impl Recorder {
                 r.max_speed_m_s,
                 r.mass_kg,
                 r.front_m
+            );
+            for m in &r.momentum_kg_m_s {
+                let _ = write!(csv, ",{m:.9e}");
+            }
+            let _ = writeln!(
+                csv,
+                ",{:.9e},{:.9e}",
+                r.potential_energy_j, r.total_energy_j
             );
         }
         write_atomic(&self.dir.join("timeseries.csv"), csv.as_bytes())?;

@@ -31,6 +31,8 @@ pub fn run(case: &Case, dir: &Path, threads: Option<usize>) -> RunSummary {
         threads,
         quiet: true,
         end_time_s: None,
+        overwrite: true,
+        checkpoint_every_s: None,
     };
     run_case(case, Path::new("test.toml"), &opts).unwrap_or_else(|e| panic!("{e}"))
 }
