@@ -360,16 +360,23 @@ fn fault_key(e: &toml::de::Error, text: &str) -> Option<String> {
     let line = text.get(a..b)?;
     let (key, _) = line.split_once('=')?;
     let key = key.trim();
-    (!key.is_empty() && !key.starts_with('[')).then(|| key.to_string())
+    (!key.is_empty() && !key.starts_with('[') && !key.starts_with('#')).then(|| key.to_string())
 }
 
 /// The text with the `key = value` line at fault replaced by an empty line, or `None` when
 /// the fault is not on such a line (a table header, a multi-line value, no position).
 fn blank_fault_line(e: &toml::de::Error, text: &str) -> Option<String> {
+    if missing_field(e.message()).is_some() {
+        return None;
+    }
     let (a, b) = fault_line(e, text)?;
     let line = text.get(a..b)?;
     let trimmed = line.trim_start();
-    if trimmed.starts_with('[') || !line.contains('=') || line.contains("[[") {
+    if trimmed.starts_with('[')
+        || trimmed.starts_with('#')
+        || !line.contains('=')
+        || line.contains("[[")
+    {
         return None;
     }
     // Brackets and braces must balance on the line (a one-line value).
@@ -402,7 +409,11 @@ fn one_line(e: &toml::de::Error, text: &str) -> String {
         let line = text[line_start..].lines().next().unwrap_or("");
         if let Some((key, _)) = line.split_once('=') {
             let key = key.trim();
-            if !key.is_empty() && !key.starts_with('[') && !msg.contains(key) {
+            if !key.is_empty()
+                && !key.starts_with('[')
+                && !key.starts_with('#')
+                && !msg.contains(key)
+            {
                 let _ = std::fmt::Write::write_fmt(&mut s, format_args!("key `{key}`: "));
             }
         }

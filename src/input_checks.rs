@@ -108,6 +108,59 @@ pub fn wall_bytes_per_particle<const D: usize>(h_over_dx: f64, skin_over_h: f64)
     1.5 * (arrays as f64 + 4.0 * size_of::<u32>() as f64 + lists)
 }
 
+/// The most sample points of one line probe.
+pub const MAX_PROBE_POINTS: usize = 100_000;
+
+/// Cells of a grid of cells at least `radius` wide over `domain` (as `CellGrid::new`).
+fn grid_cells<const D: usize>(domain: &Domain<D>, radius: f64) -> f64 {
+    let len = domain.lengths();
+    (0..D).map(|k| (len[k] / radius).floor().max(1.0)).product()
+}
+
+/// The neighbour-search grids over the domain (4 bytes a cell, two grids of cells of the
+/// list radius, one of 3 dx for the overlap check) against the cell limit of the grid and
+/// the available memory: a `[domain]` much larger than the fluid would need them.
+pub fn grid_memory<const D: usize>(case: &Case, domain: &Domain<D>) -> Option<Problem> {
+    let dx = case.dx_m;
+    let r_list = case.h_over_dx * dx * (2.0 + case.sph.skin_over_h);
+    let r = r_list.min(3.0 * dx);
+    let cells = grid_cells(domain, r);
+    let key = if case.domain.is_some() {
+        "domain.max_m"
+    } else {
+        "dx_m"
+    };
+    let what = format!(
+        "the domain {:?}..{:?} m needs about {cells:.3e} neighbour-search cells at dx_m = {dx}",
+        domain.min.as_slice(),
+        domain.max.as_slice()
+    );
+    if !cells.is_finite() || cells > (u32::MAX / 2) as f64 {
+        return Some((
+            key.into(),
+            format!(
+                "= {:?}: {what}, over the {:.3e} allowed: shrink the domain or use a larger dx_m",
+                domain.max.as_slice(),
+                (u32::MAX / 2) as f64
+            ),
+        ));
+    }
+    let need = 4.0 * (2.0 * grid_cells(domain, r_list) + cells);
+    let avail = mem_available_bytes()?;
+    (need > avail).then(|| {
+        (
+            key.into(),
+            format!(
+                "= {:?}: {what}, about {:.2} GiB of memory, but only {:.2} GiB are available \
+                 (MemAvailable in /proc/meminfo): shrink the domain or use a larger dx_m",
+                domain.max.as_slice(),
+                need / 1073741824.0,
+                avail / 1073741824.0
+            ),
+        )
+    })
+}
+
 /// `MemAvailable` of `/proc/meminfo` in bytes, if it can be read.
 pub fn mem_available_bytes() -> Option<f64> {
     let text = std::fs::read_to_string("/proc/meminfo").ok()?;
@@ -267,7 +320,7 @@ pub fn overlap<const D: usize>(
     let grid = if walls.is_empty() {
         None
     } else {
-        let mut g = CellGrid::new(domain, 2.0 * dx).ok()?;
+        let mut g = CellGrid::new(domain, 3.0 * dx).ok()?;
         g.bin(&walls.x);
         Some(g)
     };

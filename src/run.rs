@@ -354,9 +354,15 @@ fn run_dim<const D: usize>(
     let t_start = Instant::now();
     let steps0 = sim.step;
     let evals0 = sim.force_evals;
-    let save = |sim: &Simulation<D>, rec: &Recorder, next_out: f64, next_ckpt: Option<f64>| {
+    let mut saved_step = None;
+    let mut save = |sim: &Simulation<D>, rec: &Recorder, next_out: f64, next_ckpt: Option<f64>| {
+        if saved_step == Some(sim.step) {
+            return Ok(());
+        }
         let ck = checkpoint::capture(sim, file, rec.state(), next_out, every, next_ckpt);
-        checkpoint::write(&opts.out_dir, &ck)
+        checkpoint::write(&opts.out_dir, &ck)?;
+        saved_step = Some(sim.step);
+        Ok::<(), std::io::Error>(())
     };
     while sim.time_s < end - 1e-12 {
         if crate::interrupt::requested() {

@@ -200,10 +200,14 @@ impl<const D: usize> Setup<D> {
             Ok(m) => (Some(m.0), m.1, m.2),
             Err(errs) => {
                 for e in errs {
-                    pr.list.push(format!(
-                        "key `material.{}`",
-                        e.to_string().trim_start_matches("material.")
-                    ));
+                    // "material.KEY = VALUE: ..." -> "key `material.KEY` = VALUE: ...".
+                    let text = e.to_string();
+                    let text = text.trim_start_matches("material.");
+                    let (key, rest) = match text.find([' ', ':']) {
+                        Some(k) => text.split_at(k),
+                        None => (text, ""),
+                    };
+                    pr.list.push(format!("key `material.{key}`{rest}"));
                 }
                 (None, 1000.0, None)
             }
@@ -461,7 +465,9 @@ impl<const D: usize> Setup<D> {
                 pr.push(&k, m);
             }
         }
-        if let Some((k, m)) = input_checks::overlap::<D>(case, &fluid, &walls, &domain, dx) {
+        if let Some((k, m)) = input_checks::grid_memory::<D>(case, &domain) {
+            pr.push(&k, m);
+        } else if let Some((k, m)) = input_checks::overlap::<D>(case, &fluid, &walls, &domain, dx) {
             pr.push(&k, m);
         }
         for (i, x) in fluid.x.iter().enumerate() {
@@ -478,10 +484,14 @@ impl<const D: usize> Setup<D> {
         for (k, p) in case.probes.iter().enumerate() {
             let a = pr.vector::<D>(&format!("probes[{k}].start_m"), &p.start_m, "m");
             let b = pr.vector::<D>(&format!("probes[{k}].end_m"), &p.end_m, "m");
-            if p.points < 2 {
+            if !(2..=input_checks::MAX_PROBE_POINTS).contains(&p.points) {
                 pr.push(
                     &format!("probes[{k}].points"),
-                    format!("= {}: must be >= 2", p.points),
+                    format!(
+                        "= {}: must be in [2, {}]",
+                        p.points,
+                        input_checks::MAX_PROBE_POINTS
+                    ),
                 );
             }
             if p.name.is_empty()
@@ -504,7 +514,7 @@ impl<const D: usize> Setup<D> {
             }
             times.sort_by(f64::total_cmp);
             if let (Some(a), Some(b)) = (a, b) {
-                let n = p.points.max(2);
+                let n = p.points.clamp(2, input_checks::MAX_PROBE_POINTS);
                 let points = (0..n)
                     .map(|i| a + (b - a) * (i as f64 / (n - 1) as f64))
                     .collect();
