@@ -131,6 +131,8 @@ pub fn run_lflow(opts: &LflowOptions) -> Result<Vec<LflowRun>, String> {
                     threads: Some(opts.threads_per_job.max(1)),
                     quiet: true,
                     end_time_s: None,
+                    overwrite: true,
+                    checkpoint_every_s: None,
                 };
                 let mut series = Vec::new();
                 let mut snaps: Vec<Snapshot> = Vec::new();
