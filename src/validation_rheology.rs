@@ -169,7 +169,8 @@ pub struct Arrest {
     pub arrest_time_s: f64,
     /// Front speed at that time (m/s).
     pub front_speed_m_s: f64,
-    /// Heights at arrest: (x (m), simulated h (m), exact h (m)) for columns of width dx.
+    /// Heights at arrest: (x (m), simulated h (m), exact h (m)) for columns of width dx; the
+    /// simulated height is the particle volume in the column over dx.
     pub profile: Vec<(f64, f64, f64)>,
     /// Largest relative height error over `0.05 x_f <= x <= 0.8 x_f`.
     pub max_height_error: f64,
@@ -215,12 +216,13 @@ pub fn arrest(case: &Case, arrest_speed_m_s: f64) -> Result<Arrest, String> {
         k += 1;
     }
     let x_f_m = front[front.len() - 1].1;
-    // Height per column of width dx: top particle centre + dx/2.
+    // Height per column of width dx: the volume of its particles (m_i / rho_i) over dx, robust
+    // against the particle disorder that makes the top particle jump by a dx.
     let mut cols: std::collections::BTreeMap<i64, f64> = Default::default();
-    for x in &sim.setup.fluid.x {
-        let c = (x[0] / dx).floor() as i64;
-        let top = cols.entry(c).or_insert(f64::NEG_INFINITY);
-        *top = top.max(x[1] + 0.5 * dx);
+    let f = &sim.setup.fluid;
+    for i in 0..f.len() {
+        let c = (f.x[i][0] / dx).floor() as i64;
+        *cols.entry(c).or_insert(0.0) += f.mass[i] / f.rho[i] / dx;
     }
     let profile: Vec<(f64, f64, f64)> = cols
         .into_iter()
@@ -361,7 +363,11 @@ pub fn slip_block<const D: usize>(case: &Case) -> Result<SlipBlock, String> {
         }) => (*tau_sy_pa, *eta_s_pa_s_per_m),
         _ => return Err("wall 0 must be a murata wall".into()),
     };
-    let up = D - 1;
+    // The wall-normal axis: the largest component of the floor's normal.
+    let n0 = sim.setup.walls.normal.first().ok_or("no wall particles")?;
+    let up = (0..D)
+        .max_by(|&a, &b| n0[a].abs().total_cmp(&n0[b].abs()))
+        .unwrap_or(D - 1);
     let block = case.fluid.first().ok_or("no fluid block")?;
     let hgt = block.max_m[up] - block.min_m[up];
     let tau_drive_pa = sim.setup.eos.rho0_kg_m3 * case.gravity_m_s2[0] * hgt;
