@@ -8,7 +8,6 @@ use crate::case::Case;
 use crate::output::atomic::write_atomic;
 use crate::plot::{FieldPlot, LinePlot, Series, Style};
 use crate::run::{run_case_observed, RunOptions, RunSummary, Snapshot};
-use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -114,75 +113,102 @@ pub fn run_lflow(opts: &LflowOptions) -> Result<Vec<LflowRun>, String> {
     let list = cases(opts)?;
     std::fs::create_dir_all(opts.out_dir.join("runs"))
         .map_err(|e| format!("{}: {e}", opts.out_dir.display()))?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(opts.jobs.max(1))
-        .build()
-        .map_err(|e| e.to_string())?;
     let t0 = std::time::Instant::now();
     let done = Mutex::new(0usize);
     let n = list.len();
-    let results: Vec<Result<LflowRun, String>> = pool.install(|| {
-        list.par_iter()
-            .map(|(name, case)| {
-                let dir = opts.out_dir.join("runs").join(name);
-                let _ = std::fs::remove_dir_all(&dir);
-                let ro = RunOptions {
-                    out_dir: dir,
-                    threads: Some(opts.threads_per_job.max(1)),
-                    quiet: true,
-                    end_time_s: None,
-                    overwrite: true,
-                    checkpoint_every_s: None,
+    // A plain job queue over OS threads: each run has its own rayon pool of
+    // `threads_per_job` threads, so at most `jobs` runs progress at a time (a rayon pool here
+    // would let a waiting worker start further runs).
+    let next = Mutex::new(0usize);
+    let slots: Vec<Mutex<Option<Result<LflowRun, String>>>> =
+        (0..n).map(|_| Mutex::new(None)).collect();
+    let run_one = |name: &String, case: &Case| -> Result<LflowRun, String> {
+        let dir = opts.out_dir.join("runs").join(name);
+        let _ = std::fs::remove_dir_all(&dir);
+        let ro = RunOptions {
+            out_dir: dir,
+            threads: Some(opts.threads_per_job.max(1)),
+            quiet: true,
+            end_time_s: None,
+            overwrite: true,
+            checkpoint_every_s: None,
+        };
+        let mut series = Vec::new();
+        let mut snaps: Vec<Snapshot> = Vec::new();
+        let mut last: Option<Snapshot> = None;
+        let mut next_snap = 0usize;
+        let started = std::time::Instant::now();
+        let summary = run_case_observed(
+            case,
+            Path::new(&format!("cases/lflow/{name}.toml")),
+            &ro,
+            &mut |o| {
+                let r = o.row;
+                series.push([
+                    r.time_s,
+                    r.flow_distance_m,
+                    r.flow_velocity_m_s,
+                    r.mean_tau_f_star_pa,
+                    r.mean_eta_t_pa_s,
+                ]);
+                if next_snap < SNAPSHOT_TIMES_S.len()
+                    && r.time_s >= SNAPSHOT_TIMES_S[next_snap] - 1e-9
+                {
+                    snaps.push(o.snapshot());
+                    next_snap += 1;
+                }
+                last = Some(o.snapshot());
+            },
+        )
+        .map_err(|e| format!("{name}: {e}"))?;
+        snaps.extend(last);
+        let mut d = done.lock().map_err(|e| e.to_string())?;
+        *d += 1;
+        eprintln!(
+            "lflow: {name} done ({}/{n}) in {:.1} s: flow distance {:.3} m, stop {}",
+            *d,
+            started.elapsed().as_secs_f64(),
+            summary.final_flow_distance_m,
+            summary
+                .flow_stop_time_s
+                .map_or("not reached".to_string(), |t| format!("at {t:.2} s"))
+        );
+        Ok(LflowRun {
+            name: name.clone(),
+            summary,
+            series,
+            snapshots: snaps,
+        })
+    };
+    std::thread::scope(|sc| {
+        for _ in 0..opts.jobs.max(1).min(n.max(1)) {
+            sc.spawn(|| loop {
+                let k = {
+                    let Ok(mut g) = next.lock() else { return };
+                    let k = *g;
+                    *g += 1;
+                    k
                 };
-                let mut series = Vec::new();
-                let mut snaps: Vec<Snapshot> = Vec::new();
-                let mut last: Option<Snapshot> = None;
-                let mut next_snap = 0usize;
-                let started = std::time::Instant::now();
-                let summary = run_case_observed(
-                    case,
-                    Path::new(&format!("cases/lflow/{name}.toml")),
-                    &ro,
-                    &mut |o| {
-                        let r = o.row;
-                        series.push([
-                            r.time_s,
-                            r.flow_distance_m,
-                            r.flow_velocity_m_s,
-                            r.mean_tau_f_star_pa,
-                            r.mean_eta_t_pa_s,
-                        ]);
-                        if next_snap < SNAPSHOT_TIMES_S.len()
-                            && r.time_s >= SNAPSHOT_TIMES_S[next_snap] - 1e-9
-                        {
-                            snaps.push(o.snapshot());
-                            next_snap += 1;
-                        }
-                        last = Some(o.snapshot());
-                    },
-                )
-                .map_err(|e| format!("{name}: {e}"))?;
-                snaps.extend(last);
-                let mut d = done.lock().map_err(|e| e.to_string())?;
-                *d += 1;
-                eprintln!(
-                    "lflow: {name} done ({}/{n}) in {:.1} s: flow distance {:.3} m, stop {}",
-                    *d,
-                    started.elapsed().as_secs_f64(),
-                    summary.final_flow_distance_m,
-                    summary
-                        .flow_stop_time_s
-                        .map_or("not reached".to_string(), |t| format!("at {t:.2} s"))
-                );
-                Ok(LflowRun {
-                    name: name.clone(),
-                    summary,
-                    series,
-                    snapshots: snaps,
-                })
-            })
-            .collect()
+                if k >= n {
+                    return;
+                }
+                let (name, case) = &list[k];
+                let r = run_one(name, case);
+                if let Ok(mut slot) = slots[k].lock() {
+                    *slot = Some(r);
+                }
+            });
+        }
     });
+    let results: Vec<Result<LflowRun, String>> = slots
+        .into_iter()
+        .map(|m| {
+            m.into_inner()
+                .ok()
+                .flatten()
+                .unwrap_or_else(|| Err("a run did not finish".into()))
+        })
+        .collect();
     let mut runs = Vec::new();
     for r in results {
         runs.push(r?);
@@ -251,7 +277,11 @@ pub fn findings(runs: &[LflowRun]) -> Vec<Finding> {
         format!("{v1:.3} / {v2:.3} / {v3:.3} m/s"),
         if ok { yes(v3 > v1 && v3 > v2) } else { None },
     ));
-    for (k, rel) in [(1, "larger"), (2, "larger"), (3, "about equal")] {
+    for (k, rel) in [
+        (1, "larger than"),
+        (2, "larger than"),
+        (3, "about equal to"),
+    ] {
         let (dv, db) = (
             dist(runs, &format!("series{k}_vgm")),
             dist(runs, &format!("series{k}_bingham")),
@@ -262,7 +292,7 @@ pub fn findings(runs: &[LflowRun]) -> Vec<Finding> {
             dv > db
         };
         f.push((
-            format!("No.{k}: VGM final distance {rel} than Bingham"),
+            format!("No.{k}: VGM final distance {rel} Bingham"),
             format!("VGM {dv:.3} m, Bingham {db:.3} m"),
             if dv.is_finite() && db.is_finite() {
                 yes(pass)
