@@ -404,7 +404,8 @@ fn resume_is_bit_for_bit() {
     assert_eq!(bits(&a.sim.v), bits(&b.sim.v));
     assert_eq!(bits(&a.sim.rho), bits(&b.sim.rho));
     assert_eq!(a.sim.id, b.sim.id);
-    assert_eq!(a.recorder, b.recorder);
+    // Debug strings: NaN fields (no moving particles) compare equal this way, bit for bit.
+    assert_eq!(format!("{:?}", a.recorder), format!("{:?}", b.recorder));
     // No duplicate rows: times strictly increase.
     let ts = std::fs::read_to_string(half.join("timeseries.csv")).expect("ts");
     let times: Vec<f64> = ts
