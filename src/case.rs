@@ -119,6 +119,94 @@ pub struct SphConfig {
     /// (default) or "pressure".
     #[serde(default)]
     pub sigma_n: crate::stress_state::SigmaNMode,
+    /// Time integration scheme: "explicit-wcsph" (default) or "implicit".
+    #[serde(default)]
+    pub scheme: Scheme,
+    /// Controls of the implicit scheme (`[sph.implicit]`), read only with `scheme = "implicit"`.
+    #[serde(default)]
+    pub implicit: ImplicitConfig,
+}
+
+/// `[sph] scheme`: how a step is integrated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Deserialize, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Scheme {
+    /// Weakly compressible SPH with the predictor-corrector of Eqs. 21-23 (the paper's scheme).
+    #[default]
+    ExplicitWcsph,
+    /// Implicit viscosity (backward Euler, conjugate gradient) and an incompressible pressure
+    /// projection (IISPH); the time step follows the flow velocity (`src/implicit/`).
+    Implicit,
+}
+
+/// `[sph.implicit]`: convergence controls of the implicit scheme, all with safe defaults.
+#[derive(Clone, Debug, Deserialize, serde::Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ImplicitConfig {
+    /// Velocity CFL number: `dt = cfl h / v_max` (also `cfl sqrt(h / |g|)`), default 0.4.
+    #[serde(default = "default_implicit_cfl")]
+    pub cfl: f64,
+    /// Largest time step (s), default 0.01 s.
+    #[serde(default = "default_max_dt")]
+    pub max_dt_s: f64,
+    /// Relative residual `|b - A v| / |b|` at which the viscosity solve stops, default 1e-6.
+    #[serde(default = "default_visc_tol")]
+    pub viscosity_tolerance: f64,
+    /// Mean relative density error at which the pressure solve stops, default 1e-3 (0.1 %).
+    #[serde(default = "default_pressure_tol")]
+    pub pressure_tolerance: f64,
+    /// Iteration cap of each linear solve (viscosity CG, pressure Jacobi), default 1000.
+    #[serde(default = "default_max_iterations")]
+    pub max_iterations: usize,
+    /// Largest number of Picard passes (viscosity re-evaluated from the new velocity), default 3.
+    #[serde(default = "default_picard")]
+    pub picard_iterations: usize,
+    /// Picard stops once the velocity changes by less than this fraction, default 1e-3.
+    #[serde(default = "default_picard_tol")]
+    pub picard_tolerance: f64,
+    /// Relaxation factor omega of the pressure Jacobi iteration, default 0.5.
+    #[serde(default = "default_relaxation")]
+    pub relaxation: f64,
+}
+
+fn default_implicit_cfl() -> f64 {
+    0.4
+}
+fn default_max_dt() -> f64 {
+    0.01
+}
+fn default_visc_tol() -> f64 {
+    1e-6
+}
+fn default_pressure_tol() -> f64 {
+    1e-3
+}
+fn default_max_iterations() -> usize {
+    1000
+}
+fn default_picard() -> usize {
+    3
+}
+fn default_picard_tol() -> f64 {
+    1e-3
+}
+fn default_relaxation() -> f64 {
+    0.5
+}
+
+impl Default for ImplicitConfig {
+    fn default() -> Self {
+        Self {
+            cfl: default_implicit_cfl(),
+            max_dt_s: default_max_dt(),
+            viscosity_tolerance: default_visc_tol(),
+            pressure_tolerance: default_pressure_tol(),
+            max_iterations: default_max_iterations(),
+            picard_iterations: default_picard(),
+            picard_tolerance: default_picard_tol(),
+            relaxation: default_relaxation(),
+        }
+    }
 }
 
 fn default_alpha() -> f64 {
@@ -152,6 +240,8 @@ impl Default for SphConfig {
             wall_layers: None,
             viscous_operator: Default::default(),
             sigma_n: Default::default(),
+            scheme: Scheme::default(),
+            implicit: ImplicitConfig::default(),
         }
     }
 }

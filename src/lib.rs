@@ -8,6 +8,7 @@ pub mod bench;
 pub mod case;
 pub mod dim;
 pub mod eos;
+pub mod implicit;
 pub mod integrators;
 pub mod kernel;
 pub mod measure;

@@ -248,6 +248,28 @@ impl NeighbourList {
         &self.idx[self.start[i] as usize..self.start[i + 1] as usize]
     }
 
+    /// Index of the first pair of query `i` in the flat pair order (pairs of query `i` are
+    /// `offset(i)..offset(i) + of(i).len()`), for per-pair arrays aligned with the lists.
+    #[inline]
+    pub fn offset(&self, i: usize) -> usize {
+        self.start[i] as usize
+    }
+
+    /// Number of queries the lists were built for.
+    pub fn queries(&self) -> usize {
+        self.start.len().saturating_sub(1)
+    }
+
+    /// Writes the query of every pair into `out` (length [`pairs`](Self::pairs)), so that
+    /// per-pair arrays can be filled with a flat parallel loop.
+    pub fn owners(&self, out: &mut Vec<u32>) {
+        out.clear();
+        for i in 0..self.queries() {
+            let n = self.start[i + 1] - self.start[i];
+            out.extend(std::iter::repeat_n(i as u32, n as usize));
+        }
+    }
+
     /// Total number of stored pairs.
     pub fn pairs(&self) -> usize {
         self.idx.len()

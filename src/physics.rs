@@ -74,6 +74,30 @@ pub enum ViscousOperator {
     Stress,
 }
 
+/// The pairwise Laplacian weight of the Morris viscous term between fluid particles,
+/// `(eta_i + eta_j) / (rho_i rho_j) (r_ij . grad_i W_ij) / (r_ij^2 + 0.01 h^2)` (1/(kg/m^3) *
+/// Pa s / m^2 ...: times `m_j v_ij` it is an acceleration). Negative (the kernel decreases), so
+/// `a_i += m_j k v_ij` damps relative motion. Shared by the explicit and implicit schemes.
+#[inline]
+pub fn laplacian_weight(
+    eta_i: f64,
+    eta_j: f64,
+    inv_rho_i: f64,
+    inv_rho_j: f64,
+    r_dot_gw: f64,
+    inv_r2eta: f64,
+) -> f64 {
+    (eta_i + eta_j) * inv_rho_i * inv_rho_j * r_dot_gw * inv_r2eta
+}
+
+/// The Laplacian weight against a wall particle (its ghost velocity carries the fluid
+/// particle's own viscosity): `2 eta_i / rho_i (r . grad W) / (r^2 + 0.01 h^2)`; times
+/// `V_w (v_i - v_ghost)` it is an acceleration.
+#[inline]
+pub fn wall_laplacian_weight(eta_i: f64, rho_i: f64, r_dot_gw: f64, r2_plus_eta2: f64) -> f64 {
+    2.0 * eta_i / rho_i * r_dot_gw / r2_plus_eta2
+}
+
 /// Pass 1: pressure, strain rate, rheology, extra stress and continuity. `sigma_n` is the
 /// per-particle normal stress (Pa) for pressure-dependent rheologies.
 pub fn strain_and_stress<const D: usize>(
@@ -85,53 +109,11 @@ pub fn strain_and_stress<const D: usize>(
     nl_fw: &NeighbourList,
     out: &mut [Derived<D>],
 ) {
-    let rc2 = ctx.kernel.support_radius().powi(2);
-    let h = ctx.kernel.smoothing_length();
-    let wall_volume = ctx.dx.powi(D as i32);
-    let half_dx = 0.5 * ctx.dx;
     out.par_iter_mut()
         .with_min_len(MIN_CHUNK)
         .enumerate()
         .for_each(|(i, o)| {
-            let xi = fluid.x[i];
-            let vi = fluid.v[i];
-            let mut l = Tensor::<D>::zeros();
-            let mut drho = 0.0;
-            let mut mu_max: f64 = 0.0;
-            for &j in nl_ff.of(i) {
-                let j = j as usize;
-                let r = ctx.domain.displacement(&xi, &fluid.x[j]);
-                let r2 = r.norm_squared();
-                if r2 >= rc2 {
-                    continue;
-                }
-                let gw = r * ctx.kernel.grad_factor(r2.sqrt());
-                let vij = vi - fluid.v[j];
-                let mj = fluid.mass[j];
-                drho += mj * vij.dot(&gw);
-                l -= (vij * (mj / fluid.rho[j])) * gw.transpose();
-                let vr = vij.dot(&r);
-                mu_max = mu_max.max((h * vr / (r2 + 0.01 * h * h)).abs());
-            }
-            for &w in nl_fw.of(i) {
-                let w = w as usize;
-                let r = ctx.domain.displacement(&xi, &walls.x[w]);
-                let r2 = r.norm_squared();
-                if r2 >= rc2 {
-                    continue;
-                }
-                let gw = r * ctx.kernel.grad_factor(r2.sqrt());
-                let n = walls.normal[w];
-                let d_i = (walls.depth[w] + r.dot(&n)).max(half_dx);
-                let cond = ctx.wall_conditions[walls.wall[w] as usize];
-                let ghost = cond.ghost_velocity(&vi, &walls.v[w], &n, walls.depth[w], d_i);
-                l -= ((vi - ghost) * wall_volume) * gw.transpose();
-                // Continuity (Eq. 9) with the wall particle as a mirror of mass rho_i V moving
-                // with the wall: approaching a wall compresses the fluid.
-                // Only the normal relative velocity counts: sliding along a flat wall does not
-                // compress the fluid (and must not excite the wall's particle corrugation).
-                drho += fluid.rho[i] * wall_volume * (vi - walls.v[w]).dot(&n) * n.dot(&gw);
-            }
+            let (l, drho, mu_max) = velocity_gradient(ctx, i, fluid, &fluid.v, walls, nl_ff, nl_fw);
             let dev = deviator(&sym(&l));
             let gamma_dot = shear_rate_invariant(&dev);
             let state = &fluid.state[i];
@@ -150,6 +132,67 @@ pub fn strain_and_stress<const D: usize>(
                 mu_max,
             };
         });
+}
+
+/// The velocity gradient `L_i = -sum_j V_j v_ij (x) grad_i W_ij - sum_w V_w (v_i - v_ghost) (x)
+/// grad_i W_iw` of fluid particle `i` for the velocity field `v` (fluid and walls with their
+/// ghost velocities), with the continuity rate of Eq. 9 and the largest `|h v_ij . r_ij /
+/// (r_ij^2 + 0.01 h^2)|` of Eq. 25 as by-products: (L, drho/dt, mu_max). Shared by the explicit
+/// force evaluation and the implicit scheme's Picard passes.
+#[inline]
+pub fn velocity_gradient<const D: usize>(
+    ctx: &ForceContext<'_, D>,
+    i: usize,
+    fluid: &Fluid<D>,
+    v: &[Vector<D>],
+    walls: &Walls<D>,
+    nl_ff: &NeighbourList,
+    nl_fw: &NeighbourList,
+) -> (Tensor<D>, f64, f64) {
+    let rc2 = ctx.kernel.support_radius().powi(2);
+    let h = ctx.kernel.smoothing_length();
+    let wall_volume = ctx.dx.powi(D as i32);
+    let half_dx = 0.5 * ctx.dx;
+    let xi = fluid.x[i];
+    let vi = v[i];
+    let mut l = Tensor::<D>::zeros();
+    let mut drho = 0.0;
+    let mut mu_max: f64 = 0.0;
+    for &j in nl_ff.of(i) {
+        let j = j as usize;
+        let r = ctx.domain.displacement(&xi, &fluid.x[j]);
+        let r2 = r.norm_squared();
+        if r2 >= rc2 {
+            continue;
+        }
+        let gw = r * ctx.kernel.grad_factor(r2.sqrt());
+        let vij = vi - v[j];
+        let mj = fluid.mass[j];
+        drho += mj * vij.dot(&gw);
+        l -= (vij * (mj / fluid.rho[j])) * gw.transpose();
+        let vr = vij.dot(&r);
+        mu_max = mu_max.max((h * vr / (r2 + 0.01 * h * h)).abs());
+    }
+    for &w in nl_fw.of(i) {
+        let w = w as usize;
+        let r = ctx.domain.displacement(&xi, &walls.x[w]);
+        let r2 = r.norm_squared();
+        if r2 >= rc2 {
+            continue;
+        }
+        let gw = r * ctx.kernel.grad_factor(r2.sqrt());
+        let n = walls.normal[w];
+        let d_i = (r.dot(&n) - walls.depth[w]).max(half_dx);
+        let cond = ctx.wall_conditions[walls.wall[w] as usize];
+        let ghost = cond.ghost_velocity(&vi, &walls.v[w], &n, walls.depth[w], d_i);
+        l -= ((vi - ghost) * wall_volume) * gw.transpose();
+        // Continuity (Eq. 9) with the wall particle as a mirror of mass rho_i V moving with the
+        // wall: approaching a wall compresses the fluid.
+        // Only the normal relative velocity counts: sliding along a flat wall does not
+        // compress the fluid (and must not excite the wall's particle corrugation).
+        drho += fluid.rho[i] * wall_volume * (vi - walls.v[w]).dot(&n) * n.dot(&gw);
+    }
+    (l, drho, mu_max)
 }
 
 /// Wall pressure (Adami, Hu & Adams 2012, Eq. 27): each wall particle takes the
@@ -256,11 +299,14 @@ pub fn momentum<const D: usize>(
                 let scalar = p_i + dj.p_over_rho2 + pi_ij;
                 match ctx.viscous {
                     ViscousOperator::Laplacian => {
-                        let k = (di.viscosity + dj.viscosity)
-                            * inv_rho_i
-                            * dj.inv_rho
-                            * r.dot(&gw)
-                            * inv_r2eta;
+                        let k = laplacian_weight(
+                            di.viscosity,
+                            dj.viscosity,
+                            inv_rho_i,
+                            dj.inv_rho,
+                            r.dot(&gw),
+                            inv_r2eta,
+                        );
                         a += (vij * k - gw * scalar) * mj;
                     }
                     ViscousOperator::Stress => {
@@ -288,10 +334,10 @@ pub fn momentum<const D: usize>(
                 match ctx.viscous {
                     ViscousOperator::Laplacian => {
                         let n = walls.normal[w];
-                        let d_i = (walls.depth[w] + r.dot(&n)).max(half_dx);
+                        let d_i = (r.dot(&n) - walls.depth[w]).max(half_dx);
                         let cond = ctx.wall_conditions[walls.wall[w] as usize];
                         let ghost = cond.ghost_velocity(&vi, &walls.v[w], &n, walls.depth[w], d_i);
-                        let k = 2.0 * di.viscosity / rho_i * r.dot(&gw) / (r2 + eta2);
+                        let k = wall_laplacian_weight(di.viscosity, rho_i, r.dot(&gw), r2 + eta2);
                         a += (vi - ghost) * (k * wall_mass_factor);
                     }
                     ViscousOperator::Stress => a += (tau_i * gw) * (2.0 * rho_i * wall_mass_factor),
@@ -315,7 +361,7 @@ pub fn momentum<const D: usize>(
                     a += n * (r.dot(n) * ctx.repulsive.factor(rr));
                 }
                 if let WallCondition::Murata { .. } = ctx.wall_conditions[walls.wall[w] as usize] {
-                    let d_i = walls.depth[w] + r.dot(&walls.normal[w]);
+                    let d_i = r.dot(&walls.normal[w]) - walls.depth[w];
                     if d_i < ctx.dx + half_dx && nearest_slip.is_none_or(|(b, _, _)| r2 < b) {
                         nearest_slip = Some((r2, w, d_i));
                     }

@@ -175,7 +175,9 @@ fn run_dim<const D: usize>(
         if let Err(d) = sim.step(target) {
             bar.abandon();
             let dir = opts.out_dir.join("last_good");
-            std::fs::create_dir_all(&dir)?;
+            // The snapshot is written even when the case turns VTK output off.
+            std::fs::create_dir_all(dir.join("particles"))?;
+            std::fs::create_dir_all(dir.join("walls"))?;
             let mut r = Recorder::new(&dir, &sim)?;
             r.write_snapshot(&sim, "last_good")?;
             return Err(RunError::Diverged(d));

@@ -159,6 +159,55 @@ impl<const D: usize> Setup<D> {
             (0.0..=1.0).contains(&sph.skin_over_h),
             "in [0, 1]",
         );
+        let imp = &sph.implicit;
+        pr.range(
+            "sph.implicit.cfl",
+            imp.cfl,
+            imp.cfl > 0.0 && imp.cfl <= 1.0,
+            "in (0, 1]",
+        );
+        pr.range(
+            "sph.implicit.max_dt_s",
+            imp.max_dt_s,
+            imp.max_dt_s > 0.0 && imp.max_dt_s <= 1.0,
+            "in (0, 1] s",
+        );
+        pr.range(
+            "sph.implicit.viscosity_tolerance",
+            imp.viscosity_tolerance,
+            imp.viscosity_tolerance >= 1e-14 && imp.viscosity_tolerance <= 0.1,
+            "in [1e-14, 0.1]",
+        );
+        pr.range(
+            "sph.implicit.pressure_tolerance",
+            imp.pressure_tolerance,
+            imp.pressure_tolerance >= 1e-8 && imp.pressure_tolerance <= 0.1,
+            "in [1e-8, 0.1]",
+        );
+        if !(1..=1_000_000).contains(&imp.max_iterations) {
+            pr.push(
+                "sph.implicit.max_iterations",
+                format!("= {}: must be in 1..=1000000", imp.max_iterations),
+            );
+        }
+        if !(1..=100).contains(&imp.picard_iterations) {
+            pr.push(
+                "sph.implicit.picard_iterations",
+                format!("= {}: must be in 1..=100", imp.picard_iterations),
+            );
+        }
+        pr.range(
+            "sph.implicit.picard_tolerance",
+            imp.picard_tolerance,
+            imp.picard_tolerance > 0.0 && imp.picard_tolerance <= 1.0,
+            "in (0, 1]",
+        );
+        pr.range(
+            "sph.implicit.relaxation",
+            imp.relaxation,
+            imp.relaxation > 0.0 && imp.relaxation <= 1.0,
+            "in (0, 1]",
+        );
         let rep = &sph.repulsive;
         pr.range(
             "sph.repulsive.r0_over_dx",
@@ -362,7 +411,9 @@ impl<const D: usize> Setup<D> {
                             idx[k] = 0;
                         }
                         let depth = (top - x.dot(&up)).max(0.0);
-                        let rho = if case.sph.hydrostatic_init && gnorm > 0.0 {
+                        // The implicit scheme is incompressible: every particle starts at rho0.
+                        let compressible = case.sph.scheme == crate::case::Scheme::ExplicitWcsph;
+                        let rho = if case.sph.hydrostatic_init && compressible && gnorm > 0.0 {
                             eos.density(rho0 * gnorm * depth)
                         } else {
                             rho0

@@ -4,7 +4,9 @@
 //! (Eq. 21) -> force evaluation at n+1/2 -> corrector (Eqs. 22-23) -> rheology state update
 //! (Eq. 26) -> health checks.
 
+use crate::case::Scheme;
 use crate::dim::Vector;
+use crate::implicit::{ImplicitSolver, SolveStats};
 use crate::integrators::predictor_corrector::{correct, predict, StepStart};
 use crate::integrators::timestep::{choose, limits, DtLimit, Limits};
 use crate::kernel::Kernel;
@@ -81,14 +83,14 @@ pub struct Simulation<const D: usize> {
     pub sigma_n: Vec<f64>,
     grid_f: CellGrid<D>,
     grid_w: CellGrid<D>,
-    nl_ff: NeighbourList,
-    nl_fw: NeighbourList,
+    pub(crate) nl_ff: NeighbourList,
+    pub(crate) nl_fw: NeighbourList,
     nl_wf: NeighbourList,
     /// Pressure (Pa) and density (kg/m^3) of each wall particle.
     pub wall_p: Vec<(f64, f64)>,
     x_ref: Vec<Vector<D>>,
     wx_ref: Vec<Vector<D>>,
-    start: StepStart<D>,
+    pub(crate) start: StepStart<D>,
     list_radius: f64,
     skin: f64,
     /// Simulated time (s).
@@ -109,6 +111,8 @@ pub struct Simulation<const D: usize> {
     pub rebuilds: u64,
     /// Health bounds.
     pub bounds: HealthBounds,
+    /// The implicit scheme's solver state (`scheme = "implicit"` only).
+    pub(crate) implicit: Option<Box<ImplicitSolver<D>>>,
 }
 
 impl<const D: usize> Simulation<D> {
@@ -149,12 +153,24 @@ impl<const D: usize> Simulation<D> {
             force_evals: 0,
             rebuilds: 0,
             bounds: HealthBounds::default(),
+            implicit: None,
             setup,
         };
+        if sim.setup.case.sph.scheme == Scheme::Implicit {
+            sim.implicit = Some(Box::new(ImplicitSolver::new(
+                &sim.setup.kernel,
+                sim.setup.dx,
+                n,
+            )));
+        }
         sim.rebuild(true);
         sim.update_sigma_n();
         sim.evaluate();
-        let (dt, lim) = choose(&sim.current_limits(), sim.setup.case.sph.cfl);
+        let (dt, lim) = if sim.implicit.is_some() {
+            crate::implicit::natural_dt(&sim)
+        } else {
+            choose(&sim.current_limits(), sim.setup.case.sph.cfl)
+        };
         sim.dt_s = dt;
         sim.dt_limit = lim;
         sim.natural_dt = (dt, lim);
@@ -176,7 +192,7 @@ impl<const D: usize> Simulation<D> {
         &self.grid_f
     }
 
-    fn rebuild(&mut self, reorder: bool) {
+    pub(crate) fn rebuild(&mut self, reorder: bool) {
         let s = &mut self.setup;
         if reorder {
             // Sort particles by cell for memory locality (deterministic counting sort).
@@ -188,6 +204,9 @@ impl<const D: usize> Simulation<D> {
                 *v = new;
             };
             perm(&mut self.sigma_n);
+            if let Some(imp) = self.implicit.as_mut() {
+                imp.permute(&order);
+            }
         }
         self.grid_f.bin(&s.fluid.x);
         self.nl_ff
@@ -214,7 +233,7 @@ impl<const D: usize> Simulation<D> {
         self.rebuilds += 1;
     }
 
-    fn lists_stale(&self) -> bool {
+    pub(crate) fn lists_stale(&self) -> bool {
         let dom = &self.setup.domain;
         let maxd = |a: &[Vector<D>], b: &[Vector<D>]| {
             a.par_iter()
@@ -243,7 +262,7 @@ impl<const D: usize> Simulation<D> {
     }
 
     /// Places moving walls at time `t_s`.
-    fn move_walls(&mut self, t_s: f64) {
+    pub(crate) fn move_walls(&mut self, t_s: f64) {
         let s = &mut self.setup;
         if s.wall_motion.iter().all(|m| m.is_none()) {
             return;
@@ -327,6 +346,9 @@ impl<const D: usize> Simulation<D> {
     /// Advances one step, never past `t_max_s`. On a failed health check the state is rolled
     /// back to the start of the step (the last good state) and the divergence returned.
     pub fn step(&mut self, t_max_s: f64) -> Result<(), Divergence> {
+        if self.setup.case.sph.scheme == Scheme::Implicit {
+            return self.step_implicit(t_max_s);
+        }
         let t0 = self.time_s;
         self.move_walls(t0);
         if self.lists_stale() {
@@ -417,6 +439,11 @@ impl<const D: usize> Simulation<D> {
             return Err(e);
         }
         Ok(())
+    }
+
+    /// Iterations and residuals of the last step's solves (zeros for the explicit scheme).
+    pub fn solve_stats(&self) -> SolveStats {
+        self.implicit.as_ref().map(|s| s.stats).unwrap_or_default()
     }
 
     fn divergence(&self, what: String, particle: Option<usize>) -> Divergence {

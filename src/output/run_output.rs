@@ -31,11 +31,18 @@ pub struct Row {
     pub mass_kg: f64,
     /// Front along the flow axis (m).
     pub front_m: f64,
+    /// Implicit scheme, last step: CG iterations of the viscosity solve (0: explicit).
+    pub viscosity_iterations: u64,
+    /// Implicit scheme, last step: relative residual of the viscosity solve (0: explicit).
+    pub viscosity_residual: f64,
+    /// Implicit scheme, last step: Jacobi iterations of the pressure solve (0: explicit).
+    pub pressure_iterations: u64,
+    /// Implicit scheme, last step: mean relative density error of the pressure solve (0: explicit).
+    pub pressure_density_error: f64,
 }
 
 /// Columns of `timeseries.csv`, in order (a public interface: add, never rename).
-pub const TIMESERIES_HEADER: &str =
-    "time_s,step,dt_s,dt_limit,kinetic_energy_J,max_speed_m_s,mass_kg,front_m";
+pub const TIMESERIES_HEADER: &str = "time_s,step,dt_s,dt_limit,kinetic_energy_J,max_speed_m_s,mass_kg,front_m,viscosity_iterations,viscosity_residual,pressure_iterations,pressure_density_error";
 
 /// Writes the outputs of one run as it goes.
 pub struct Recorder {
@@ -157,6 +164,7 @@ impl Recorder {
     /// Records one output time: a time-series row and the snapshots.
     pub fn record<const D: usize>(&mut self, sim: &Simulation<D>) -> io::Result<Row> {
         let b = bulk(sim);
+        let stats = sim.solve_stats();
         let row = Row {
             time_s: sim.time_s,
             step: sim.step,
@@ -166,6 +174,10 @@ impl Recorder {
             max_speed_m_s: b.max_speed_m_s,
             mass_kg: b.mass_kg,
             front_m: front(sim, sim.setup.flow_axis).unwrap_or(f64::NAN),
+            viscosity_iterations: stats.viscosity_iterations,
+            viscosity_residual: stats.viscosity_residual,
+            pressure_iterations: stats.pressure_iterations,
+            pressure_density_error: stats.pressure_density_error,
         };
         self.rows.push(row.clone());
         let mut csv = String::with_capacity(64 * (self.rows.len() + 1));
@@ -174,7 +186,7 @@ impl Recorder {
         for r in &self.rows {
             let _ = writeln!(
                 csv,
-                "{:.9e},{},{:.6e},{},{:.9e},{:.9e},{:.9e},{:.9e}",
+                "{:.9e},{},{:.6e},{},{:.9e},{:.9e},{:.9e},{:.9e},{},{:.3e},{},{:.3e}",
                 r.time_s,
                 r.step,
                 r.dt_s,
@@ -182,7 +194,11 @@ impl Recorder {
                 r.kinetic_energy_j,
                 r.max_speed_m_s,
                 r.mass_kg,
-                r.front_m
+                r.front_m,
+                r.viscosity_iterations,
+                r.viscosity_residual,
+                r.pressure_iterations,
+                r.pressure_density_error
             );
         }
         write_atomic(&self.dir.join("timeseries.csv"), csv.as_bytes())?;

@@ -61,6 +61,24 @@ impl WallCondition {
         }
     }
 
+    /// The linear map `B` with `v_i - v_ghost = B (v_i - v_w)` for [`ghost_velocity`]
+    /// (Self::ghost_velocity): `(1 + d_w/d_i) I` for no-slip, `(1 + d_w/d_i) n n^T` for
+    /// free-slip and Murata (only the normal part couples). Symmetric and positive
+    /// semi-definite, so the implicit viscous operator stays symmetric positive definite.
+    #[inline]
+    pub fn ghost_coupling<const D: usize>(
+        &self,
+        n: &Vector<D>,
+        depth_w: f64,
+        d_i: f64,
+    ) -> crate::dim::Tensor<D> {
+        let s = 1.0 + depth_w / d_i;
+        match self {
+            WallCondition::NoSlip => crate::dim::Tensor::<D>::identity() * s,
+            WallCondition::FreeSlip | WallCondition::Murata { .. } => (n * n.transpose()) * s,
+        }
+    }
+
     /// Checks the parameters; (key suffix, message) on error.
     pub fn validate(&self) -> Result<(), (String, String)> {
         if let WallCondition::Murata {
@@ -146,6 +164,26 @@ mod tests {
         let g =
             WallCondition::FreeSlip.ghost_velocity(&v_i, &V::zeros(), &V::new(0.0, 1.0), 0.5, 0.5);
         assert!((g - V::new(1.5, 0.2)).norm() < 1e-12);
+    }
+
+    /// `ghost_coupling` is the linear map of `ghost_velocity`: v_i - ghost = B (v_i - v_w) for
+    /// arbitrary vectors (exact up to rounding, 1e-12).
+    #[test]
+    fn ghost_coupling_matches_ghost_velocity() {
+        let n = V::new(0.6, 0.8);
+        let (v_i, v_w) = (V::new(1.3, -0.7), V::new(0.2, 0.1));
+        for c in [
+            WallCondition::NoSlip,
+            WallCondition::FreeSlip,
+            WallCondition::Murata {
+                tau_sy_pa: 1.0,
+                eta_s_pa_s_per_m: 2.0,
+            },
+        ] {
+            let g = c.ghost_velocity(&v_i, &v_w, &n, 0.7, 0.3);
+            let b = c.ghost_coupling(&n, 0.7, 0.3);
+            assert!(((v_i - g) - b * (v_i - v_w)).norm() < 1e-12, "{c:?}");
+        }
     }
 
     /// Eq. 20 terminal slip: with drive a_t balanced by (tau_sy + eta_s v) A/m the particle

@@ -1,0 +1,250 @@
+//! Deterministic linear algebra for the implicit scheme: fixed-chunk dot products (the same
+//! bits with any thread count) and a block-Jacobi preconditioned conjugate gradient (Hestenes &
+//! Stiefel 1952; Saad 2003, Alg. 9.1) over per-particle `D`-vectors, matrix-free: the operator
+//! is given by [`BlockOperator`].
+
+use crate::dim::Vector;
+use rayon::prelude::*;
+
+/// Chunk length of the partial sums: fixed, so the summation order does not depend on the
+/// number of threads.
+pub const CHUNK: usize = 256;
+
+/// `sum_i a_i . b_i`, summed in fixed chunks of [`CHUNK`] (serial inside a chunk, chunks added
+/// in order). `partials` is scratch (resized, not reallocated once large enough).
+pub fn dot<const D: usize>(a: &[Vector<D>], b: &[Vector<D>], partials: &mut Vec<f64>) -> f64 {
+    let n = a.len().div_ceil(CHUNK);
+    partials.resize(n, 0.0);
+    partials
+        .par_iter_mut()
+        .zip(a.par_chunks(CHUNK).zip(b.par_chunks(CHUNK)))
+        .for_each(|(s, (x, y))| {
+            let mut acc = 0.0;
+            for (u, v) in x.iter().zip(y) {
+                acc += u.dot(v);
+            }
+            *s = acc;
+        });
+    partials.iter().sum()
+}
+
+/// `sum_i |a_i - b_i|^2` in fixed chunks (see [`dot`]).
+pub fn dist2<const D: usize>(a: &[Vector<D>], b: &[Vector<D>], partials: &mut Vec<f64>) -> f64 {
+    let n = a.len().div_ceil(CHUNK);
+    partials.resize(n, 0.0);
+    partials
+        .par_iter_mut()
+        .zip(a.par_chunks(CHUNK).zip(b.par_chunks(CHUNK)))
+        .for_each(|(s, (x, y))| {
+            let mut acc = 0.0;
+            for (u, v) in x.iter().zip(y) {
+                acc += (u - v).norm_squared();
+            }
+            *s = acc;
+        });
+    partials.iter().sum()
+}
+
+/// `sum_i a_i` in fixed chunks (see [`dot`]).
+pub fn sum(a: &[f64], partials: &mut Vec<f64>) -> f64 {
+    let n = a.len().div_ceil(CHUNK);
+    partials.resize(n, 0.0);
+    partials
+        .par_iter_mut()
+        .zip(a.par_chunks(CHUNK))
+        .for_each(|(s, x)| *s = x.iter().sum());
+    partials.iter().sum()
+}
+
+/// A symmetric positive definite operator on per-particle vectors with a block-diagonal
+/// preconditioner.
+pub trait BlockOperator<const D: usize> {
+    /// `out = A x` (may use scratch held by the operator).
+    fn apply(&mut self, x: &[Vector<D>], out: &mut [Vector<D>]);
+    /// `z = P^-1 r` (P: the block diagonal of A).
+    fn precondition(&self, r: &[Vector<D>], z: &mut [Vector<D>]);
+}
+
+/// Scratch vectors of [`pcg`], kept between solves (no allocation once sized).
+#[derive(Clone, Debug, Default)]
+pub struct CgScratch<const D: usize> {
+    r: Vec<Vector<D>>,
+    z: Vec<Vector<D>>,
+    p: Vec<Vector<D>>,
+    q: Vec<Vector<D>>,
+    partials: Vec<f64>,
+}
+
+/// What a solve achieved.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct CgOutcome {
+    /// Iterations taken.
+    pub iterations: usize,
+    /// Final relative residual `|b - A x| / |b|` (0 when b = 0).
+    pub residual: f64,
+    /// Whether `residual <= tolerance`.
+    pub converged: bool,
+}
+
+/// Solves `A x = b` from the initial guess in `x` until `|b - A x| <= tol |b|` or `max_it`
+/// iterations. Every reduction is a fixed-chunk [`dot`], every vector update a parallel map, so
+/// the result is bit-identical for any thread count.
+pub fn pcg<const D: usize, Op: BlockOperator<D>>(
+    op: &mut Op,
+    b: &[Vector<D>],
+    x: &mut [Vector<D>],
+    tol: f64,
+    max_it: usize,
+    s: &mut CgScratch<D>,
+) -> CgOutcome {
+    let n = b.len();
+    for v in [&mut s.r, &mut s.z, &mut s.p, &mut s.q] {
+        v.resize(n, Vector::<D>::zeros());
+    }
+    let bnorm = dot(b, b, &mut s.partials).sqrt();
+    if bnorm == 0.0 {
+        x.par_iter_mut().for_each(|v| *v = Vector::<D>::zeros());
+        return CgOutcome {
+            iterations: 0,
+            residual: 0.0,
+            converged: true,
+        };
+    }
+    op.apply(x, &mut s.q);
+    s.r.par_iter_mut()
+        .zip(b.par_iter().zip(s.q.par_iter()))
+        .for_each(|(r, (b, q))| *r = b - q);
+    let mut res = dot(&s.r, &s.r, &mut s.partials).sqrt() / bnorm;
+    if res <= tol {
+        return CgOutcome {
+            iterations: 0,
+            residual: res,
+            converged: true,
+        };
+    }
+    op.precondition(&s.r, &mut s.z);
+    s.p.copy_from_slice(&s.z);
+    let mut rz = dot(&s.r, &s.z, &mut s.partials);
+    let mut it = 0;
+    while it < max_it {
+        it += 1;
+        op.apply(&s.p, &mut s.q);
+        let pq = dot(&s.p, &s.q, &mut s.partials);
+        if !(pq > 0.0) {
+            // Not positive definite (or breakdown): stop, the caller sees the residual.
+            break;
+        }
+        let alpha = rz / pq;
+        x.par_iter_mut()
+            .zip(s.p.par_iter())
+            .for_each(|(x, p)| *x += p * alpha);
+        s.r.par_iter_mut()
+            .zip(s.q.par_iter())
+            .for_each(|(r, q)| *r -= q * alpha);
+        res = dot(&s.r, &s.r, &mut s.partials).sqrt() / bnorm;
+        if res <= tol {
+            break;
+        }
+        op.precondition(&s.r, &mut s.z);
+        let rz_new = dot(&s.r, &s.z, &mut s.partials);
+        let beta = rz_new / rz;
+        rz = rz_new;
+        s.p.par_iter_mut()
+            .zip(s.z.par_iter())
+            .for_each(|(p, z)| *p = z + *p * beta);
+    }
+    CgOutcome {
+        iterations: it,
+        residual: res,
+        converged: res <= tol,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dim::Tensor;
+
+    /// A 1D chain with mass m_i and springs k between neighbours, block-coupled in 2D:
+    /// A = M + K, with a non-diagonal SPD block on the diagonal (so the block preconditioner
+    /// matters). Symmetric positive definite.
+    struct Chain {
+        diag: Vec<Tensor<2>>,
+        k: f64,
+    }
+
+    impl BlockOperator<2> for Chain {
+        fn apply(&mut self, x: &[Vector<2>], out: &mut [Vector<2>]) {
+            let n = x.len();
+            for i in 0..n {
+                let mut o = self.diag[i] * x[i];
+                if i > 0 {
+                    o -= x[i - 1] * self.k;
+                }
+                if i + 1 < n {
+                    o -= x[i + 1] * self.k;
+                }
+                out[i] = o;
+            }
+        }
+        fn precondition(&self, r: &[Vector<2>], z: &mut [Vector<2>]) {
+            for i in 0..r.len() {
+                z[i] = self.diag[i].try_inverse().expect("SPD block") * r[i];
+            }
+        }
+    }
+
+    fn chain(n: usize) -> Chain {
+        let k = 50.0;
+        let diag = (0..n)
+            .map(|i| {
+                let m = 1.0 + 0.1 * (i % 7) as f64;
+                Tensor::<2>::new(m + 2.0 * k + 3.0, 1.5, 1.5, m + 2.0 * k + 1.0)
+            })
+            .collect();
+        Chain { diag, k }
+    }
+
+    /// CG recovers a known solution of a 1200-unknown SPD system: b = A x_true, solve from 0
+    /// to a relative residual 1e-12; the error |x - x_true| / |x_true| must be below 1e-9
+    /// (the condition number of A is below 100, so error <= cond * residual = 1e-10).
+    #[test]
+    fn cg_solves_spd_system_to_tolerance() {
+        let n = 600;
+        let mut op = chain(n);
+        let x_true: Vec<Vector<2>> = (0..n)
+            .map(|i| Vector::<2>::new((i as f64 * 0.37).sin(), (i as f64 * 0.11).cos()))
+            .collect();
+        let mut b = vec![Vector::<2>::zeros(); n];
+        op.apply(&x_true, &mut b);
+        let mut x = vec![Vector::<2>::zeros(); n];
+        let mut s = CgScratch::default();
+        let out = pcg(&mut op, &b, &mut x, 1e-12, 500, &mut s);
+        assert!(out.converged, "{out:?}");
+        assert!(out.iterations > 1 && out.iterations < 200, "{out:?}");
+        let mut p = Vec::new();
+        let err: Vec<Vector<2>> = x.iter().zip(&x_true).map(|(a, b)| a - b).collect();
+        let rel = (dot(&err, &err, &mut p) / dot(&x_true, &x_true, &mut p)).sqrt();
+        assert!(rel < 1e-9, "relative error {rel:e}");
+        // An iteration cap below what is needed is reported as not converged.
+        let mut x = vec![Vector::<2>::zeros(); n];
+        let out = pcg(&mut op, &b, &mut x, 1e-12, 2, &mut s);
+        assert!(!out.converged && out.iterations == 2 && out.residual > 1e-12);
+    }
+
+    /// The fixed-chunk dot product gives the same bits with 1 and 2 threads.
+    #[test]
+    fn dot_is_thread_count_independent() {
+        let a: Vec<Vector<3>> = (0..10_000)
+            .map(|i| Vector::<3>::new((i as f64).sin(), (i as f64 * 1.3).cos(), 1e-3 * i as f64))
+            .collect();
+        let run = |t: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(t)
+                .build()
+                .expect("pool")
+                .install(|| dot(&a, &a, &mut Vec::new()))
+        };
+        assert_eq!(run(1).to_bits(), run(2).to_bits());
+    }
+}

@@ -1,0 +1,217 @@
+//! The implicit viscosity solve of the implicit scheme (docs/equations.md, "Implicit scheme"):
+//! backward Euler on the Morris pairwise Laplacian (the explicit operator of
+//! `physics::momentum`, `ViscousOperator::Laplacian`), multiplied by the particle masses so that
+//! the system is symmetric positive definite (Weiler et al. 2018 solve the same kind of system
+//! with CG):
+//!
+//! ```text
+//! m_i v_i + dt sum_j k_ij (v_i - v_j) + dt sum_w k_iw B_iw (v_i - v_w) + dt eta_s A P_t (v_i - v_w)
+//!     = m_i v*_i,
+//! k_ij = -m_i m_j (eta_i + eta_j)/(rho_i rho_j) (r_ij . grad W_ij)/(r_ij^2 + 0.01 h^2)  >= 0,
+//! k_iw = -m_i 2 eta_i / rho_i (r_iw . grad W_iw)/(r_iw^2 + 0.01 h^2) V_w                 >= 0,
+//! ```
+//!
+//! with `B_iw` the ghost-velocity map of the wall's condition (`WallCondition::ghost_coupling`),
+//! `A = dx^(D-1)` the contact area and `P_t = I - n n^T` for the particle next to a Murata wall
+//! (Eq. 20's eta_s term as an implicit drag). The wall terms with `v_w` go to the right-hand
+//! side. Solved matrix-free with block-Jacobi PCG ([`super::cg`]); pair weights are stored per
+//! neighbour-list entry once per Picard pass.
+
+use super::cg::BlockOperator;
+use super::PairGeometry;
+use crate::dim::{deviator, shear_rate_invariant, sym, Tensor, Vector};
+use crate::neighbours::NeighbourList;
+use crate::particles::{Fluid, Walls};
+use crate::physics::{laplacian_weight, velocity_gradient, wall_laplacian_weight, ForceContext};
+use crate::walls::WallCondition;
+use rayon::prelude::*;
+
+/// Marks a particle without a Murata wall next to it.
+pub const NO_WALL: u32 = u32::MAX;
+
+const MIN_CHUNK: usize = 64;
+
+/// The assembled system: per-pair weights `dt k_ij`, per-particle diagonal blocks and their
+/// inverses, and the right-hand side.
+#[derive(Clone, Debug, Default)]
+pub struct ViscousSystem<const D: usize> {
+    /// `dt k_ij` per fluid-fluid pair (0 beyond the support).
+    pub k: Vec<f64>,
+    /// Diagonal block of row i.
+    pub diag: Vec<Tensor<D>>,
+    /// Its inverse (the block-Jacobi preconditioner).
+    pub diag_inv: Vec<Tensor<D>>,
+    /// Right-hand side `m_i v*_i` plus the known wall terms.
+    pub rhs: Vec<Vector<D>>,
+}
+
+/// The matrix-free operator of [`ViscousSystem`] over the fluid neighbour lists.
+pub struct ViscousMatrix<'a, const D: usize> {
+    /// Fluid-fluid lists.
+    pub nl: &'a NeighbourList,
+    /// The system.
+    pub sys: &'a ViscousSystem<D>,
+}
+
+impl<const D: usize> BlockOperator<D> for ViscousMatrix<'_, D> {
+    fn apply(&mut self, x: &[Vector<D>], out: &mut [Vector<D>]) {
+        let sys = self.sys;
+        let nl = self.nl;
+        out.par_iter_mut()
+            .with_min_len(MIN_CHUNK)
+            .enumerate()
+            .for_each(|(i, o)| {
+                let mut acc = sys.diag[i] * x[i];
+                let base = nl.offset(i);
+                for (k, &j) in nl.of(i).iter().enumerate() {
+                    acc -= x[j as usize] * sys.k[base + k];
+                }
+                *o = acc;
+            });
+    }
+
+    fn precondition(&self, r: &[Vector<D>], z: &mut [Vector<D>]) {
+        z.par_iter_mut()
+            .with_min_len(MIN_CHUNK)
+            .zip(r.par_iter())
+            .zip(self.sys.diag_inv.par_iter())
+            .for_each(|((z, r), p)| *z = p * r);
+    }
+}
+
+/// Inputs of [`assemble`] besides the system itself.
+pub struct AssembleInputs<'a, const D: usize> {
+    /// Fluid particles (mass, density at x^n).
+    pub fluid: &'a Fluid<D>,
+    /// Wall particles.
+    pub walls: &'a Walls<D>,
+    /// Condition of each wall entry.
+    pub conditions: &'a [WallCondition],
+    /// Fluid-fluid lists and geometry.
+    pub nl_ff: &'a NeighbourList,
+    /// Fluid-wall lists.
+    pub nl_fw: &'a NeighbourList,
+    /// Fluid-fluid pair geometry.
+    pub ff: &'a PairGeometry<D>,
+    /// Fluid-wall pair geometry.
+    pub fw: &'a PairGeometry<D>,
+    /// Apparent viscosity per particle (Pa s).
+    pub eta: &'a [f64],
+    /// Nearest Murata wall particle per fluid particle, or [`NO_WALL`].
+    pub murata: &'a [u32],
+    /// Velocity after the explicit forces (m/s).
+    pub v_star: &'a [Vector<D>],
+    /// Time step (s).
+    pub dt: f64,
+    /// Particle spacing (m).
+    pub dx: f64,
+}
+
+/// Fills `sys` for the viscosities `inp.eta`.
+pub fn assemble<const D: usize>(sys: &mut ViscousSystem<D>, inp: &AssembleInputs<'_, D>) {
+    let f = inp.fluid;
+    let n = f.len();
+    let dt = inp.dt;
+    sys.k.resize(inp.ff.owner.len(), 0.0);
+    sys.diag.resize(n, Tensor::<D>::zeros());
+    sys.diag_inv.resize(n, Tensor::<D>::zeros());
+    sys.rhs.resize(n, Vector::<D>::zeros());
+    let ff = inp.ff;
+    let eta = inp.eta;
+    sys.k
+        .par_iter_mut()
+        .with_min_len(4 * MIN_CHUNK)
+        .enumerate()
+        .for_each(|(p, k)| {
+            let i = ff.owner[p] as usize;
+            let j = ff.other[p] as usize;
+            let w = laplacian_weight(eta[i], eta[j], 1.0 / f.rho[i], 1.0 / f.rho[j], ff.f[p], 1.0);
+            *k = -dt * f.mass[i] * f.mass[j] * w;
+        });
+    let wall_volume = inp.dx.powi(D as i32);
+    let area = inp.dx.powi(D as i32 - 1);
+    let (k, fw, walls) = (&sys.k, inp.fw, inp.walls);
+    sys.diag
+        .par_iter_mut()
+        .with_min_len(MIN_CHUNK)
+        .zip(sys.diag_inv.par_iter_mut())
+        .zip(sys.rhs.par_iter_mut())
+        .enumerate()
+        .for_each(|(i, ((d, dinv), b))| {
+            let m_i = f.mass[i];
+            let base = inp.nl_ff.offset(i);
+            let mut sk = 0.0;
+            for kk in &k[base..base + inp.nl_ff.of(i).len()] {
+                sk += kk;
+            }
+            let mut diag = Tensor::<D>::identity() * (m_i + sk);
+            let mut rhs = inp.v_star[i] * m_i;
+            let wbase = inp.nl_fw.offset(i);
+            for (q, &w) in inp.nl_fw.of(i).iter().enumerate() {
+                let q = wbase + q;
+                if fw.w[q] == 0.0 {
+                    continue;
+                }
+                let w = w as usize;
+                let kw =
+                    -dt * m_i * wall_laplacian_weight(eta[i], f.rho[i], fw.f[q], 1.0) * wall_volume;
+                let cond = inp.conditions[walls.wall[w] as usize];
+                let bmap = cond.ghost_coupling(&walls.normal[w], walls.depth[w], fw.d_i[q]) * kw;
+                diag += bmap;
+                rhs += bmap * walls.v[w];
+            }
+            let mw = inp.murata[i];
+            if mw != NO_WALL {
+                let w = mw as usize;
+                if let WallCondition::Murata {
+                    eta_s_pa_s_per_m, ..
+                } = inp.conditions[walls.wall[w] as usize]
+                {
+                    let nrm = walls.normal[w];
+                    let pt = (Tensor::<D>::identity() - nrm * nrm.transpose())
+                        * (dt * eta_s_pa_s_per_m * area);
+                    diag += pt;
+                    rhs += pt * walls.v[w];
+                }
+            }
+            *d = diag;
+            *dinv = diag
+                .try_inverse()
+                .unwrap_or_else(|| Tensor::<D>::from_diagonal(&diag.diagonal().map(|x| 1.0 / x)));
+            *b = rhs;
+        });
+}
+
+/// Strain rate, apparent viscosity and extra stress of every particle for the velocity field
+/// `v` (one Picard evaluation): `gamma_dot` of Eq. 14 from [`velocity_gradient`] (walls with
+/// their ghost velocities), `eta = Rheology::response(gamma_dot, sigma_n, state)`,
+/// `tau = 2 eta dev(D)`.
+#[allow(clippy::too_many_arguments)]
+pub fn rheology_pass<const D: usize>(
+    ctx: &ForceContext<'_, D>,
+    fluid: &Fluid<D>,
+    v: &[Vector<D>],
+    walls: &Walls<D>,
+    nl_ff: &NeighbourList,
+    nl_fw: &NeighbourList,
+    sigma_n: &[f64],
+    gamma_dot: &mut [f64],
+    eta: &mut [f64],
+    tau: &mut [Tensor<D>],
+) {
+    gamma_dot
+        .par_iter_mut()
+        .with_min_len(MIN_CHUNK)
+        .zip(eta.par_iter_mut())
+        .zip(tau.par_iter_mut())
+        .enumerate()
+        .for_each(|(i, ((g, e), t))| {
+            let (l, _, _) = velocity_gradient(ctx, i, fluid, v, walls, nl_ff, nl_fw);
+            let dev = deviator(&sym(&l));
+            let gd = shear_rate_invariant(&dev);
+            let resp = ctx.rheology.response(gd, sigma_n[i], &fluid.state[i]);
+            *g = gd;
+            *e = resp.viscosity_pa_s;
+            *t = dev * (2.0 * resp.viscosity_pa_s);
+        });
+}
