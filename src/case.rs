@@ -134,8 +134,9 @@ pub enum Scheme {
     /// Weakly compressible SPH with the predictor-corrector of Eqs. 21-23 (the paper's scheme).
     #[default]
     ExplicitWcsph,
-    /// Implicit viscosity (backward Euler, conjugate gradient) and an incompressible pressure
-    /// projection (IISPH); the time step follows the flow velocity (`src/implicit/`).
+    /// The same weakly compressible pressure, with the viscous force and the wall slip law
+    /// integrated implicitly (backward Euler, conjugate gradient): no viscous time-step limit
+    /// (`src/implicit/`).
     Implicit,
 }
 
@@ -143,19 +144,10 @@ pub enum Scheme {
 #[derive(Clone, Debug, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ImplicitConfig {
-    /// Velocity CFL number: `dt = cfl h / v_max` (also `cfl sqrt(h / |g|)`), default 0.4.
-    #[serde(default = "default_implicit_cfl")]
-    pub cfl: f64,
-    /// Largest time step (s), default 0.01 s.
-    #[serde(default = "default_max_dt")]
-    pub max_dt_s: f64,
     /// Relative residual `|b - A v| / |b|` at which the viscosity solve stops, default 1e-6.
     #[serde(default = "default_visc_tol")]
     pub viscosity_tolerance: f64,
-    /// Mean relative density error at which the pressure solve stops, default 1e-3 (0.1 %).
-    #[serde(default = "default_pressure_tol")]
-    pub pressure_tolerance: f64,
-    /// Iteration cap of each linear solve (viscosity CG, pressure Jacobi), default 1000.
+    /// Iteration cap of each CG solve of the viscosity, default 1000.
     #[serde(default = "default_max_iterations")]
     pub max_iterations: usize,
     /// Largest number of Picard passes (viscosity re-evaluated from the new velocity), default 3.
@@ -164,22 +156,10 @@ pub struct ImplicitConfig {
     /// Picard stops once the velocity changes by less than this fraction, default 1e-3.
     #[serde(default = "default_picard_tol")]
     pub picard_tolerance: f64,
-    /// Relaxation factor omega of the pressure Jacobi iteration, default 0.5.
-    #[serde(default = "default_relaxation")]
-    pub relaxation: f64,
 }
 
-fn default_implicit_cfl() -> f64 {
-    0.4
-}
-fn default_max_dt() -> f64 {
-    0.01
-}
 fn default_visc_tol() -> f64 {
     1e-6
-}
-fn default_pressure_tol() -> f64 {
-    1e-3
 }
 fn default_max_iterations() -> usize {
     1000
@@ -190,21 +170,14 @@ fn default_picard() -> usize {
 fn default_picard_tol() -> f64 {
     1e-3
 }
-fn default_relaxation() -> f64 {
-    0.5
-}
 
 impl Default for ImplicitConfig {
     fn default() -> Self {
         Self {
-            cfl: default_implicit_cfl(),
-            max_dt_s: default_max_dt(),
             viscosity_tolerance: default_visc_tol(),
-            pressure_tolerance: default_pressure_tol(),
             max_iterations: default_max_iterations(),
             picard_iterations: default_picard(),
             picard_tolerance: default_picard_tol(),
-            relaxation: default_relaxation(),
         }
     }
 }

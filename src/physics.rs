@@ -54,6 +54,9 @@ pub struct ForceContext<'a, const D: usize> {
     pub viscous: ViscousOperator,
     /// Current time step (s), for Murata's stick constraint.
     pub dt_s: f64,
+    /// Whether the momentum pass includes the viscous force and Murata's slip traction
+    /// (false: the implicit scheme applies them in its own solve, `src/implicit/`).
+    pub viscous_explicit: bool,
 }
 
 const MIN_CHUNK: usize = 64;
@@ -298,6 +301,9 @@ pub fn momentum<const D: usize>(
                 };
                 let scalar = p_i + dj.p_over_rho2 + pi_ij;
                 match ctx.viscous {
+                    ViscousOperator::Laplacian if !ctx.viscous_explicit => {
+                        a -= gw * (scalar * mj);
+                    }
                     ViscousOperator::Laplacian => {
                         let k = laplacian_weight(
                             di.viscosity,
@@ -332,6 +338,7 @@ pub fn momentum<const D: usize>(
                 // Viscous coupling: the Laplacian form against the wall particle's ghost
                 // velocity, or (stress route) the fluid particle's extra stress mirrored onto it.
                 match ctx.viscous {
+                    ViscousOperator::Laplacian if !ctx.viscous_explicit => {}
                     ViscousOperator::Laplacian => {
                         let n = walls.normal[w];
                         let d_i = (r.dot(&n) - walls.depth[w]).max(half_dx);
@@ -367,7 +374,7 @@ pub fn momentum<const D: usize>(
                     }
                 }
             }
-            if let Some((_, w, d_i)) = nearest_slip {
+            if let (Some((_, w, d_i)), true) = (nearest_slip, ctx.viscous_explicit) {
                 if d_i < ctx.dx {
                     if let WallCondition::Murata {
                         tau_sy_pa,

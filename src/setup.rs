@@ -160,29 +160,19 @@ impl<const D: usize> Setup<D> {
             "in [0, 1]",
         );
         let imp = &sph.implicit;
-        pr.range(
-            "sph.implicit.cfl",
-            imp.cfl,
-            imp.cfl > 0.0 && imp.cfl <= 1.0,
-            "in (0, 1]",
-        );
-        pr.range(
-            "sph.implicit.max_dt_s",
-            imp.max_dt_s,
-            imp.max_dt_s > 0.0 && imp.max_dt_s <= 1.0,
-            "in (0, 1] s",
-        );
+        if sph.scheme == crate::case::Scheme::Implicit
+            && sph.viscous_operator != crate::physics::ViscousOperator::Laplacian
+        {
+            pr.push(
+                "sph.viscous_operator",
+                "= \"stress\": the implicit scheme needs \"laplacian\"",
+            );
+        }
         pr.range(
             "sph.implicit.viscosity_tolerance",
             imp.viscosity_tolerance,
             imp.viscosity_tolerance >= 1e-14 && imp.viscosity_tolerance <= 0.1,
             "in [1e-14, 0.1]",
-        );
-        pr.range(
-            "sph.implicit.pressure_tolerance",
-            imp.pressure_tolerance,
-            imp.pressure_tolerance >= 1e-8 && imp.pressure_tolerance <= 0.1,
-            "in [1e-8, 0.1]",
         );
         if !(1..=1_000_000).contains(&imp.max_iterations) {
             pr.push(
@@ -200,12 +190,6 @@ impl<const D: usize> Setup<D> {
             "sph.implicit.picard_tolerance",
             imp.picard_tolerance,
             imp.picard_tolerance > 0.0 && imp.picard_tolerance <= 1.0,
-            "in (0, 1]",
-        );
-        pr.range(
-            "sph.implicit.relaxation",
-            imp.relaxation,
-            imp.relaxation > 0.0 && imp.relaxation <= 1.0,
             "in (0, 1]",
         );
         let rep = &sph.repulsive;

@@ -157,20 +157,12 @@ impl<const D: usize> Simulation<D> {
             setup,
         };
         if sim.setup.case.sph.scheme == Scheme::Implicit {
-            sim.implicit = Some(Box::new(ImplicitSolver::new(
-                &sim.setup.kernel,
-                sim.setup.dx,
-                n,
-            )));
+            sim.implicit = Some(Box::new(ImplicitSolver::new()));
         }
         sim.rebuild(true);
         sim.update_sigma_n();
         sim.evaluate();
-        let (dt, lim) = if sim.implicit.is_some() {
-            crate::implicit::natural_dt(&sim)
-        } else {
-            choose(&sim.current_limits(), sim.setup.case.sph.cfl)
-        };
+        let (dt, lim) = choose(&sim.current_limits(), sim.setup.case.sph.cfl);
         sim.dt_s = dt;
         sim.dt_limit = lim;
         sim.natural_dt = (dt, lim);
@@ -204,9 +196,6 @@ impl<const D: usize> Simulation<D> {
                 *v = new;
             };
             perm(&mut self.sigma_n);
-            if let Some(imp) = self.implicit.as_mut() {
-                imp.permute(&order);
-            }
         }
         self.grid_f.bin(&s.fluid.x);
         self.nl_ff
@@ -295,6 +284,7 @@ impl<const D: usize> Simulation<D> {
             } else {
                 f64::INFINITY
             },
+            viscous_explicit: self.implicit.is_none(),
         };
         strain_and_stress(
             &ctx,
@@ -334,21 +324,23 @@ impl<const D: usize> Simulation<D> {
 
     fn current_limits(&self) -> Limits {
         let s = &self.setup;
-        limits(
+        let mut l = limits(
             s.kernel.smoothing_length(),
             s.case.sph.viscous_dt_factor,
             &self.acc,
             &self.derived,
             &s.fluid.rho,
-        )
+        );
+        if self.implicit.is_some() {
+            // The viscous force is implicit: no viscous diffusion limit.
+            l.viscous_s = f64::INFINITY;
+        }
+        l
     }
 
     /// Advances one step, never past `t_max_s`. On a failed health check the state is rolled
     /// back to the start of the step (the last good state) and the divergence returned.
     pub fn step(&mut self, t_max_s: f64) -> Result<(), Divergence> {
-        if self.setup.case.sph.scheme == Scheme::Implicit {
-            return self.step_implicit(t_max_s);
-        }
         let t0 = self.time_s;
         self.move_walls(t0);
         if self.lists_stale() {
@@ -413,21 +405,37 @@ impl<const D: usize> Simulation<D> {
                 &mut s.fluid.v,
                 &mut s.fluid.rho,
             );
-            // Rheology state (VGM failure and contact angle, Eq. 26) with the half-step rates.
-            let rh = &s.rheology;
-            let sig = &self.sigma_n;
-            s.fluid
-                .state
-                .par_iter_mut()
-                .enumerate()
-                .for_each(|(i, st)| {
-                    rh.advance(st, der[i].gamma_dot, sig[i], dt);
-                });
+            // Rheology state (VGM failure and contact angle, Eq. 26) with the half-step rates
+            // (the implicit scheme does it after its viscous solve).
+            if self.implicit.is_none() {
+                let rh = &s.rheology;
+                let sig = &self.sigma_n;
+                s.fluid
+                    .state
+                    .par_iter_mut()
+                    .enumerate()
+                    .for_each(|(i, st)| {
+                        rh.advance(st, der[i].gamma_dot, sig[i], dt);
+                    });
+            }
+        }
+        let mut failed = None;
+        if self.implicit.is_some() {
+            // Implicit viscosity (and Murata slip) over the whole step at x^{n+1}.
+            self.move_walls(t0 + dt);
+            if self.lists_stale() {
+                self.rebuild(false);
+            }
+            failed = self.implicit_viscosity(dt).err();
         }
         self.time_s = t0 + dt;
         self.step += 1;
         self.move_walls(self.time_s);
-        if let Err(e) = self.check_health() {
+        let health = match failed {
+            Some(e) => Err(e),
+            None => self.check_health(),
+        };
+        if let Err(e) = health {
             // Roll back to the last good state.
             let s = &mut self.setup;
             s.fluid.x.copy_from_slice(&self.start.x);

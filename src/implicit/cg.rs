@@ -130,7 +130,7 @@ pub fn pcg<const D: usize, Op: BlockOperator<D>>(
         it += 1;
         op.apply(&s.p, &mut s.q);
         let pq = dot(&s.p, &s.q, &mut s.partials);
-        if !(pq > 0.0) {
+        if pq.is_nan() || pq <= 0.0 {
             // Not positive definite (or breakdown): stop, the caller sees the residual.
             break;
         }

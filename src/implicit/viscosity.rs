@@ -92,9 +92,9 @@ pub struct AssembleInputs<'a, const D: usize> {
     /// Fluid-wall lists.
     pub nl_fw: &'a NeighbourList,
     /// Fluid-fluid pair geometry.
-    pub ff: &'a PairGeometry<D>,
+    pub ff: &'a PairGeometry,
     /// Fluid-wall pair geometry.
-    pub fw: &'a PairGeometry<D>,
+    pub fw: &'a PairGeometry,
     /// Apparent viscosity per particle (Pa s).
     pub eta: &'a [f64],
     /// Nearest Murata wall particle per fluid particle, or [`NO_WALL`].
@@ -149,7 +149,7 @@ pub fn assemble<const D: usize>(sys: &mut ViscousSystem<D>, inp: &AssembleInputs
             let wbase = inp.nl_fw.offset(i);
             for (q, &w) in inp.nl_fw.of(i).iter().enumerate() {
                 let q = wbase + q;
-                if fw.w[q] == 0.0 {
+                if fw.inside[q] == 0.0 {
                     continue;
                 }
                 let w = w as usize;

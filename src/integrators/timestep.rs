@@ -19,10 +19,6 @@ pub enum DtLimit {
     Viscous,
     /// Shortened to land on an output or probe time.
     Output,
-    /// Implicit scheme: velocity CFL `cfl h / v_max`.
-    Velocity,
-    /// Implicit scheme: the cap `sph.implicit.max_dt_s`.
-    MaxDt,
 }
 
 impl DtLimit {
@@ -33,8 +29,6 @@ impl DtLimit {
             DtLimit::Courant => "courant",
             DtLimit::Viscous => "viscous",
             DtLimit::Output => "output",
-            DtLimit::Velocity => "velocity",
-            DtLimit::MaxDt => "max-dt",
         }
     }
 }

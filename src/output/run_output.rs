@@ -35,14 +35,12 @@ pub struct Row {
     pub viscosity_iterations: u64,
     /// Implicit scheme, last step: relative residual of the viscosity solve (0: explicit).
     pub viscosity_residual: f64,
-    /// Implicit scheme, last step: Jacobi iterations of the pressure solve (0: explicit).
-    pub pressure_iterations: u64,
-    /// Implicit scheme, last step: mean relative density error of the pressure solve (0: explicit).
-    pub pressure_density_error: f64,
+    /// Implicit scheme, last step: Picard passes (viscous solves) (0: explicit).
+    pub picard_passes: u64,
 }
 
 /// Columns of `timeseries.csv`, in order (a public interface: add, never rename).
-pub const TIMESERIES_HEADER: &str = "time_s,step,dt_s,dt_limit,kinetic_energy_J,max_speed_m_s,mass_kg,front_m,viscosity_iterations,viscosity_residual,pressure_iterations,pressure_density_error";
+pub const TIMESERIES_HEADER: &str = "time_s,step,dt_s,dt_limit,kinetic_energy_J,max_speed_m_s,mass_kg,front_m,viscosity_iterations,viscosity_residual,picard_passes";
 
 /// Writes the outputs of one run as it goes.
 pub struct Recorder {
@@ -176,8 +174,7 @@ impl Recorder {
             front_m: front(sim, sim.setup.flow_axis).unwrap_or(f64::NAN),
             viscosity_iterations: stats.viscosity_iterations,
             viscosity_residual: stats.viscosity_residual,
-            pressure_iterations: stats.pressure_iterations,
-            pressure_density_error: stats.pressure_density_error,
+            picard_passes: stats.picard_passes,
         };
         self.rows.push(row.clone());
         let mut csv = String::with_capacity(64 * (self.rows.len() + 1));
@@ -186,7 +183,7 @@ impl Recorder {
         for r in &self.rows {
             let _ = writeln!(
                 csv,
-                "{:.9e},{},{:.6e},{},{:.9e},{:.9e},{:.9e},{:.9e},{},{:.3e},{},{:.3e}",
+                "{:.9e},{},{:.6e},{},{:.9e},{:.9e},{:.9e},{:.9e},{},{:.3e},{}",
                 r.time_s,
                 r.step,
                 r.dt_s,
@@ -197,8 +194,7 @@ impl Recorder {
                 r.front_m,
                 r.viscosity_iterations,
                 r.viscosity_residual,
-                r.pressure_iterations,
-                r.pressure_density_error
+                r.picard_passes
             );
         }
         write_atomic(&self.dir.join("timeseries.csv"), csv.as_bytes())?;
