@@ -317,6 +317,235 @@ pub fn run_bench(opts: &BenchOptions) -> Result<BenchReport, String> {
     Ok(report)
 }
 
+/// The L-flow stand-in of `rheosph bench --implicit`, relative to the working directory.
+pub const LFLOW_CASE_FILE: &str = "cases/bench_lflow_series1_implicit.toml";
+
+/// The shipped copy of [`LFLOW_CASE_FILE`].
+const LFLOW_CASE_TEXT: &str = include_str!("../cases/bench_lflow_series1_implicit.toml");
+
+/// The flow counts as stopped when the front moves slower than this (m/s), Section 4.2.
+pub const STOP_SPEED_M_S: f64 = 0.015;
+
+/// The front speed is the change of the front over this window (s), sampled every
+/// [`FRONT_SAMPLE_S`].
+pub const FRONT_WINDOW_S: f64 = 0.2;
+
+/// Sampling interval of the front (s).
+pub const FRONT_SAMPLE_S: f64 = 0.05;
+
+/// Explicit steps timed for the extrapolation.
+pub const EXPLICIT_SAMPLE_STEPS: u64 = 300;
+
+/// How to run `rheosph bench --implicit`.
+#[derive(Clone, Debug)]
+pub struct LflowBenchOptions {
+    /// Output folder (`bench_lflow.md`, `bench_lflow.json`).
+    pub out_dir: PathBuf,
+    /// Worker threads.
+    pub threads: usize,
+    /// Cap of simulated time (s); default: the case's end time.
+    pub max_time_s: Option<f64>,
+    /// Explicit steps to time for the extrapolation.
+    pub explicit_steps: u64,
+}
+
+/// What `rheosph bench --implicit` measured (also `bench_lflow.json`).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct LflowReport {
+    /// Fluid particles.
+    pub particles: usize,
+    /// Worker threads.
+    pub threads: usize,
+    /// Implicit run: simulated time at flow stop (or at the cap) (s).
+    pub implicit_end_time_s: f64,
+    /// Whether the flow stopped (front speed below [`STOP_SPEED_M_S`]) before the cap.
+    pub flow_stopped: bool,
+    /// Final front position (m).
+    pub final_front_m: f64,
+    /// Implicit run: steps.
+    pub implicit_steps: u64,
+    /// Implicit run: wall time of the time loop (s).
+    pub implicit_wall_time_s: f64,
+    /// Implicit run: particle-steps per second.
+    pub implicit_particle_steps_per_s: f64,
+    /// Implicit run: mean time step (s).
+    pub implicit_mean_dt_s: f64,
+    /// Implicit run: CG iterations per step (mean).
+    pub implicit_cg_iterations_per_step: f64,
+    /// Explicit sample: steps timed from the gate opening.
+    pub explicit_steps_timed: u64,
+    /// Explicit sample: wall time (s).
+    pub explicit_wall_time_s: f64,
+    /// Explicit sample: mean time step (s).
+    pub explicit_mean_dt_s: f64,
+    /// Explicit sample: particle-steps per second.
+    pub explicit_particle_steps_per_s: f64,
+    /// Explicit, extrapolated: steps to the implicit run's end time, `end / mean dt`.
+    pub explicit_extrapolated_steps: f64,
+    /// Explicit, extrapolated wall time: extrapolated steps at the sampled rate (s).
+    pub explicit_extrapolated_wall_time_s: f64,
+    /// Extrapolated explicit wall time over the implicit wall time.
+    pub speedup: f64,
+    /// Front position against time of the implicit run: (t s, front m).
+    pub front_curve: Vec<(f64, f64)>,
+}
+
+fn load_lflow() -> Result<(Case, PathBuf), String> {
+    let path = PathBuf::from(LFLOW_CASE_FILE);
+    if path.exists() {
+        return Case::load(&path)
+            .map(|c| (c, path))
+            .map_err(|e| e.to_string());
+    }
+    Case::from_toml(LFLOW_CASE_TEXT, &path)
+        .map(|c| (c, path))
+        .map_err(|e| e.to_string())
+}
+
+/// The front speed over the last [`FRONT_WINDOW_S`] of a front curve (m/s), once the curve is
+/// that long.
+pub fn front_speed(curve: &[(f64, f64)]) -> Option<f64> {
+    let &(t1, x1) = curve.last()?;
+    let &(t0, x0) = curve
+        .iter()
+        .rev()
+        .find(|(t, _)| t1 - t >= FRONT_WINDOW_S - 1e-9)?;
+    Some((x1 - x0) / (t1 - t0))
+}
+
+/// Runs the implicit scheme from the gate opening until the flow stops (front speed below
+/// [`STOP_SPEED_M_S`] once the front has moved more than 2 dx) or the cap, then times
+/// [`EXPLICIT_SAMPLE_STEPS`] explicit steps of the same case from the gate opening and
+/// extrapolates the explicit wall time to the same end time (`end / mean dt` steps at the
+/// sampled rate; the explicit step is viscosity-limited, so its dt hardly changes during the
+/// run). Prints a table and writes `bench_lflow.md` and `bench_lflow.json`.
+pub fn run_lflow_bench(opts: &LflowBenchOptions) -> Result<LflowReport, String> {
+    use crate::case::Scheme;
+    use crate::measure::front;
+    let (case, path) = load_lflow()?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(opts.threads.max(1))
+        .build()
+        .map_err(|e| format!("cannot start threads: {e}"))?;
+    let cap = opts.max_time_s.unwrap_or(case.end_time_s);
+    let report = pool.install(|| -> Result<LflowReport, String> {
+        // Implicit run.
+        let mut sim = build::<2>(&case, &path).map_err(|e| e.to_string())?;
+        let axis = sim.setup.flow_axis;
+        let x_start = front(&sim, axis).unwrap_or(0.0);
+        let mut curve = vec![(0.0, x_start)];
+        let mut cg_its = 0u64;
+        let mut stopped = false;
+        let t0 = Instant::now();
+        let mut next = FRONT_SAMPLE_S;
+        while sim.time_s < cap - 1e-12 {
+            sim.step(next.min(cap)).map_err(|d| d.to_string())?;
+            cg_its += sim.solve_stats().viscosity_iterations;
+            if sim.time_s >= next - 1e-12 {
+                let x = front(&sim, axis).unwrap_or(f64::NAN);
+                curve.push((sim.time_s, x));
+                next += FRONT_SAMPLE_S;
+                if x - x_start > 2.0 * sim.setup.dx
+                    && front_speed(&curve).is_some_and(|v| v < STOP_SPEED_M_S)
+                {
+                    stopped = true;
+                    break;
+                }
+            }
+        }
+        let wall = t0.elapsed().as_secs_f64();
+        let n = sim.n_fluid();
+        let steps = sim.step;
+        let end = sim.time_s;
+        // Explicit sample from the gate opening.
+        let mut ex_case = case.clone();
+        ex_case.sph.scheme = Scheme::ExplicitWcsph;
+        let mut ex = build::<2>(&ex_case, &path).map_err(|e| e.to_string())?;
+        let te = Instant::now();
+        for _ in 0..opts.explicit_steps {
+            ex.step(f64::INFINITY).map_err(|d| d.to_string())?;
+        }
+        let ex_wall = te.elapsed().as_secs_f64();
+        let ex_dt = ex.time_s / ex.step.max(1) as f64;
+        let ex_rate = n as f64 * ex.step as f64 / ex_wall.max(1e-9);
+        let ex_steps = end / ex_dt;
+        let ex_total = ex_steps * n as f64 / ex_rate;
+        Ok(LflowReport {
+            particles: n,
+            threads: rayon::current_num_threads(),
+            implicit_end_time_s: end,
+            flow_stopped: stopped,
+            final_front_m: curve.last().map_or(f64::NAN, |c| c.1),
+            implicit_steps: steps,
+            implicit_wall_time_s: wall,
+            implicit_particle_steps_per_s: n as f64 * steps as f64 / wall.max(1e-9),
+            implicit_mean_dt_s: end / steps.max(1) as f64,
+            implicit_cg_iterations_per_step: cg_its as f64 / steps.max(1) as f64,
+            explicit_steps_timed: ex.step,
+            explicit_wall_time_s: ex_wall,
+            explicit_mean_dt_s: ex_dt,
+            explicit_particle_steps_per_s: ex_rate,
+            explicit_extrapolated_steps: ex_steps,
+            explicit_extrapolated_wall_time_s: ex_total,
+            speedup: ex_total / wall.max(1e-9),
+            front_curve: curve,
+        })
+    })?;
+    let mut md = String::from("# rheosph bench --implicit\n\n");
+    let _ = writeln!(
+        md,
+        "Case `{LFLOW_CASE_FILE}` (series 1, VGM, {} particles), {} thread(s).\n",
+        report.particles, report.threads
+    );
+    md.push_str("| scheme | simulated time (s) | steps | mean dt (s) | wall time (s) | particle-steps/s |\n|---|---:|---:|---:|---:|---:|\n");
+    let _ = writeln!(
+        md,
+        "| implicit{} | {:.3} | {} | {:.3e} | {:.1} | {:.3e} |",
+        if report.flow_stopped {
+            " (to flow stop)"
+        } else {
+            " (to the cap)"
+        },
+        report.implicit_end_time_s,
+        report.implicit_steps,
+        report.implicit_mean_dt_s,
+        report.implicit_wall_time_s,
+        report.implicit_particle_steps_per_s
+    );
+    let _ = writeln!(
+        md,
+        "| explicit, {} steps timed | {:.3e} | {} | {:.3e} | {:.1} | {:.3e} |",
+        report.explicit_steps_timed,
+        report.explicit_mean_dt_s * report.explicit_steps_timed as f64,
+        report.explicit_steps_timed,
+        report.explicit_mean_dt_s,
+        report.explicit_wall_time_s,
+        report.explicit_particle_steps_per_s
+    );
+    let _ = writeln!(
+        md,
+        "| explicit, extrapolated to {:.3} s | {:.3} | {:.3e} | {:.3e} | {:.0} | |",
+        report.implicit_end_time_s,
+        report.implicit_end_time_s,
+        report.explicit_extrapolated_steps,
+        report.explicit_mean_dt_s,
+        report.explicit_extrapolated_wall_time_s
+    );
+    let _ = writeln!(
+        md,
+        "\nSpeed-up (extrapolated explicit wall time / implicit wall time): {:.1}; final front {:.4} m; {:.1} CG iterations per step.",
+        report.speedup, report.final_front_m, report.implicit_cg_iterations_per_step
+    );
+    std::fs::create_dir_all(&opts.out_dir)
+        .map_err(|e| format!("{}: {e}", opts.out_dir.display()))?;
+    write_atomic(&opts.out_dir.join("bench_lflow.md"), md.as_bytes()).map_err(|e| e.to_string())?;
+    let json = serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?;
+    write_atomic(&opts.out_dir.join("bench_lflow.json"), json.as_bytes())
+        .map_err(|e| e.to_string())?;
+    print!("{md}");
+    Ok(report)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -349,6 +578,23 @@ mod tests {
             lines[..4].iter().all(|l| l.matches('|').count() == 9),
             "{t}"
         );
+    }
+
+    /// The front speed is the slope over the last 0.2 s: a front moving 0.01 m per 0.05 s gives
+    /// 0.2 m/s; fewer than 0.2 s of samples gives none.
+    #[test]
+    fn front_speed_over_the_window() {
+        let curve: Vec<(f64, f64)> = (0..6).map(|k| (0.05 * k as f64, 0.01 * k as f64)).collect();
+        assert!((front_speed(&curve).expect("long enough") - 0.2).abs() < 1e-9);
+        assert!(front_speed(&curve[..3]).is_none());
+    }
+
+    #[test]
+    fn shipped_lflow_case_is_the_stand_in() {
+        let c = Case::from_toml(LFLOW_CASE_TEXT, Path::new(LFLOW_CASE_FILE)).expect("parses");
+        assert_eq!((c.dimension, c.dx_m), (2, 0.0032));
+        assert_eq!(c.sph.scheme, crate::case::Scheme::Implicit);
+        assert_eq!(c.fluid[0].max_m, vec![0.1, 0.25]);
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! The `rheosph` command line: a thin layer over the library.
 
 use clap::{Parser, Subcommand};
-use rheosph::bench::{run_bench, BenchOptions};
+use rheosph::bench::{run_bench, run_lflow_bench, BenchOptions, LflowBenchOptions};
 use rheosph::run::{check_file, run_file, RunOptions};
 use rheosph::validate::{run_validate, ValidateOptions};
 use std::path::PathBuf;
@@ -53,6 +53,21 @@ enum Command {
         /// Run (a) to 0.03 s only, fewer steps, no 320k run.
         #[arg(long)]
         quick: bool,
+        /// Instead: time the implicit scheme on the L-flow stand-in
+        /// (cases/bench_lflow_series1_implicit.toml, series 1 VGM, 2418 particles) from the gate
+        /// opening to flow stop (front slower than 0.015 m/s), and extrapolate the explicit
+        /// scheme's wall time from a timed sample; writes bench_lflow.md and bench_lflow.json.
+        #[arg(long)]
+        implicit: bool,
+        /// With --implicit: worker threads (default 2).
+        #[arg(long, default_value_t = 2)]
+        threads: usize,
+        /// With --implicit: cap of simulated time (s) (default: the case's 10 s).
+        #[arg(long)]
+        max_time: Option<f64>,
+        /// With --implicit: explicit steps to time for the extrapolation.
+        #[arg(long, default_value_t = rheosph::bench::EXPLICIT_SAMPLE_STEPS)]
+        explicit_steps: u64,
     },
     /// Run the validation cases of cases/ and compare them with their references; writes
     /// validation.md and one PNG per case, exits 1 if a check fails.
@@ -121,7 +136,26 @@ fn main() -> ExitCode {
                 ExitCode::from(e.exit_code() as u8)
             }
         },
-        Command::Bench { out, quick } => match run_bench(&BenchOptions {
+        Command::Bench {
+            out,
+            implicit: true,
+            threads,
+            max_time,
+            explicit_steps,
+            ..
+        } => match run_lflow_bench(&LflowBenchOptions {
+            out_dir: out,
+            threads,
+            max_time_s: max_time,
+            explicit_steps,
+        }) {
+            Ok(_) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::FAILURE
+            }
+        },
+        Command::Bench { out, quick, .. } => match run_bench(&BenchOptions {
             out_dir: out,
             quick,
         }) {

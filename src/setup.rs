@@ -395,9 +395,7 @@ impl<const D: usize> Setup<D> {
                             idx[k] = 0;
                         }
                         let depth = (top - x.dot(&up)).max(0.0);
-                        // The implicit scheme is incompressible: every particle starts at rho0.
-                        let compressible = case.sph.scheme == crate::case::Scheme::ExplicitWcsph;
-                        let rho = if case.sph.hydrostatic_init && compressible && gnorm > 0.0 {
+                        let rho = if case.sph.hydrostatic_init && gnorm > 0.0 {
                             eos.density(rho0 * gnorm * depth)
                         } else {
                             rho0

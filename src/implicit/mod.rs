@@ -341,6 +341,18 @@ impl<const D: usize> Simulation<D> {
         sv.stats = stats;
         // Commit: velocity, rheology state (Eq. 26) and the derived fields of the outputs.
         let s = &mut self.setup;
+        // The explicit part moved the particles with the velocity before the viscous and slip
+        // forces; add their half of the position update, `x += dt/2 (v^{n+1} - v*)`, so that
+        // x^{n+1} = x^n + dt (v^n + v^{n+1})/2 holds as in Eq. 23 (second order in the
+        // position instead of the first order of a plain splitting).
+        {
+            let dom = &s.domain;
+            let (vn, v0) = (&sv.v_iter, &s.fluid.v);
+            s.fluid.x.par_iter_mut().enumerate().for_each(|(i, x)| {
+                *x += (vn[i] - v0[i]) * (0.5 * dt);
+                dom.wrap(x);
+            });
+        }
         s.fluid.v.copy_from_slice(&sv.v_iter);
         let rh = &s.rheology;
         let sig = &self.sigma_n;
@@ -356,6 +368,76 @@ impl<const D: usize> Simulation<D> {
             d.tau = tau[i];
         });
         Ok(())
+    }
+}
+
+impl<const D: usize> Simulation<D> {
+    /// The viscous acceleration (m/s^2) of the implicit operator for the velocity field `v`
+    /// at the current positions, with the viscosities of the rheology at `v`:
+    /// `a_i = -(1/m_i) [sum_j k_ij (v_i - v_j) + sum_w k_iw B_iw (v_i - v_w)]` (the viscous
+    /// solve's matrix minus the mass matrix, applied to `v`, without Murata's drag). For
+    /// tests and diagnostics; allocates.
+    pub fn implicit_viscous_acceleration(&mut self, v: &[Vector<D>]) -> Vec<Vector<D>> {
+        let n = self.n_fluid();
+        let mut sv = ImplicitSolver::<D>::new();
+        sv.ff.bind(&self.nl_ff);
+        sv.fw.bind(&self.nl_fw);
+        let s = &self.setup;
+        let half_dx = 0.5 * s.dx;
+        sv.ff
+            .compute(&s.kernel, &s.domain, &s.fluid.x, &s.fluid.x, None, half_dx);
+        sv.fw.compute(
+            &s.kernel,
+            &s.domain,
+            &s.fluid.x,
+            &s.walls.x,
+            Some(&s.walls),
+            half_dx,
+        );
+        let (mut gd, mut eta, mut tau) =
+            (vec![0.0; n], vec![0.0; n], vec![Tensor::<D>::zeros(); n]);
+        let ctx = force_context(s, 1.0);
+        rheology_pass(
+            &ctx,
+            &s.fluid,
+            v,
+            &s.walls,
+            &self.nl_ff,
+            &self.nl_fw,
+            &self.sigma_n,
+            &mut gd,
+            &mut eta,
+            &mut tau,
+        );
+        let zeros = vec![Vector::<D>::zeros(); n];
+        let no_murata = vec![NO_WALL; n];
+        assemble(
+            &mut sv.sys,
+            &AssembleInputs {
+                fluid: &s.fluid,
+                walls: &s.walls,
+                conditions: &s.wall_conditions,
+                nl_ff: &self.nl_ff,
+                nl_fw: &self.nl_fw,
+                ff: &sv.ff,
+                fw: &sv.fw,
+                eta: &eta,
+                murata: &no_murata,
+                v_star: &zeros,
+                dt: 1.0,
+                dx: s.dx,
+            },
+        );
+        let mut out = vec![Vector::<D>::zeros(); n];
+        let mut op = ViscousMatrix {
+            nl: &self.nl_ff,
+            sys: &sv.sys,
+        };
+        cg::BlockOperator::apply(&mut op, v, &mut out);
+        // A v - M v - (known wall terms, here rhs with v* = 0) = K v; a = -K v / m.
+        (0..n)
+            .map(|i| -(out[i] - v[i] * s.fluid.mass[i] - sv.sys.rhs[i]) / s.fluid.mass[i])
+            .collect()
     }
 }
 
