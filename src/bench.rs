@@ -444,6 +444,15 @@ pub fn run_lflow_bench(opts: &LflowBenchOptions) -> Result<LflowReport, String> 
             if sim.time_s >= next - 1e-12 {
                 let x = front(&sim, axis).unwrap_or(f64::NAN);
                 curve.push((sim.time_s, x));
+                if curve.len() % 10 == 1 {
+                    eprintln!(
+                        "bench --implicit: t = {:.2} s, front {:.4} m, {} steps, {:.1} s wall",
+                        sim.time_s,
+                        x,
+                        sim.step,
+                        t0.elapsed().as_secs_f64()
+                    );
+                }
                 next += FRONT_SAMPLE_S;
                 if x - x_start > 2.0 * sim.setup.dx
                     && front_speed(&curve).is_some_and(|v| v < STOP_SPEED_M_S)
