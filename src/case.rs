@@ -160,6 +160,67 @@ pub struct SphConfig {
     /// (default) or "pressure".
     #[serde(default)]
     pub sigma_n: crate::stress_state::SigmaNMode,
+    /// Time integration scheme: "explicit-wcsph" (default) or "implicit".
+    #[serde(default)]
+    pub scheme: Scheme,
+    /// Controls of the implicit scheme (`[sph.implicit]`), read only with `scheme = "implicit"`.
+    #[serde(default)]
+    pub implicit: ImplicitConfig,
+}
+
+/// `[sph] scheme`: how a step is integrated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Deserialize, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Scheme {
+    /// Weakly compressible SPH with the predictor-corrector of Eqs. 21-23 (the paper's scheme).
+    #[default]
+    ExplicitWcsph,
+    /// The same weakly compressible pressure, with the viscous force and the wall slip law
+    /// integrated implicitly (backward Euler, conjugate gradient): no viscous time-step limit
+    /// (`src/implicit/`).
+    Implicit,
+}
+
+/// `[sph.implicit]`: convergence controls of the implicit scheme, all with safe defaults.
+#[derive(Clone, Debug, Deserialize, serde::Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ImplicitConfig {
+    /// Relative residual `|b - A v| / |b|` at which the viscosity solve stops, default 1e-6.
+    #[serde(default = "default_visc_tol")]
+    pub viscosity_tolerance: f64,
+    /// Iteration cap of each CG solve of the viscosity, default 1000.
+    #[serde(default = "default_max_iterations")]
+    pub max_iterations: usize,
+    /// Largest number of Picard passes (viscosity re-evaluated from the new velocity), default 3.
+    #[serde(default = "default_picard")]
+    pub picard_iterations: usize,
+    /// Picard stops once the velocity changes by less than this fraction, default 1e-3.
+    #[serde(default = "default_picard_tol")]
+    pub picard_tolerance: f64,
+}
+
+fn default_visc_tol() -> f64 {
+    1e-6
+}
+fn default_max_iterations() -> usize {
+    1000
+}
+fn default_picard() -> usize {
+    3
+}
+fn default_picard_tol() -> f64 {
+    1e-3
+}
+
+impl Default for ImplicitConfig {
+    fn default() -> Self {
+        Self {
+            viscosity_tolerance: default_visc_tol(),
+            max_iterations: default_max_iterations(),
+            picard_iterations: default_picard(),
+            picard_tolerance: default_picard_tol(),
+        }
+    }
 }
 
 fn default_alpha() -> f64 {
@@ -193,6 +254,8 @@ impl Default for SphConfig {
             wall_layers: None,
             viscous_operator: Default::default(),
             sigma_n: Default::default(),
+            scheme: Scheme::default(),
+            implicit: ImplicitConfig::default(),
         }
     }
 }

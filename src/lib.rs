@@ -9,6 +9,7 @@ pub mod case;
 pub mod checkpoint;
 pub mod dim;
 pub mod eos;
+pub mod implicit;
 pub mod input_checks;
 pub mod integrators;
 pub mod interrupt;

@@ -186,6 +186,39 @@ impl<const D: usize> Setup<D> {
                 ">= 0 Pa",
             );
         }
+        let imp = &sph.implicit;
+        if sph.scheme == crate::case::Scheme::Implicit
+            && sph.viscous_operator != crate::physics::ViscousOperator::Laplacian
+        {
+            pr.push(
+                "sph.viscous_operator",
+                "= \"stress\": the implicit scheme needs \"laplacian\"",
+            );
+        }
+        pr.range(
+            "sph.implicit.viscosity_tolerance",
+            imp.viscosity_tolerance,
+            imp.viscosity_tolerance >= 1e-14 && imp.viscosity_tolerance <= 0.1,
+            "in [1e-14, 0.1]",
+        );
+        if !(1..=1_000_000).contains(&imp.max_iterations) {
+            pr.push(
+                "sph.implicit.max_iterations",
+                format!("= {}: must be in 1..=1000000", imp.max_iterations),
+            );
+        }
+        if !(1..=100).contains(&imp.picard_iterations) {
+            pr.push(
+                "sph.implicit.picard_iterations",
+                format!("= {}: must be in 1..=100", imp.picard_iterations),
+            );
+        }
+        pr.range(
+            "sph.implicit.picard_tolerance",
+            imp.picard_tolerance,
+            imp.picard_tolerance > 0.0 && imp.picard_tolerance <= 1.0,
+            "in (0, 1]",
+        );
         let rep = &sph.repulsive;
         pr.range(
             "sph.repulsive.r0_over_dx",

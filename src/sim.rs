@@ -4,7 +4,9 @@
 //! (Eq. 21) -> force evaluation at n+1/2 -> corrector (Eqs. 22-23) -> rheology state update
 //! (Eq. 26) -> health checks.
 
+use crate::case::Scheme;
 use crate::dim::Vector;
+use crate::implicit::{ImplicitSolver, SolveStats};
 use crate::integrators::predictor_corrector::{correct, predict, StepStart};
 use crate::integrators::timestep::{choose, limits, DtLimit, Limits};
 use crate::kernel::Kernel;
@@ -81,14 +83,14 @@ pub struct Simulation<const D: usize> {
     pub sigma_n: Vec<f64>,
     grid_f: CellGrid<D>,
     grid_w: CellGrid<D>,
-    nl_ff: NeighbourList,
-    nl_fw: NeighbourList,
+    pub(crate) nl_ff: NeighbourList,
+    pub(crate) nl_fw: NeighbourList,
     nl_wf: NeighbourList,
     /// Pressure (Pa) and density (kg/m^3) of each wall particle.
     pub wall_p: Vec<(f64, f64)>,
     x_ref: Vec<Vector<D>>,
     wx_ref: Vec<Vector<D>>,
-    start: StepStart<D>,
+    pub(crate) start: StepStart<D>,
     list_radius: f64,
     skin: f64,
     /// Simulated time (s).
@@ -109,6 +111,8 @@ pub struct Simulation<const D: usize> {
     pub rebuilds: u64,
     /// Health bounds.
     pub bounds: HealthBounds,
+    /// The implicit scheme's solver state (`scheme = "implicit"` only).
+    pub(crate) implicit: Option<Box<ImplicitSolver<D>>>,
 }
 
 impl<const D: usize> Simulation<D> {
@@ -155,8 +159,12 @@ impl<const D: usize> Simulation<D> {
                 ),
                 dt_floor_s: setup.case.health.dt_floor_s,
             },
+            implicit: None,
             setup,
         };
+        if sim.setup.case.sph.scheme == Scheme::Implicit {
+            sim.implicit = Some(Box::new(ImplicitSolver::new()));
+        }
         sim.rebuild(true);
         sim.update_sigma_n();
         sim.evaluate();
@@ -182,7 +190,7 @@ impl<const D: usize> Simulation<D> {
         &self.grid_f
     }
 
-    fn rebuild(&mut self, reorder: bool) {
+    pub(crate) fn rebuild(&mut self, reorder: bool) {
         let s = &mut self.setup;
         if reorder {
             // Sort particles by cell for memory locality (deterministic counting sort).
@@ -246,7 +254,7 @@ impl<const D: usize> Simulation<D> {
         Ok(())
     }
 
-    fn lists_stale(&self) -> bool {
+    pub(crate) fn lists_stale(&self) -> bool {
         let dom = &self.setup.domain;
         let maxd = |a: &[Vector<D>], b: &[Vector<D>]| {
             a.par_iter()
@@ -275,7 +283,7 @@ impl<const D: usize> Simulation<D> {
     }
 
     /// Places moving walls at time `t_s`.
-    fn move_walls(&mut self, t_s: f64) {
+    pub(crate) fn move_walls(&mut self, t_s: f64) {
         let s = &mut self.setup;
         if s.wall_motion.iter().all(|m| m.is_none()) {
             return;
@@ -308,6 +316,7 @@ impl<const D: usize> Simulation<D> {
             } else {
                 f64::INFINITY
             },
+            viscous_explicit: self.implicit.is_none(),
         };
         strain_and_stress(
             &ctx,
@@ -347,13 +356,18 @@ impl<const D: usize> Simulation<D> {
 
     fn current_limits(&self) -> Limits {
         let s = &self.setup;
-        limits(
+        let mut l = limits(
             s.kernel.smoothing_length(),
             s.case.sph.viscous_dt_factor,
             &self.acc,
             &self.derived,
             &s.fluid.rho,
-        )
+        );
+        if self.implicit.is_some() {
+            // The viscous force is implicit: no viscous diffusion limit.
+            l.viscous_s = f64::INFINITY;
+        }
+        l
     }
 
     /// Advances one step, never past `t_max_s`. On a failed health check the state is rolled
@@ -423,21 +437,37 @@ impl<const D: usize> Simulation<D> {
                 &mut s.fluid.v,
                 &mut s.fluid.rho,
             );
-            // Rheology state (VGM failure and contact angle, Eq. 26) with the half-step rates.
-            let rh = &s.rheology;
-            let sig = &self.sigma_n;
-            s.fluid
-                .state
-                .par_iter_mut()
-                .enumerate()
-                .for_each(|(i, st)| {
-                    rh.advance(st, der[i].gamma_dot, sig[i], dt);
-                });
+            // Rheology state (VGM failure and contact angle, Eq. 26) with the half-step rates
+            // (the implicit scheme does it after its viscous solve).
+            if self.implicit.is_none() {
+                let rh = &s.rheology;
+                let sig = &self.sigma_n;
+                s.fluid
+                    .state
+                    .par_iter_mut()
+                    .enumerate()
+                    .for_each(|(i, st)| {
+                        rh.advance(st, der[i].gamma_dot, sig[i], dt);
+                    });
+            }
+        }
+        let mut failed = None;
+        if self.implicit.is_some() {
+            // Implicit viscosity (and Murata slip) over the whole step at x^{n+1}.
+            self.move_walls(t0 + dt);
+            if self.lists_stale() {
+                self.rebuild(false);
+            }
+            failed = self.implicit_viscosity(dt).err();
         }
         self.time_s = t0 + dt;
         self.step += 1;
         self.move_walls(self.time_s);
-        if let Err(e) = self.check_health() {
+        let health = match failed {
+            Some(e) => Err(e),
+            None => self.check_health(),
+        };
+        if let Err(e) = health {
             // Roll back to the last good state.
             let s = &mut self.setup;
             s.fluid.x.copy_from_slice(&self.start.x);
@@ -449,6 +479,11 @@ impl<const D: usize> Simulation<D> {
             return Err(e);
         }
         Ok(())
+    }
+
+    /// Iterations and residuals of the last step's solves (zeros for the explicit scheme).
+    pub fn solve_stats(&self) -> SolveStats {
+        self.implicit.as_ref().map(|s| s.stats).unwrap_or_default()
     }
 
     fn divergence(&self, what: String, particle: Option<usize>) -> Divergence {

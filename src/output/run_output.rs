@@ -49,6 +49,12 @@ pub struct Row {
     /// Kinetic plus potential energy (J; J/m in 2D); what it loses is dissipated (viscosity,
     /// artificial viscosity, wall friction) or stored in the compression of the fluid.
     pub total_energy_j: f64,
+    /// Implicit scheme, last step: CG iterations of the viscosity solve (0: explicit).
+    pub viscosity_iterations: u64,
+    /// Implicit scheme, last step: relative residual of the viscosity solve (0: explicit).
+    pub viscosity_residual: f64,
+    /// Implicit scheme, last step: Picard passes (viscous solves) (0: explicit).
+    pub picard_passes: u64,
 }
 
 /// Window of the backward difference of `flow_velocity_m_s` (s): smooths the particle-scale
@@ -62,13 +68,16 @@ pub const TIMESERIES_HEADER: &str =
 
 /// The header of `timeseries.csv` in `dimension` dimensions: [`TIMESERIES_HEADER`], then the
 /// momentum components `momentum_x_kg_m_s`, `momentum_y_kg_m_s` (and `momentum_z_kg_m_s` in
-/// 3D), `potential_energy_J` and `total_energy_J`.
+/// 3D), `potential_energy_J` and `total_energy_J`, then the implicit solver's
+/// `viscosity_iterations`, `viscosity_residual` and `picard_passes`.
 pub fn timeseries_header(dimension: usize) -> String {
     let mut h = TIMESERIES_HEADER.to_string();
     for a in ["x", "y", "z"].iter().take(dimension) {
         h.push_str(&format!(",momentum_{a}_kg_m_s"));
     }
-    h.push_str(",potential_energy_J,total_energy_J");
+    h.push_str(
+        ",potential_energy_J,total_energy_J,viscosity_iterations,viscosity_residual,picard_passes",
+    );
     h
 }
 
@@ -303,6 +312,7 @@ impl Recorder {
         let (mean_tau_f_star_pa, mean_eta_t_pa_s, _) = failed_means(sim, stop_speed);
         let pe_ref = *self.potential_ref_j.get_or_insert(b.potential_j);
         let pe = b.potential_j - pe_ref;
+        let stats = sim.solve_stats();
         let row = Row {
             time_s: sim.time_s,
             step: sim.step,
@@ -319,6 +329,9 @@ impl Recorder {
             momentum_kg_m_s: b.momentum_kg_m_s.clone(),
             potential_energy_j: pe,
             total_energy_j: b.kinetic_energy_j + pe,
+            viscosity_iterations: stats.viscosity_iterations,
+            viscosity_residual: stats.viscosity_residual,
+            picard_passes: stats.picard_passes,
         };
         self.rows.push(row.clone());
         let mut csv = String::with_capacity(160 * (self.rows.len() + 1));
@@ -346,8 +359,12 @@ impl Recorder {
             }
             let _ = writeln!(
                 csv,
-                ",{:.9e},{:.9e}",
-                r.potential_energy_j, r.total_energy_j
+                ",{:.9e},{:.9e},{},{:.3e},{}",
+                r.potential_energy_j,
+                r.total_energy_j,
+                r.viscosity_iterations,
+                r.viscosity_residual,
+                r.picard_passes
             );
         }
         write_atomic(&self.dir.join("timeseries.csv"), csv.as_bytes())?;

@@ -1,0 +1,461 @@
+//! The implicit scheme (`[sph] scheme = "implicit"`, docs/equations.md "Implicit scheme"): the
+//! viscous force of the rheology, the wall coupling and Murata's slip law (Eq. 20) are integrated
+//! implicitly, so the time step no longer depends on the viscosity (the explicit limit
+//! `dt <= 0.125 h^2 rho / eta_max` of validation.md section 1 is lifted). The pressure stays
+//! weakly compressible (Eqs. 9-12 with the predictor-corrector of Eqs. 21-23), so the step is
+//! still set by Eqs. 24-25 (sound speed and force).
+//!
+//! One step (Lie splitting):
+//! 1. the explicit predictor-corrector step of [`Simulation::step`] with the viscous force and
+//!    the slip traction left out (`ForceContext::viscous_explicit = false`): x^{n+1}, rho^{n+1}
+//!    and the velocity `v*`;
+//! 2. Murata's slip yield stress tau_sy as a stick/slip impulse on `v*`
+//!    ([`murata_acceleration`] with the particle's tangential velocity and no other force:
+//!    it stops the slip, never reverses it);
+//! 3. backward Euler on the viscous force at x^{n+1} ([`viscosity`]):
+//!    `(M + dt K(eta)) v^{n+1} = M v* + wall terms`, block-Jacobi PCG ([`cg`]), with eta from
+//!    the rheology lagged and re-evaluated from the new velocity by Picard passes;
+//! 4. the rheology state update (Eq. 26) with the final gamma_dot and dt.
+
+pub mod cg;
+pub mod viscosity;
+
+use crate::dim::{Tensor, Vector};
+use crate::kernel::{CubicSpline, Kernel};
+use crate::neighbours::{Domain, NeighbourList};
+use crate::particles::Walls;
+use crate::physics::ForceContext;
+use crate::sim::{Divergence, Simulation};
+use crate::walls::slip::murata_acceleration;
+use crate::walls::WallCondition;
+use cg::{dist2, dot, pcg, CgScratch};
+use rayon::prelude::*;
+use viscosity::{assemble, rheology_pass, AssembleInputs, ViscousMatrix, ViscousSystem, NO_WALL};
+
+const MIN_CHUNK: usize = 64;
+
+/// Kernel geometry of every pair of one neighbour list, aligned with the list (zeros for pairs
+/// beyond the support).
+#[derive(Clone, Debug, Default)]
+pub struct PairGeometry {
+    /// Query (fluid particle) of each pair.
+    pub owner: Vec<u32>,
+    /// Neighbour of each pair.
+    pub other: Vec<u32>,
+    /// 1 inside the kernel support, 0 beyond.
+    pub inside: Vec<f64>,
+    /// The Morris factor `(r . grad W) / (r^2 + 0.01 h^2)` (1/m^(D+2)).
+    pub f: Vec<f64>,
+    /// Walls only: distance of the fluid particle to the wall surface, `max(r . n - depth,
+    /// dx/2)` (m), as in `physics::momentum`.
+    pub d_i: Vec<f64>,
+}
+
+impl PairGeometry {
+    fn bind(&mut self, nl: &NeighbourList) {
+        nl.owners(&mut self.owner);
+        self.other.clear();
+        for i in 0..nl.queries() {
+            self.other.extend_from_slice(nl.of(i));
+        }
+        let n = self.owner.len();
+        self.inside.resize(n, 0.0);
+        self.f.resize(n, 0.0);
+        self.d_i.resize(n, 0.0);
+    }
+
+    /// Fills the geometry for queries at `xq` and neighbours at `xn` (`walls`: the neighbours
+    /// are wall particles, whose normal and depth give `d_i`).
+    fn compute<const D: usize>(
+        &mut self,
+        kernel: &CubicSpline<D>,
+        domain: &Domain<D>,
+        xq: &[Vector<D>],
+        xn: &[Vector<D>],
+        walls: Option<&Walls<D>>,
+        half_dx: f64,
+    ) {
+        let rc2 = kernel.support_radius().powi(2);
+        let h = kernel.smoothing_length();
+        let eta2 = 0.01 * h * h;
+        let (owner, other) = (&self.owner, &self.other);
+        self.inside
+            .par_iter_mut()
+            .with_min_len(4 * MIN_CHUNK)
+            .zip(self.f.par_iter_mut())
+            .zip(self.d_i.par_iter_mut())
+            .enumerate()
+            .for_each(|(p, ((inside, f), di))| {
+                let i = owner[p] as usize;
+                let j = other[p] as usize;
+                let r = domain.displacement(&xq[i], &xn[j]);
+                let r2 = r.norm_squared();
+                if r2 >= rc2 {
+                    *inside = 0.0;
+                    *f = 0.0;
+                    *di = half_dx;
+                    return;
+                }
+                let gw = r * kernel.grad_factor(r2.sqrt());
+                *inside = 1.0;
+                *f = r.dot(&gw) / (r2 + eta2);
+                *di = match walls {
+                    Some(wl) => (r.dot(&wl.normal[j]) - wl.depth[j]).max(half_dx),
+                    None => half_dx,
+                };
+            });
+    }
+}
+
+/// Iterations and residuals of the last implicit step (0 for the explicit scheme).
+#[derive(Clone, Copy, Debug, PartialEq, Default, serde::Serialize)]
+pub struct SolveStats {
+    /// CG iterations of the viscosity solve, summed over the Picard passes.
+    pub viscosity_iterations: u64,
+    /// Relative residual `|b - A v| / |b|` of the last CG solve.
+    pub viscosity_residual: f64,
+    /// Picard passes (linear solves) taken.
+    pub picard_passes: u64,
+}
+
+/// Scratch of the implicit viscosity solve, owned by the [`Simulation`] (sized once, reused).
+#[derive(Clone, Debug, Default)]
+pub struct ImplicitSolver<const D: usize> {
+    ff: PairGeometry,
+    fw: PairGeometry,
+    lists_seen: u64,
+    v_star: Vec<Vector<D>>,
+    v_iter: Vec<Vector<D>>,
+    v_new: Vec<Vector<D>>,
+    eta: Vec<f64>,
+    gamma_dot: Vec<f64>,
+    tau: Vec<Tensor<D>>,
+    murata: Vec<u32>,
+    sys: ViscousSystem<D>,
+    cg: CgScratch<D>,
+    partials: Vec<f64>,
+    /// Statistics of the last step.
+    pub stats: SolveStats,
+}
+
+impl<const D: usize> ImplicitSolver<D> {
+    /// An empty solver (sized at the first step).
+    pub fn new() -> Self {
+        Self {
+            lists_seen: u64::MAX,
+            ..Default::default()
+        }
+    }
+}
+
+impl<const D: usize> Simulation<D> {
+    /// Steps 2-4 of the module docs on the state after the explicit part of the step, with
+    /// time step `dt`. On a failed solve the velocity is left as it was and the divergence
+    /// (naming the solve, its residual and the iteration cap) returned.
+    pub(crate) fn implicit_viscosity(&mut self, dt: f64) -> Result<(), Divergence> {
+        let mut sv = self
+            .implicit
+            .take()
+            .unwrap_or_else(|| Box::new(ImplicitSolver::new()));
+        let out = self.implicit_viscosity_with(&mut sv, dt);
+        self.implicit = Some(sv);
+        out
+    }
+
+    fn implicit_viscosity_with(
+        &mut self,
+        sv: &mut ImplicitSolver<D>,
+        dt: f64,
+    ) -> Result<(), Divergence> {
+        let n = self.n_fluid();
+        if sv.lists_seen != self.rebuilds {
+            sv.ff.bind(&self.nl_ff);
+            sv.fw.bind(&self.nl_fw);
+            sv.lists_seen = self.rebuilds;
+        }
+        let s = &self.setup;
+        let half_dx = 0.5 * s.dx;
+        sv.ff
+            .compute(&s.kernel, &s.domain, &s.fluid.x, &s.fluid.x, None, half_dx);
+        sv.fw.compute(
+            &s.kernel,
+            &s.domain,
+            &s.fluid.x,
+            &s.walls.x,
+            Some(&s.walls),
+            half_dx,
+        );
+        // Murata's tau_sy: nearest Murata wall particle (the selection of physics::momentum)
+        // and the stick/slip impulse on v*.
+        sv.v_star.resize(n, Vector::<D>::zeros());
+        sv.murata.resize(n, NO_WALL);
+        {
+            let (nl_fw, fw) = (&self.nl_fw, &sv.fw);
+            let dx = s.dx;
+            let area = dx.powi(D as i32 - 1);
+            let conds = &s.wall_conditions;
+            let walls = &s.walls;
+            sv.v_star
+                .par_iter_mut()
+                .with_min_len(MIN_CHUNK)
+                .zip(sv.murata.par_iter_mut())
+                .enumerate()
+                .for_each(|(i, (vs, mw))| {
+                    let mut v = s.fluid.v[i];
+                    *mw = NO_WALL;
+                    let mut nearest: Option<(f64, usize, f64)> = None;
+                    let wbase = nl_fw.offset(i);
+                    for (k, &w) in nl_fw.of(i).iter().enumerate() {
+                        let q = wbase + k;
+                        let w = w as usize;
+                        if fw.inside[q] == 0.0 {
+                            continue;
+                        }
+                        if let WallCondition::Murata { .. } = conds[walls.wall[w] as usize] {
+                            let r = s.domain.displacement(&s.fluid.x[i], &walls.x[w]);
+                            let d_i = r.dot(&walls.normal[w]) - walls.depth[w];
+                            let r2 = r.norm_squared();
+                            if d_i < dx + 0.5 * dx && nearest.is_none_or(|(b, _, _)| r2 < b) {
+                                nearest = Some((r2, w, d_i));
+                            }
+                        }
+                    }
+                    if let Some((_, w, d_i)) = nearest {
+                        if let (WallCondition::Murata { tau_sy_pa, .. }, true) =
+                            (conds[walls.wall[w] as usize], d_i < dx)
+                        {
+                            *mw = w as u32;
+                            let nrm = walls.normal[w];
+                            let rel = v - walls.v[w];
+                            let u_t = rel - nrm * rel.dot(&nrm);
+                            v += murata_acceleration(
+                                tau_sy_pa,
+                                0.0,
+                                &u_t,
+                                &Vector::<D>::zeros(),
+                                area / s.fluid.mass[i],
+                                dt,
+                            ) * dt;
+                        }
+                    }
+                    *vs = v;
+                });
+        }
+        // Backward Euler on the viscous force with Picard passes on the viscosity.
+        let cfg = &s.case.sph.implicit;
+        sv.v_iter.clear();
+        sv.v_iter.extend_from_slice(&sv.v_star);
+        sv.v_new.resize(n, Vector::<D>::zeros());
+        sv.eta.resize(n, 0.0);
+        sv.gamma_dot.resize(n, 0.0);
+        sv.tau.resize(n, Tensor::<D>::zeros());
+        let mut stats = SolveStats::default();
+        let ctx = force_context(s, dt);
+        let mut pass = 0usize;
+        loop {
+            rheology_pass(
+                &ctx,
+                &s.fluid,
+                &sv.v_iter,
+                &s.walls,
+                &self.nl_ff,
+                &self.nl_fw,
+                &self.sigma_n,
+                &mut sv.gamma_dot,
+                &mut sv.eta,
+                &mut sv.tau,
+            );
+            // A Newtonian viscosity does not depend on the velocity: one solve is exact.
+            let newtonian = matches!(s.rheology, crate::rheology::Rheology::Newtonian(_));
+            if pass >= cfg.picard_iterations || (newtonian && pass == 1) {
+                break;
+            }
+            assemble(
+                &mut sv.sys,
+                &AssembleInputs {
+                    fluid: &s.fluid,
+                    walls: &s.walls,
+                    conditions: &s.wall_conditions,
+                    nl_ff: &self.nl_ff,
+                    nl_fw: &self.nl_fw,
+                    ff: &sv.ff,
+                    fw: &sv.fw,
+                    eta: &sv.eta,
+                    murata: &sv.murata,
+                    v_star: &sv.v_star,
+                    dt,
+                    dx: s.dx,
+                },
+            );
+            sv.v_new.copy_from_slice(&sv.v_iter);
+            let mut op = ViscousMatrix {
+                nl: &self.nl_ff,
+                sys: &sv.sys,
+            };
+            let out = pcg(
+                &mut op,
+                &sv.sys.rhs,
+                &mut sv.v_new,
+                cfg.viscosity_tolerance,
+                cfg.max_iterations,
+                &mut sv.cg,
+            );
+            stats.viscosity_iterations += out.iterations as u64;
+            stats.viscosity_residual = out.residual;
+            stats.picard_passes += 1;
+            if !out.converged {
+                sv.stats = stats;
+                return Err(Divergence {
+                    what: format!(
+                        "viscosity solve did not converge: relative residual {:.3e} after {} iterations (cap sph.implicit.max_iterations = {}, tolerance sph.implicit.viscosity_tolerance = {:.1e})",
+                        out.residual, out.iterations, cfg.max_iterations, cfg.viscosity_tolerance
+                    ),
+                    particle: None,
+                    position: None,
+                    time_s: self.time_s,
+                    step: self.step,
+                });
+            }
+            // Picard change |v_new - v_iter| / |v_new|.
+            let diff = dist2(&sv.v_new, &sv.v_iter, &mut sv.partials).sqrt();
+            let norm = dot(&sv.v_new, &sv.v_new, &mut sv.partials).sqrt();
+            std::mem::swap(&mut sv.v_iter, &mut sv.v_new);
+            pass += 1;
+            if diff <= cfg.picard_tolerance * norm {
+                // Converged: one more rheology pass gives gamma_dot and eta of this velocity.
+                rheology_pass(
+                    &ctx,
+                    &s.fluid,
+                    &sv.v_iter,
+                    &s.walls,
+                    &self.nl_ff,
+                    &self.nl_fw,
+                    &self.sigma_n,
+                    &mut sv.gamma_dot,
+                    &mut sv.eta,
+                    &mut sv.tau,
+                );
+                break;
+            }
+        }
+        sv.stats = stats;
+        // Commit: velocity, rheology state (Eq. 26) and the derived fields of the outputs.
+        let s = &mut self.setup;
+        // The explicit part moved the particles with the velocity before the viscous and slip
+        // forces; add their half of the position update, `x += dt/2 (v^{n+1} - v*)`, so that
+        // x^{n+1} = x^n + dt (v^n + v^{n+1})/2 holds as in Eq. 23 (second order in the
+        // position instead of the first order of a plain splitting).
+        {
+            let dom = &s.domain;
+            let (vn, v0) = (&sv.v_iter, &s.fluid.v);
+            s.fluid.x.par_iter_mut().enumerate().for_each(|(i, x)| {
+                *x += (vn[i] - v0[i]) * (0.5 * dt);
+                dom.wrap(x);
+            });
+        }
+        s.fluid.v.copy_from_slice(&sv.v_iter);
+        let rh = &s.rheology;
+        let sig = &self.sigma_n;
+        let (gd, eta, tau) = (&sv.gamma_dot, &sv.eta, &sv.tau);
+        s.fluid
+            .state
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(i, st)| rh.advance(st, gd[i], sig[i], dt));
+        self.derived.par_iter_mut().enumerate().for_each(|(i, d)| {
+            d.gamma_dot = gd[i];
+            d.viscosity = eta[i];
+            d.tau = tau[i];
+        });
+        Ok(())
+    }
+}
+
+impl<const D: usize> Simulation<D> {
+    /// The viscous acceleration (m/s^2) of the implicit operator for the velocity field `v`
+    /// at the current positions, with the viscosities of the rheology at `v`:
+    /// `a_i = -(1/m_i) [sum_j k_ij (v_i - v_j) + sum_w k_iw B_iw (v_i - v_w)]` (the viscous
+    /// solve's matrix minus the mass matrix, applied to `v`, without Murata's drag). For
+    /// tests and diagnostics; allocates.
+    pub fn implicit_viscous_acceleration(&mut self, v: &[Vector<D>]) -> Vec<Vector<D>> {
+        let n = self.n_fluid();
+        let mut sv = ImplicitSolver::<D>::new();
+        sv.ff.bind(&self.nl_ff);
+        sv.fw.bind(&self.nl_fw);
+        let s = &self.setup;
+        let half_dx = 0.5 * s.dx;
+        sv.ff
+            .compute(&s.kernel, &s.domain, &s.fluid.x, &s.fluid.x, None, half_dx);
+        sv.fw.compute(
+            &s.kernel,
+            &s.domain,
+            &s.fluid.x,
+            &s.walls.x,
+            Some(&s.walls),
+            half_dx,
+        );
+        let (mut gd, mut eta, mut tau) =
+            (vec![0.0; n], vec![0.0; n], vec![Tensor::<D>::zeros(); n]);
+        let ctx = force_context(s, 1.0);
+        rheology_pass(
+            &ctx,
+            &s.fluid,
+            v,
+            &s.walls,
+            &self.nl_ff,
+            &self.nl_fw,
+            &self.sigma_n,
+            &mut gd,
+            &mut eta,
+            &mut tau,
+        );
+        let zeros = vec![Vector::<D>::zeros(); n];
+        let no_murata = vec![NO_WALL; n];
+        assemble(
+            &mut sv.sys,
+            &AssembleInputs {
+                fluid: &s.fluid,
+                walls: &s.walls,
+                conditions: &s.wall_conditions,
+                nl_ff: &self.nl_ff,
+                nl_fw: &self.nl_fw,
+                ff: &sv.ff,
+                fw: &sv.fw,
+                eta: &eta,
+                murata: &no_murata,
+                v_star: &zeros,
+                dt: 1.0,
+                dx: s.dx,
+            },
+        );
+        let mut out = vec![Vector::<D>::zeros(); n];
+        let mut op = ViscousMatrix {
+            nl: &self.nl_ff,
+            sys: &sv.sys,
+        };
+        cg::BlockOperator::apply(&mut op, v, &mut out);
+        // A v - M v - (known wall terms, here rhs with v* = 0) = K v; a = -K v / m.
+        (0..n)
+            .map(|i| -(out[i] - v[i] * s.fluid.mass[i] - sv.sys.rhs[i]) / s.fluid.mass[i])
+            .collect()
+    }
+}
+
+/// The force context of the implicit scheme's rheology passes.
+fn force_context<const D: usize>(s: &crate::setup::Setup<D>, dt: f64) -> ForceContext<'_, D> {
+    ForceContext {
+        kernel: &s.kernel,
+        eos: &s.eos,
+        rheology: &s.rheology,
+        domain: &s.domain,
+        gravity: s.gravity,
+        alpha: s.case.sph.alpha,
+        xsph_epsilon: s.case.sph.xsph_epsilon,
+        repulsive: s.repulsive,
+        wall_conditions: &s.wall_conditions,
+        dx: s.dx,
+        viscous: crate::physics::ViscousOperator::Laplacian,
+        dt_s: dt,
+        viscous_explicit: false,
+    }
+}
