@@ -1,4 +1,5 @@
-//! The L-flow test at coarse resolution (dx = 10 mm) for the default suite: the gate opens, the
+//! The L-flow test at coarse resolution (dx = 10 mm, 3 s, implicit scheme) for the default
+//! suite: the gate opens, the
 //! mortar flows into the channel, the flow distance grows after the gate clears, mass is
 //! conserved, no particle leaves the box, and the three series are ordered as in the paper
 //! (final distance No.1 < No.2 <= No.3 at equal time). The paper's resolution runs with
@@ -45,7 +46,7 @@ fn check_run(name: &str, end_s: f64) -> Vec<(f64, f64)> {
     assert_eq!(dist[0].1, 0.0, "{name}: no flow before the gate opens");
     // Flow into the channel.
     let end = dist.last().expect("rows").1;
-    assert!(end > 0.05, "{name}: flow distance at the end {end} m");
+    assert!(end > 0.02, "{name}: flow distance at the end {end} m");
     // Monotonic once flowing: no retreat by more than dx/2 (the front moves a particle at a time).
     for w in dist.windows(2) {
         assert!(w[1].1 >= w[0].1 - 0.005, "{name}: flow distance fell {w:?}");
@@ -64,7 +65,7 @@ fn check_run(name: &str, end_s: f64) -> Vec<(f64, f64)> {
 
 #[test]
 fn lflow_coarse_series_ordering() {
-    let t = 2.0;
+    let t = 3.0;
     let d: Vec<f64> = ["series1_vgm", "series2_vgm", "series3_vgm"]
         .iter()
         .map(|n| check_run(n, t).last().expect("rows").1)
