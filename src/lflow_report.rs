@@ -217,6 +217,14 @@ pub fn run_lflow(opts: &LflowOptions) -> Result<Vec<LflowRun>, String> {
     Ok(runs)
 }
 
+/// The run's front is within 2 dx of the channel's end wall.
+fn reached_end(r: &LflowRun) -> bool {
+    let c = &r.summary.case;
+    c.lflow
+        .as_ref()
+        .is_some_and(|l| r.summary.final_flow_distance_m >= l.channel_length_m - 2.0 * c.dx_m)
+}
+
 fn get<'a>(runs: &'a [LflowRun], name: &str) -> Option<&'a LflowRun> {
     runs.iter().find(|r| r.name == name)
 }
@@ -531,20 +539,30 @@ fn write_report(opts: &LflowOptions, runs: &[LflowRun], wall_s: f64) -> Result<(
         opts.jobs,
         opts.threads_per_job
     );
-    md.push_str("| run | particles | final flow distance (m) | flow stop (s) | end time (s) | steps | wall time (s) |\n|---|---|---|---|---|---|---|\n");
+    md.push_str("| run | particles | final flow distance (m) | at the channel end | flow stop (s) | end time (s) | steps | wall time (s) |\n|---|---|---|---|---|---|---|---|\n");
+    let mut any_end = false;
     for r in runs {
         let s = &r.summary;
+        let end = reached_end(r);
+        any_end |= end;
         let _ = writeln!(
             md,
-            "| {} | {} | {:.3} | {} | {:.2} | {} | {:.1} |",
+            "| {} | {} | {:.3} | {} | {} | {:.2} | {} | {:.1} |",
             r.name,
             s.fluid_particles,
             s.final_flow_distance_m,
+            if end { "**yes**" } else { "no" },
             s.flow_stop_time_s
                 .map_or("not reached".into(), |t| format!("{t:.2}")),
             s.final_time_s,
             s.steps,
             s.wall_time_s
+        );
+    }
+    if any_end {
+        md.push_str(
+            "\nRuns marked at the channel end reached the end wall: their final distance is the \
+             box's, not the mortar's, and findings that compare them say little.\n",
         );
     }
     md.push_str(
