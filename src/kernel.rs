@@ -25,6 +25,12 @@ pub struct CubicSpline<const D: usize> {
     h: f64,
     inv_h: f64,
     alpha_d: f64,
+    /// `-3 alpha_d / h^2` and `9/4 alpha_d / h^3`: the gradient factor for q < 1 is
+    /// `inner_a + inner_b r`.
+    inner_a: f64,
+    inner_b: f64,
+    /// `-3/4 alpha_d / h`: the gradient factor for 1 <= q < 2 is `outer (2 - q)^2 / r`.
+    outer: f64,
 }
 
 impl<const D: usize> CubicSpline<D> {
@@ -36,10 +42,14 @@ impl<const D: usize> CubicSpline<D> {
             3 => 1.0 / (PI * h_m * h_m * h_m),
             _ => panic!("cubic spline defined for D = 1, 2, 3 only"),
         };
+        let inv_h = 1.0 / h_m;
         Self {
             h: h_m,
-            inv_h: 1.0 / h_m,
+            inv_h,
             alpha_d,
+            inner_a: -3.0 * alpha_d * inv_h * inv_h,
+            inner_b: 2.25 * alpha_d * inv_h * inv_h * inv_h,
+            outer: -0.75 * alpha_d * inv_h,
         }
     }
 }
@@ -72,15 +82,18 @@ impl<const D: usize> Kernel for CubicSpline<D> {
     fn grad_factor(&self, r: f64) -> f64 {
         // dW/dr = alpha_d * dW/dq * dq/dr with dq/dr = 1/h;
         // q < 1: dW/dq = -3 q + 9/4 q^2, so (dW/dr)/r = alpha_d (-3 + 9/4 q) / h^2 (finite at 0);
-        // 1 <= q < 2: dW/dq = -3/4 (2 - q)^2, so (dW/dr)/r = -3/4 alpha_d (2 - q)^2 / (h r).
+        // 1 <= q < 2: dW/dq = -3/4 (2 - q)^2, so (dW/dr)/r = -3/4 alpha_d (2 - q)^2 / (h r);
+        // q >= 2: 0, which the outer form gives with (2 - q) clamped at 0.
+        // Both forms are evaluated and one selected (no unpredictable branch in the pair
+        // loops); at r = 0 the outer form is infinite but not selected.
         let q = r * self.inv_h;
+        let t = (2.0 - q).max(0.0);
+        let inner = self.inner_a + self.inner_b * r;
+        let outer = self.outer * t * t / r;
         if q < 1.0 {
-            self.alpha_d * (-3.0 + 2.25 * q) * self.inv_h * self.inv_h
-        } else if q < 2.0 {
-            let t = 2.0 - q;
-            -0.75 * self.alpha_d * t * t * self.inv_h / r
+            inner
         } else {
-            0.0
+            outer
         }
     }
 }

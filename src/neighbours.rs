@@ -49,6 +49,18 @@ impl<const D: usize> Domain<D> {
         d
     }
 
+    /// [`displacement`](Self::displacement) with the periodicity known at compile time: with
+    /// `PERIODIC = false` the plain difference `a - b`, free of per-axis tests, for the pair
+    /// loops of boxes without periodic axes (callers pick `PERIODIC = any_periodic()` once).
+    #[inline(always)]
+    pub fn displacement_as<const PERIODIC: bool>(&self, a: &Vector<D>, b: &Vector<D>) -> Vector<D> {
+        if PERIODIC {
+            self.displacement(a, b)
+        } else {
+            a - b
+        }
+    }
+
     /// Wraps a position into the box along the periodic axes.
     #[inline]
     pub fn wrap(&self, x: &mut Vector<D>) {
@@ -248,6 +260,26 @@ impl NeighbourList {
         &self.idx[self.start[i] as usize..self.start[i + 1] as usize]
     }
 
+    /// The positions of query `i`'s neighbours in the pair-ordered storage (`0..pairs()`), to
+    /// index arrays kept parallel to the lists.
+    #[inline]
+    pub fn range(&self, i: usize) -> std::ops::Range<usize> {
+        self.start[i] as usize..self.start[i + 1] as usize
+    }
+
+    /// Calls `f(i, out_i, &mut per_pair[range(i)])` for every query `i`, in parallel, where
+    /// `out_i` is query `i`'s item of `out` (a slice of per-query outputs, or a pair of such
+    /// slices), so that each query writes its own outputs and its own slots of an array
+    /// parallel to the lists. See [`par_csr_for_each`].
+    pub fn par_for_each_mut<O, T, F>(&self, out: O, per_pair: &mut [T], min_len: usize, f: &F)
+    where
+        O: QueryOutputs,
+        T: Send,
+        F: Fn(usize, O::Item, &mut [T]) + Sync,
+    {
+        par_csr_for_each(&self.start, out, per_pair, min_len, f);
+    }
+
     /// Total number of stored pairs.
     pub fn pairs(&self) -> usize {
         self.idx.len()
@@ -311,6 +343,97 @@ impl NeighbourList {
             });
         });
     }
+}
+
+/// Per-query outputs that [`par_csr_for_each`] splits between threads: a mutable slice (one
+/// item per query), or a pair of them.
+pub trait QueryOutputs: Send + Sized {
+    /// What one query gets.
+    type Item;
+    /// Number of queries covered.
+    fn len(&self) -> usize;
+    /// True when no query is covered.
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// The outputs of queries `..mid` and `mid..`.
+    fn split_at(self, mid: usize) -> (Self, Self);
+    /// The items in query order.
+    fn into_items(self) -> impl Iterator<Item = Self::Item>;
+}
+
+impl<'a, T: Send> QueryOutputs for &'a mut [T] {
+    type Item = &'a mut T;
+    fn len(&self) -> usize {
+        <[T]>::len(self)
+    }
+    fn split_at(self, mid: usize) -> (Self, Self) {
+        self.split_at_mut(mid)
+    }
+    fn into_items(self) -> impl Iterator<Item = Self::Item> {
+        self.iter_mut()
+    }
+}
+
+impl<A: QueryOutputs, B: QueryOutputs> QueryOutputs for (A, B) {
+    type Item = (A::Item, B::Item);
+    fn len(&self) -> usize {
+        self.0.len()
+    }
+    fn split_at(self, mid: usize) -> (Self, Self) {
+        let (a0, a1) = self.0.split_at(mid);
+        let (b0, b1) = self.1.split_at(mid);
+        ((a0, b0), (a1, b1))
+    }
+    fn into_items(self) -> impl Iterator<Item = Self::Item> {
+        self.0.into_items().zip(self.1.into_items())
+    }
+}
+
+/// For compressed lists with offsets `start` (query `i` owns `start[i]..start[i+1]`), calls
+/// `f(i, out_i, &mut per_pair[start[i] - start[0]..start[i+1] - start[0]])` for every query,
+/// in parallel: the query range is halved with `rayon::join` down to `min_len` queries, and
+/// `out` and `per_pair` are split with it, so each call gets disjoint slots. No allocation;
+/// the result does not depend on the thread count.
+pub fn par_csr_for_each<O, T, F>(start: &[u32], out: O, per_pair: &mut [T], min_len: usize, f: &F)
+where
+    O: QueryOutputs,
+    T: Send,
+    F: Fn(usize, O::Item, &mut [T]) + Sync,
+{
+    assert_eq!(out.len() + 1, start.len(), "one output per query");
+    assert_eq!(
+        per_pair.len(),
+        (start[out.len()] - start[0]) as usize,
+        "one slot per pair"
+    );
+    split_csr(start, 0, out, per_pair, min_len.max(1), f);
+}
+
+fn split_csr<O, T, F>(start: &[u32], i0: usize, out: O, per_pair: &mut [T], min_len: usize, f: &F)
+where
+    O: QueryOutputs,
+    T: Send,
+    F: Fn(usize, O::Item, &mut [T]) + Sync,
+{
+    let n = out.len();
+    if n <= min_len {
+        let mut rest = per_pair;
+        for (k, item) in out.into_items().enumerate() {
+            let i = i0 + k;
+            let (mine, tail) = rest.split_at_mut((start[i + 1] - start[i]) as usize);
+            f(i, item, mine);
+            rest = tail;
+        }
+        return;
+    }
+    let mid = n / 2;
+    let (out_lo, out_hi) = out.split_at(mid);
+    let (pp_lo, pp_hi) = per_pair.split_at_mut((start[i0 + mid] - start[i0]) as usize);
+    rayon::join(
+        || split_csr(start, i0, out_lo, pp_lo, min_len, f),
+        || split_csr(start, i0 + mid, out_hi, pp_hi, min_len, f),
+    );
 }
 
 #[cfg(test)]

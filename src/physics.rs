@@ -74,48 +74,193 @@ pub enum ViscousOperator {
     Stress,
 }
 
+/// What pass 1 reads at a fluid neighbour `j`, gathered into one record per particle before
+/// the pass (one read per pair instead of four arrays).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StrainNeighbour<const D: usize> {
+    /// Position (m).
+    pub x: Vector<D>,
+    /// Velocity (m/s).
+    pub v: Vector<D>,
+    /// Mass (kg).
+    pub mass: f64,
+    /// Volume m/rho (m^D).
+    pub volume: f64,
+}
+
+impl<const D: usize> Default for StrainNeighbour<D> {
+    fn default() -> Self {
+        Self {
+            x: Vector::<D>::zeros(),
+            v: Vector::<D>::zeros(),
+            mass: 0.0,
+            volume: 0.0,
+        }
+    }
+}
+
+/// What pass 2 reads at a fluid neighbour `j`, written by pass 1 into one record per particle
+/// (64 bytes in 2D: one cache line, where the arrays and [`Derived`] would cost five reads).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MomentumNeighbour<const D: usize> {
+    /// Position (m).
+    pub x: Vector<D>,
+    /// Velocity (m/s).
+    pub v: Vector<D>,
+    /// Mass (kg).
+    pub mass: f64,
+    /// Density (kg/m^3).
+    pub rho: f64,
+    /// p / rho^2 (Pa m^6/kg^2).
+    pub p_over_rho2: f64,
+    /// Local sound speed (m/s).
+    pub c: f64,
+    /// 1 / rho (m^3/kg).
+    pub inv_rho: f64,
+    /// Apparent viscosity (Pa s).
+    pub viscosity: f64,
+}
+
+impl<const D: usize> Default for MomentumNeighbour<D> {
+    fn default() -> Self {
+        Self {
+            x: Vector::<D>::zeros(),
+            v: Vector::<D>::zeros(),
+            mass: 0.0,
+            rho: 0.0,
+            p_over_rho2: 0.0,
+            c: 0.0,
+            inv_rho: 0.0,
+            viscosity: 0.0,
+        }
+    }
+}
+
+/// Kernel terms of one fluid-fluid pair, computed in pass 1 and reused by pass 2 (the
+/// positions do not change in between), stored parallel to the neighbour lists. Both are 0
+/// for a listed pair beyond the support radius (the Verlet skin), so pass 2 needs no test.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PairTerms {
+    /// `(dW/dr)/r` (1/m^(D+2)): `grad_i W_ij = r_ij * grad_factor`.
+    pub grad_factor: f64,
+    /// `1/(r^2 + 0.01 h^2)` (1/m^2), the regularised inverse squared distance of Eqs. 12 and 25.
+    pub inv_r2_eta2: f64,
+}
+
+/// Scratch of a force evaluation besides [`Derived`]: kept between evaluations so that none
+/// allocates (the pair array grows with the neighbour lists only).
+#[derive(Clone, Debug, Default)]
+pub struct ForceScratch<const D: usize> {
+    /// What pass 1 reads at the neighbours.
+    pub strain: Vec<StrainNeighbour<D>>,
+    /// What pass 2 reads at the neighbours.
+    pub momentum: Vec<MomentumNeighbour<D>>,
+    /// Per fluid-fluid pair, parallel to the fluid-fluid lists.
+    pub pair: Vec<PairTerms>,
+}
+
+impl<const D: usize> ForceScratch<D> {
+    /// Sizes the arrays for `n` fluid particles and `pairs` listed fluid-fluid pairs.
+    pub fn resize(&mut self, n: usize, pairs: usize) {
+        self.strain.resize(n, StrainNeighbour::default());
+        self.momentum.resize(n, MomentumNeighbour::default());
+        self.pair.resize(pairs, PairTerms::default());
+    }
+}
+
+/// Gathers what pass 1 reads at the neighbours: position, velocity, mass and the volume
+/// `V_i = m_i / rho_i` of every fluid particle.
+pub fn gather_strain_neighbours<const D: usize>(fluid: &Fluid<D>, out: &mut [StrainNeighbour<D>]) {
+    out.par_iter_mut()
+        .with_min_len(MIN_CHUNK)
+        .enumerate()
+        .for_each(|(i, o)| {
+            *o = StrainNeighbour {
+                x: fluid.x[i],
+                v: fluid.v[i],
+                mass: fluid.mass[i],
+                volume: fluid.mass[i] / fluid.rho[i],
+            }
+        });
+}
+
 /// Pass 1: pressure, strain rate, rheology, extra stress and continuity. `sigma_n` is the
-/// per-particle normal stress (Pa) for pressure-dependent rheologies.
+/// per-particle normal stress (Pa) for pressure-dependent rheologies; `strain` from
+/// [`gather_strain_neighbours`]. Also fills the [`MomentumNeighbour`] records and the per-pair
+/// [`PairTerms`] for pass 2.
+#[allow(clippy::too_many_arguments)]
 pub fn strain_and_stress<const D: usize>(
     ctx: &ForceContext<'_, D>,
     fluid: &Fluid<D>,
+    strain: &[StrainNeighbour<D>],
     sigma_n: &[f64],
     walls: &Walls<D>,
     nl_ff: &NeighbourList,
     nl_fw: &NeighbourList,
     out: &mut [Derived<D>],
+    momentum: &mut [MomentumNeighbour<D>],
+    pair: &mut [PairTerms],
+) {
+    if ctx.domain.any_periodic() {
+        strain_and_stress_as::<D, true>(
+            ctx, fluid, strain, sigma_n, walls, nl_ff, nl_fw, out, momentum, pair,
+        );
+    } else {
+        strain_and_stress_as::<D, false>(
+            ctx, fluid, strain, sigma_n, walls, nl_ff, nl_fw, out, momentum, pair,
+        );
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn strain_and_stress_as<const D: usize, const PERIODIC: bool>(
+    ctx: &ForceContext<'_, D>,
+    fluid: &Fluid<D>,
+    strain: &[StrainNeighbour<D>],
+    sigma_n: &[f64],
+    walls: &Walls<D>,
+    nl_ff: &NeighbourList,
+    nl_fw: &NeighbourList,
+    out: &mut [Derived<D>],
+    momentum: &mut [MomentumNeighbour<D>],
+    pair: &mut [PairTerms],
 ) {
     let rc2 = ctx.kernel.support_radius().powi(2);
     let h = ctx.kernel.smoothing_length();
+    let eta2 = 0.01 * h * h;
     let wall_volume = ctx.dx.powi(D as i32);
     let half_dx = 0.5 * ctx.dx;
-    out.par_iter_mut()
-        .with_min_len(MIN_CHUNK)
-        .enumerate()
-        .for_each(|(i, o)| {
+    let body =
+        |i: usize, o: &mut Derived<D>, mn: &mut MomentumNeighbour<D>, pt: &mut [PairTerms]| {
             let xi = fluid.x[i];
             let vi = fluid.v[i];
+            let rho_i = fluid.rho[i];
             let mut l = Tensor::<D>::zeros();
             let mut drho = 0.0;
-            let mut mu_max: f64 = 0.0;
-            for &j in nl_ff.of(i) {
-                let j = j as usize;
-                let r = ctx.domain.displacement(&xi, &fluid.x[j]);
+            // max |v_ij . r_ij| / (r^2 + 0.01 h^2); times h below (Eq. 25).
+            let mut vr_max: f64 = 0.0;
+            for (&j, t) in nl_ff.of(i).iter().zip(pt.iter_mut()) {
+                let nj = &strain[j as usize];
+                let r = ctx.domain.displacement_as::<PERIODIC>(&xi, &nj.x);
                 let r2 = r.norm_squared();
-                if r2 >= rc2 {
-                    continue;
-                }
-                let gw = r * ctx.kernel.grad_factor(r2.sqrt());
-                let vij = vi - fluid.v[j];
-                let mj = fluid.mass[j];
-                drho += mj * vij.dot(&gw);
-                l -= (vij * (mj / fluid.rho[j])) * gw.transpose();
-                let vr = vij.dot(&r);
-                mu_max = mu_max.max((h * vr / (r2 + 0.01 * h * h)).abs());
+                // Listed pairs beyond the support (the Verlet skin) get zero terms: the kernel
+                // gradient vanishes there, and the selected inverse distance keeps them out of
+                // the Courant limit. No branch.
+                let f = ctx.kernel.grad_factor(r2.sqrt());
+                let inv_r2_eta2 = if r2 < rc2 { 1.0 / (r2 + eta2) } else { 0.0 };
+                *t = PairTerms {
+                    grad_factor: f,
+                    inv_r2_eta2,
+                };
+                let gw = r * f;
+                let vij = vi - nj.v;
+                drho += nj.mass * vij.dot(&gw);
+                l -= (vij * nj.volume) * gw.transpose();
+                vr_max = vr_max.max((vij.dot(&r) * inv_r2_eta2).abs());
             }
             for &w in nl_fw.of(i) {
                 let w = w as usize;
-                let r = ctx.domain.displacement(&xi, &walls.x[w]);
+                let r = ctx.domain.displacement_as::<PERIODIC>(&xi, &walls.x[w]);
                 let r2 = r.norm_squared();
                 if r2 >= rc2 {
                     continue;
@@ -130,26 +275,40 @@ pub fn strain_and_stress<const D: usize>(
                 // with the wall: approaching a wall compresses the fluid.
                 // Only the normal relative velocity counts: sliding along a flat wall does not
                 // compress the fluid (and must not excite the wall's particle corrugation).
-                drho += fluid.rho[i] * wall_volume * (vi - walls.v[w]).dot(&n) * n.dot(&gw);
+                drho += rho_i * wall_volume * (vi - walls.v[w]).dot(&n) * n.dot(&gw);
             }
             let dev = deviator(&sym(&l));
             let gamma_dot = shear_rate_invariant(&dev);
             let state = &fluid.state[i];
             let resp = ctx.rheology.response(gamma_dot, sigma_n[i], state);
-            let rho = fluid.rho[i];
+            let rho = rho_i;
             let p = ctx.eos.pressure(rho);
+            let inv_rho = 1.0 / rho;
             *o = Derived {
                 p,
-                p_over_rho2: p / (rho * rho),
-                inv_rho: 1.0 / rho,
+                p_over_rho2: p * inv_rho * inv_rho,
+                inv_rho,
                 c: ctx.eos.sound_speed(rho),
                 tau: dev * (2.0 * resp.viscosity_pa_s),
                 gamma_dot,
                 viscosity: resp.viscosity_pa_s,
                 drho,
-                mu_max,
+                mu_max: h * vr_max,
             };
-        });
+            *mn = MomentumNeighbour {
+                x: xi,
+                v: vi,
+                mass: fluid.mass[i],
+                rho,
+                p_over_rho2: o.p_over_rho2,
+                c: o.c,
+                inv_rho,
+                viscosity: o.viscosity,
+            };
+        };
+    nl_ff.par_for_each_mut((out, momentum), pair, MIN_CHUNK, &|i, (o, mn), pt| {
+        body(i, o, mn, pt)
+    });
 }
 
 /// Wall pressure (Adami, Hu & Adams 2012, Eq. 27): each wall particle takes the
@@ -197,6 +356,7 @@ pub fn wall_pressure<const D: usize>(
 
 /// Pass 2: the momentum equation (Eq. 10) with artificial viscosity (Eq. 12), wall coupling,
 /// repulsion (Section 2.6), slip traction (Eq. 20) and gravity; also the XSPH correction.
+/// `momentum` and `pair` are pass 1's.
 #[allow(clippy::too_many_arguments)]
 pub fn momentum<const D: usize>(
     ctx: &ForceContext<'_, D>,
@@ -205,6 +365,33 @@ pub fn momentum<const D: usize>(
     nl_ff: &NeighbourList,
     nl_fw: &NeighbourList,
     derived: &[Derived<D>],
+    momentum: &[MomentumNeighbour<D>],
+    pair: &[PairTerms],
+    wall_p: &[(f64, f64)],
+    acc: &mut [Vector<D>],
+    xsph: &mut [Vector<D>],
+) {
+    if ctx.domain.any_periodic() {
+        momentum_as::<D, true>(
+            ctx, fluid, walls, nl_ff, nl_fw, derived, momentum, pair, wall_p, acc, xsph,
+        );
+    } else {
+        momentum_as::<D, false>(
+            ctx, fluid, walls, nl_ff, nl_fw, derived, momentum, pair, wall_p, acc, xsph,
+        );
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn momentum_as<const D: usize, const PERIODIC: bool>(
+    ctx: &ForceContext<'_, D>,
+    fluid: &Fluid<D>,
+    walls: &Walls<D>,
+    nl_ff: &NeighbourList,
+    nl_fw: &NeighbourList,
+    derived: &[Derived<D>],
+    momentum: &[MomentumNeighbour<D>],
+    pair: &[PairTerms],
     wall_p: &[(f64, f64)],
     acc: &mut [Vector<D>],
     xsph: &mut [Vector<D>],
@@ -212,6 +399,7 @@ pub fn momentum<const D: usize>(
     let rc2 = ctx.kernel.support_radius().powi(2);
     let h = ctx.kernel.smoothing_length();
     let eta2 = 0.01 * h * h;
+    let alpha_h = ctx.alpha * h;
     let wall_mass_factor = ctx.dx.powi(D as i32);
     let contact_area = ctx.dx.powi(D as i32 - 1);
     let half_dx = 0.5 * ctx.dx;
@@ -224,59 +412,58 @@ pub fn momentum<const D: usize>(
             let xi = fluid.x[i];
             let vi = fluid.v[i];
             let di = &derived[i];
+            let ni = momentum[i];
             let rho_i = fluid.rho[i];
-            let inv_rho_i = di.inv_rho;
+            let inv_rho_i = ni.inv_rho;
             let inv_rho_i2 = inv_rho_i * inv_rho_i;
-            let p_i = di.p_over_rho2;
+            let p_i = ni.p_over_rho2;
             let tau_i = di.tau * inv_rho_i2;
             let mut a = ctx.gravity;
             let mut xs = Vector::<D>::zeros();
-            for &j in nl_ff.of(i) {
+            for (&j, t) in nl_ff.of(i).iter().zip(&pair[nl_ff.range(i)]) {
                 let j = j as usize;
-                let r = ctx.domain.displacement(&xi, &fluid.x[j]);
-                let r2 = r.norm_squared();
-                if r2 >= rc2 {
-                    continue;
-                }
-                let rr = r2.sqrt();
-                let gw = r * ctx.kernel.grad_factor(rr);
-                let dj = &derived[j];
-                let mj = fluid.mass[j];
-                let vij = vi - fluid.v[j];
+                let nj = &momentum[j];
+                let r = ctx.domain.displacement_as::<PERIODIC>(&xi, &nj.x);
+                // Pass 1's kernel terms; both 0 beyond the support, where every term below
+                // vanishes.
+                let gw = r * t.grad_factor;
+                let mj = nj.mass;
+                let vij = vi - nj.v;
                 let vr = vij.dot(&r);
-                let inv_r2eta = 1.0 / (r2 + eta2);
-                // Eq. 12: Monaghan's artificial viscosity, only for approaching pairs.
-                let pi_ij = if vr < 0.0 {
-                    let c_bar = 0.5 * (di.c + dj.c);
-                    let rho_bar = 0.5 * (rho_i + fluid.rho[j]);
-                    -ctx.alpha * c_bar * h * vr * inv_r2eta / rho_bar
-                } else {
-                    0.0
-                };
-                let scalar = p_i + dj.p_over_rho2 + pi_ij;
+                // Eq. 12: Monaghan's artificial viscosity, only for approaching pairs (vr < 0),
+                // with c_bar = (c_i + c_j)/2 and rho_bar = (rho_i + rho_j)/2.
+                let pi_ij =
+                    alpha_h * (ni.c + nj.c) * (-vr).max(0.0) * t.inv_r2_eta2 / (rho_i + nj.rho);
+                let scalar = p_i + nj.p_over_rho2 + pi_ij;
                 match ctx.viscous {
                     ViscousOperator::Laplacian => {
-                        let k = (di.viscosity + dj.viscosity)
+                        // r . grad W = r^2 (dW/dr)/r.
+                        let k = (ni.viscosity + nj.viscosity)
                             * inv_rho_i
-                            * dj.inv_rho
-                            * r.dot(&gw)
-                            * inv_r2eta;
+                            * nj.inv_rho
+                            * r.norm_squared()
+                            * t.grad_factor
+                            * t.inv_r2_eta2;
                         a += (vij * k - gw * scalar) * mj;
                     }
                     ViscousOperator::Stress => {
-                        let stress = tau_i + dj.tau * (dj.inv_rho * dj.inv_rho);
+                        let dj = &derived[j];
+                        let stress = tau_i + dj.tau * (nj.inv_rho * nj.inv_rho);
                         a += (stress * gw - gw * scalar) * mj;
                     }
                 }
                 if ctx.xsph_epsilon > 0.0 {
-                    xs -= vij * (mj / (0.5 * (rho_i + fluid.rho[j])) * ctx.kernel.w(rr));
+                    let r2 = r.norm_squared();
+                    if r2 < rc2 {
+                        xs -= vij * (mj / (0.5 * (rho_i + nj.rho)) * ctx.kernel.w(r2.sqrt()));
+                    }
                 }
             }
             // Walls: viscous coupling (fluid stress mirrored), repulsion, slip traction.
             let mut nearest_slip: Option<(f64, usize, f64)> = None; // (r2, wall particle, d_i)
             for &w in nl_fw.of(i) {
                 let w = w as usize;
-                let r = ctx.domain.displacement(&xi, &walls.x[w]);
+                let r = ctx.domain.displacement_as::<PERIODIC>(&xi, &walls.x[w]);
                 let r2 = r.norm_squared();
                 if r2 >= rc2 {
                     continue;

@@ -10,7 +10,10 @@ use crate::integrators::timestep::{choose, limits, DtLimit, Limits};
 use crate::kernel::Kernel;
 use crate::neighbours::{CellGrid, NeighbourList};
 use crate::particles::Derived;
-use crate::physics::{momentum, strain_and_stress, wall_pressure, ForceContext};
+use crate::physics::{
+    gather_strain_neighbours, momentum, strain_and_stress, wall_pressure, ForceContext,
+    ForceScratch,
+};
 use crate::setup::Setup;
 use rayon::prelude::*;
 use std::fmt;
@@ -77,6 +80,7 @@ pub struct Simulation<const D: usize> {
     /// Accelerations of the last force evaluation (m/s^2).
     pub acc: Vec<Vector<D>>,
     xsph: Vec<Vector<D>>,
+    scratch: ForceScratch<D>,
     /// Normal stress on the shear plane per particle (Pa).
     pub sigma_n: Vec<f64>,
     grid_f: CellGrid<D>,
@@ -124,6 +128,7 @@ impl<const D: usize> Simulation<D> {
             derived: vec![Derived::default(); n],
             acc: vec![Vector::<D>::zeros(); n],
             xsph: vec![Vector::<D>::zeros(); n],
+            scratch: ForceScratch::default(),
             sigma_n: vec![0.0; n],
             grid_f,
             grid_w,
@@ -309,14 +314,20 @@ impl<const D: usize> Simulation<D> {
                 f64::INFINITY
             },
         };
+        let sc = &mut self.scratch;
+        sc.resize(s.fluid.len(), self.nl_ff.pairs());
+        gather_strain_neighbours(&s.fluid, &mut sc.strain);
         strain_and_stress(
             &ctx,
             &s.fluid,
+            &sc.strain,
             &self.sigma_n,
             &s.walls,
             &self.nl_ff,
             &self.nl_fw,
             &mut self.derived,
+            &mut sc.momentum,
+            &mut sc.pair,
         );
         wall_pressure(
             &ctx,
@@ -333,6 +344,8 @@ impl<const D: usize> Simulation<D> {
             &self.nl_ff,
             &self.nl_fw,
             &self.derived,
+            &sc.momentum,
+            &sc.pair,
             &self.wall_p,
             &mut self.acc,
             &mut self.xsph,
