@@ -197,18 +197,34 @@ impl<const D: usize> CellGrid<D> {
     }
 
     /// Calls `f(j)` for every binned point `j` in the `3^D` cells around `x` (candidates: the
-    /// caller checks the distance). Each candidate is visited once, in a fixed order.
+    /// caller checks the distance). Each candidate is visited once, in a fixed order (cell
+    /// order: x fastest).
     #[inline]
     pub fn for_each_candidate(&self, x: &Vector<D>, mut f: impl FnMut(u32)) {
+        self.for_each_candidate_range(x, |lo, hi| {
+            for &j in &self.sorted[lo..hi] {
+                f(j);
+            }
+        });
+    }
+
+    /// Calls `f(lo, hi)` for ranges of [`sorted`](Self::sorted) that together hold the points
+    /// of the `3^D` cells around `x`, in the order of
+    /// [`for_each_candidate`](Self::for_each_candidate). The three cells of a row along x are
+    /// adjacent in cell order, so a row is one range (three where x wraps periodically).
+    #[inline]
+    pub fn for_each_candidate_range(&self, x: &Vector<D>, mut f: impl FnMut(usize, usize)) {
         let c = self.cell_coords(x);
-        let mut off = [0i64; D];
-        for o in off.iter_mut() {
-            *o = -1;
-        }
-        'outer: loop {
-            let mut cc = [0usize; D];
+        let n0 = self.dims[0];
+        // The x cells of a row: one contiguous run unless the x axis wraps around here.
+        let wraps = self.domain.periodic[0] && (c[0] == 0 || c[0] + 1 >= n0);
+        let (x_lo, x_hi) = (c[0].saturating_sub(1), (c[0] + 1).min(n0 - 1));
+        // Offsets along axes 1..D, each -1..=1 (axis 1 fastest).
+        let mut off = [-1i64; D];
+        'rows: loop {
+            let mut cc = c;
             let mut valid = true;
-            for k in 0..D {
+            for k in 1..D {
                 let v = c[k] as i64 + off[k];
                 let n = self.dims[k] as i64;
                 if v < 0 || v >= n {
@@ -223,23 +239,36 @@ impl<const D: usize> CellGrid<D> {
                 }
             }
             if valid {
-                let lc = self.linear(&cc);
-                let (s, e) = (self.cell_start[lc], self.cell_start[lc + 1]);
-                for &j in &self.sorted[s as usize..e as usize] {
-                    f(j);
+                if wraps {
+                    for dx in -1i64..=1 {
+                        cc[0] = (c[0] as i64 + dx).rem_euclid(n0 as i64) as usize;
+                        let lc = self.linear(&cc);
+                        f(
+                            self.cell_start[lc] as usize,
+                            self.cell_start[lc + 1] as usize,
+                        );
+                    }
+                } else {
+                    cc[0] = x_lo;
+                    let first = self.linear(&cc);
+                    let last = first + (x_hi - x_lo);
+                    f(
+                        self.cell_start[first] as usize,
+                        self.cell_start[last + 1] as usize,
+                    );
                 }
             }
-            let mut k = 0;
+            let mut k = 1;
             loop {
+                if k >= D {
+                    break 'rows;
+                }
                 off[k] += 1;
                 if off[k] <= 1 {
                     break;
                 }
                 off[k] = -1;
                 k += 1;
-                if k == D {
-                    break 'outer;
-                }
             }
         }
     }
@@ -297,23 +326,40 @@ impl NeighbourList {
         radius: f64,
         exclude_self: bool,
     ) {
+        if grid.domain().any_periodic() {
+            self.build_as::<D, true>(grid, points, queries, radius, exclude_self);
+        } else {
+            self.build_as::<D, false>(grid, points, queries, radius, exclude_self);
+        }
+    }
+
+    fn build_as<const D: usize, const PERIODIC: bool>(
+        &mut self,
+        grid: &CellGrid<D>,
+        points: &[Vector<D>],
+        queries: &[Vector<D>],
+        radius: f64,
+        exclude_self: bool,
+    ) {
         let r2 = radius * radius;
-        let dom = grid.domain();
         let nq = queries.len();
         self.counts.resize(nq, 0);
-        self.counts.par_iter_mut().enumerate().for_each(|(i, cnt)| {
-            let xi = &queries[i];
-            let mut c = 0u32;
-            grid.for_each_candidate(xi, |j| {
-                if exclude_self && j as usize == i {
-                    return;
-                }
-                if dom.displacement(xi, &points[j as usize]).norm_squared() < r2 {
-                    c += 1;
-                }
+        self.counts
+            .par_iter_mut()
+            .with_min_len(LIST_CHUNK)
+            .enumerate()
+            .for_each(|(i, cnt)| {
+                let mut c = 0u32;
+                scan_query::<D, PERIODIC>(
+                    grid,
+                    points,
+                    &queries[i],
+                    r2,
+                    exclude_self.then_some(i),
+                    &mut |_| c += 1,
+                );
+                *cnt = c;
             });
-            *cnt = c;
-        });
         self.start.resize(nq + 1, 0);
         self.start[0] = 0;
         for i in 0..nq {
@@ -321,29 +367,60 @@ impl NeighbourList {
         }
         let total = self.start[nq] as usize;
         self.idx.resize(total, 0);
-        // Split the index buffer into one disjoint slice per query and fill in parallel.
-        let mut slices: Vec<&mut [u32]> = Vec::with_capacity(nq);
-        let mut rest: &mut [u32] = &mut self.idx;
-        for i in 0..nq {
-            let (a, b) = rest.split_at_mut(self.counts[i] as usize);
-            slices.push(a);
-            rest = b;
-        }
-        slices.into_par_iter().enumerate().for_each(|(i, out)| {
-            let xi = &queries[i];
-            let mut k = 0;
-            grid.for_each_candidate(xi, |j| {
-                if exclude_self && j as usize == i {
-                    return;
-                }
-                if dom.displacement(xi, &points[j as usize]).norm_squared() < r2 {
-                    out[k] = j;
-                    k += 1;
-                }
-            });
-        });
+        // Fill each query's own slice of the index buffer, in parallel.
+        par_csr_for_each(
+            &self.start,
+            &mut self.counts[..],
+            &mut self.idx,
+            LIST_CHUNK,
+            &|i, cnt: &mut u32, out: &mut [u32]| {
+                let mut k = 0;
+                scan_query::<D, PERIODIC>(
+                    grid,
+                    points,
+                    &queries[i],
+                    r2,
+                    exclude_self.then_some(i),
+                    &mut |j| {
+                        out[k] = j;
+                        k += 1;
+                    },
+                );
+                debug_assert_eq!(k, *cnt as usize);
+            },
+        );
     }
 }
+
+/// Calls `hit(j)` for every point `j` of `grid` (positions `points`) closer than `sqrt(r2)` to
+/// `xi`, in cell order, leaving out `skip`.
+#[inline(always)]
+fn scan_query<const D: usize, const PERIODIC: bool>(
+    grid: &CellGrid<D>,
+    points: &[Vector<D>],
+    xi: &Vector<D>,
+    r2: f64,
+    skip: Option<usize>,
+    hit: &mut impl FnMut(u32),
+) {
+    let dom = grid.domain();
+    let sorted = grid.sorted();
+    let skip = skip.map_or(u32::MAX, |s| s as u32);
+    grid.for_each_candidate_range(xi, |lo, hi| {
+        for &j in &sorted[lo..hi] {
+            let near = dom
+                .displacement_as::<PERIODIC>(xi, &points[j as usize])
+                .norm_squared()
+                < r2;
+            if near && j != skip {
+                hit(j);
+            }
+        }
+    });
+}
+
+/// Queries per parallel task when building lists.
+const LIST_CHUNK: usize = 64;
 
 /// Per-query outputs that [`par_csr_for_each`] splits between threads: a mutable slice (one
 /// item per query), or a pair of them.
@@ -489,6 +566,61 @@ mod tests {
         check::<2>([true, false]);
         check::<3>([false, false, false]);
         check::<3>([true, true, false]);
+    }
+
+    /// The row ranges visit the candidates of the `3^D` cells one by one in cell order (x
+    /// fastest), wrapped where periodic: the same order as a plain loop over the cells, so the
+    /// lists (and sums over them) do not depend on how the cells are walked.
+    #[test]
+    fn candidates_come_in_cell_order() {
+        fn check<const D: usize>(periodic: [bool; D]) {
+            let dom = Domain::<D> {
+                min: Vector::<D>::zeros(),
+                max: Vector::<D>::from_element(1.0),
+                periodic,
+            };
+            let mut seed = 11;
+            let pts: Vec<Vector<D>> = (0..400)
+                .map(|_| Vector::<D>::from_fn(|_, _| lcg(&mut seed)))
+                .collect();
+            let mut grid = CellGrid::new(&dom, 0.2).expect("grid");
+            grid.bin(&pts);
+            for x in &pts {
+                let c = grid.cell_coords(x);
+                let mut expected = Vec::new();
+                let cells = 3usize.pow(D as u32);
+                for m in 0..cells {
+                    let mut cc = [0usize; D];
+                    let mut valid = true;
+                    let mut rest = m;
+                    for k in 0..D {
+                        let v = c[k] as i64 + (rest % 3) as i64 - 1;
+                        rest /= 3;
+                        let n = grid.dims[k] as i64;
+                        if (0..n).contains(&v) {
+                            cc[k] = v as usize;
+                        } else if periodic[k] {
+                            cc[k] = v.rem_euclid(n) as usize;
+                        } else {
+                            valid = false;
+                        }
+                    }
+                    if valid {
+                        let lc = grid.linear(&cc);
+                        let (s, e) = (grid.cell_start[lc], grid.cell_start[lc + 1]);
+                        expected.extend_from_slice(&grid.sorted[s as usize..e as usize]);
+                    }
+                }
+                let mut got = Vec::new();
+                grid.for_each_candidate(x, |j| got.push(j));
+                assert_eq!(got, expected);
+            }
+        }
+        check::<2>([false, false]);
+        check::<2>([true, false]);
+        check::<2>([true, true]);
+        check::<3>([false, false, false]);
+        check::<3>([true, false, true]);
     }
 
     #[test]
