@@ -439,13 +439,15 @@ impl<const D: usize> Simulation<D> {
             // Rheology state (VGM failure and contact angle, Eq. 26) with the half-step rates.
             let rh = &s.rheology;
             let sig = &self.sigma_n;
-            s.fluid
-                .state
-                .par_iter_mut()
-                .enumerate()
-                .for_each(|(i, st)| {
-                    rh.advance(st, der[i].gamma_dot, sig[i], dt);
-                });
+            if rh.has_state() {
+                s.fluid
+                    .state
+                    .par_iter_mut()
+                    .enumerate()
+                    .for_each(|(i, st)| {
+                        rh.advance(st, der[i].gamma_dot, sig[i], dt);
+                    });
+            }
         }
         self.time_s = t0 + dt;
         self.step += 1;

@@ -10,6 +10,9 @@ use crate::dim::Vector;
 use crate::neighbours::Domain;
 use rayon::prelude::*;
 
+/// Elements per parallel task when saving the step start.
+const COPY_CHUNK: usize = 4096;
+
 /// The state at the start of a step, kept to form Eqs. 22-23 (scratch, allocated once).
 #[derive(Clone, Debug, Default)]
 pub struct StepStart<const D: usize> {
@@ -24,12 +27,19 @@ pub struct StepStart<const D: usize> {
 impl<const D: usize> StepStart<D> {
     /// Saves the state at step start.
     pub fn save(&mut self, x: &[Vector<D>], v: &[Vector<D>], rho: &[f64]) {
-        self.x.clear();
-        self.x.extend_from_slice(x);
-        self.v.clear();
-        self.v.extend_from_slice(v);
-        self.rho.clear();
-        self.rho.extend_from_slice(rho);
+        fn copy<T: Copy + Send + Sync>(dst: &mut Vec<T>, src: &[T]) {
+            if dst.len() != src.len() {
+                dst.clear();
+                dst.extend_from_slice(src);
+                return;
+            }
+            dst.par_chunks_mut(COPY_CHUNK)
+                .zip(src.par_chunks(COPY_CHUNK))
+                .for_each(|(d, s)| d.copy_from_slice(s));
+        }
+        copy(&mut self.x, x);
+        copy(&mut self.v, v);
+        copy(&mut self.rho, rho);
     }
 }
 

@@ -114,6 +114,12 @@ impl Rheology {
         }
     }
 
+    /// Whether [`Rheology::advance`] does anything (only VGM carries a state): the engine may
+    /// skip the per-step pass over the particles.
+    pub fn has_state(&self) -> bool {
+        matches!(self, Rheology::Vgm(_))
+    }
+
     /// Whether [`Rheology::response`] depends on sigma_n (only VGM): the engine may skip computing it.
     pub fn uses_sigma_n(&self) -> bool {
         matches!(self, Rheology::Vgm(_))
