@@ -13,6 +13,7 @@ use crate::case::{Case, HealthConfig};
 use crate::dim::{from_slice, Vector};
 use crate::neighbours::{CellGrid, Domain};
 use crate::particles::{Derived, Fluid, Walls};
+use crate::physics::{MomentumNeighbour, PairTerms, StrainNeighbour};
 use crate::rheology::MaterialState;
 use crate::walls::WallShape;
 use rayon::prelude::*;
@@ -80,21 +81,25 @@ fn neighbours_per_particle<const D: usize>(h_over_dx: f64, skin_over_h: f64) -> 
     }
 }
 
-/// Bytes one fluid particle holds in the solver: its arrays (`Fluid`, `Derived`,
-/// accelerations, XSPH, sigma_n, the step start, the Verlet reference positions, the cell
-/// grid), its neighbour list (4 bytes per neighbour) and the per-particle arrays of a VTU
+/// Bytes one fluid particle holds in the solver: its arrays (`Fluid`, `Derived`, the pair
+/// passes' neighbour records, accelerations, XSPH, sigma_n, the step start, the Verlet
+/// reference positions, the cell grid), its neighbour list (4 bytes per neighbour plus the
+/// per-pair kernel terms of the fluid-fluid pairs) and the per-particle arrays of a VTU
 /// snapshot; times 1.5 for the growth of vectors while particles are made and reordered.
 pub fn fluid_bytes_per_particle<const D: usize>(h_over_dx: f64, skin_over_h: f64) -> f64 {
     let v = size_of::<Vector<D>>();
     let fluid = size_of::<u32>() + 2 * v + 2 * size_of::<f64>() + size_of::<MaterialState>();
     let solver = size_of::<Derived<D>>()
+        + size_of::<StrainNeighbour<D>>()
+        + size_of::<MomentumNeighbour<D>>()
         + 2 * v // acc, xsph
         + size_of::<f64>() // sigma_n
         + 2 * v + size_of::<f64>() // step start
         + v // x_ref
         + 2 * size_of::<u32>() // grid
         + 2 * size_of::<u32>(); // list start and count
-    let lists = 4.0 * neighbours_per_particle::<D>(h_over_dx, skin_over_h);
+    let lists =
+        (4 + size_of::<PairTerms>()) as f64 * neighbours_per_particle::<D>(h_over_dx, skin_over_h);
     let snapshot = 2 * size_of::<[f64; 3]>() + 9 * size_of::<f64>() + 2 * size_of::<i32>();
     1.5 * ((fluid + solver + snapshot) as f64 + lists)
 }
