@@ -49,6 +49,18 @@ impl<const D: usize> Domain<D> {
         d
     }
 
+    /// [`displacement`](Self::displacement) with the periodicity known at compile time: with
+    /// `PERIODIC = false` the plain difference `a - b`, free of per-axis tests, for the pair
+    /// loops of boxes without periodic axes (callers pick `PERIODIC = any_periodic()` once).
+    #[inline(always)]
+    pub fn displacement_as<const PERIODIC: bool>(&self, a: &Vector<D>, b: &Vector<D>) -> Vector<D> {
+        if PERIODIC {
+            self.displacement(a, b)
+        } else {
+            a - b
+        }
+    }
+
     /// Wraps a position into the box along the periodic axes.
     #[inline]
     pub fn wrap(&self, x: &mut Vector<D>) {
@@ -185,18 +197,34 @@ impl<const D: usize> CellGrid<D> {
     }
 
     /// Calls `f(j)` for every binned point `j` in the `3^D` cells around `x` (candidates: the
-    /// caller checks the distance). Each candidate is visited once, in a fixed order.
+    /// caller checks the distance). Each candidate is visited once, in a fixed order (cell
+    /// order: x fastest).
     #[inline]
     pub fn for_each_candidate(&self, x: &Vector<D>, mut f: impl FnMut(u32)) {
+        self.for_each_candidate_range(x, |lo, hi| {
+            for &j in &self.sorted[lo..hi] {
+                f(j);
+            }
+        });
+    }
+
+    /// Calls `f(lo, hi)` for ranges of [`sorted`](Self::sorted) that together hold the points
+    /// of the `3^D` cells around `x`, in the order of
+    /// [`for_each_candidate`](Self::for_each_candidate). The three cells of a row along x are
+    /// adjacent in cell order, so a row is one range (three where x wraps periodically).
+    #[inline]
+    pub fn for_each_candidate_range(&self, x: &Vector<D>, mut f: impl FnMut(usize, usize)) {
         let c = self.cell_coords(x);
-        let mut off = [0i64; D];
-        for o in off.iter_mut() {
-            *o = -1;
-        }
-        'outer: loop {
-            let mut cc = [0usize; D];
+        let n0 = self.dims[0];
+        // The x cells of a row: one contiguous run unless the x axis wraps around here.
+        let wraps = self.domain.periodic[0] && (c[0] == 0 || c[0] + 1 >= n0);
+        let (x_lo, x_hi) = (c[0].saturating_sub(1), (c[0] + 1).min(n0 - 1));
+        // Offsets along axes 1..D, each -1..=1 (axis 1 fastest).
+        let mut off = [-1i64; D];
+        'rows: loop {
+            let mut cc = c;
             let mut valid = true;
-            for k in 0..D {
+            for k in 1..D {
                 let v = c[k] as i64 + off[k];
                 let n = self.dims[k] as i64;
                 if v < 0 || v >= n {
@@ -211,23 +239,36 @@ impl<const D: usize> CellGrid<D> {
                 }
             }
             if valid {
-                let lc = self.linear(&cc);
-                let (s, e) = (self.cell_start[lc], self.cell_start[lc + 1]);
-                for &j in &self.sorted[s as usize..e as usize] {
-                    f(j);
+                if wraps {
+                    for dx in -1i64..=1 {
+                        cc[0] = (c[0] as i64 + dx).rem_euclid(n0 as i64) as usize;
+                        let lc = self.linear(&cc);
+                        f(
+                            self.cell_start[lc] as usize,
+                            self.cell_start[lc + 1] as usize,
+                        );
+                    }
+                } else {
+                    cc[0] = x_lo;
+                    let first = self.linear(&cc);
+                    let last = first + (x_hi - x_lo);
+                    f(
+                        self.cell_start[first] as usize,
+                        self.cell_start[last + 1] as usize,
+                    );
                 }
             }
-            let mut k = 0;
+            let mut k = 1;
             loop {
+                if k >= D {
+                    break 'rows;
+                }
                 off[k] += 1;
                 if off[k] <= 1 {
                     break;
                 }
                 off[k] = -1;
                 k += 1;
-                if k == D {
-                    break 'outer;
-                }
             }
         }
     }
@@ -270,6 +311,26 @@ impl NeighbourList {
         }
     }
 
+    /// The positions of query `i`'s neighbours in the pair-ordered storage (`0..pairs()`), to
+    /// index arrays kept parallel to the lists.
+    #[inline]
+    pub fn range(&self, i: usize) -> std::ops::Range<usize> {
+        self.start[i] as usize..self.start[i + 1] as usize
+    }
+
+    /// Calls `f(i, out_i, &mut per_pair[range(i)])` for every query `i`, in parallel, where
+    /// `out_i` is query `i`'s item of `out` (a slice of per-query outputs, or a pair of such
+    /// slices), so that each query writes its own outputs and its own slots of an array
+    /// parallel to the lists. See [`par_csr_for_each`].
+    pub fn par_for_each_mut<O, T, F>(&self, out: O, per_pair: &mut [T], min_len: usize, f: &F)
+    where
+        O: QueryOutputs,
+        T: Send,
+        F: Fn(usize, O::Item, &mut [T]) + Sync,
+    {
+        par_csr_for_each(&self.start, out, per_pair, min_len, f);
+    }
+
     /// Total number of stored pairs.
     pub fn pairs(&self) -> usize {
         self.idx.len()
@@ -287,23 +348,40 @@ impl NeighbourList {
         radius: f64,
         exclude_self: bool,
     ) {
+        if grid.domain().any_periodic() {
+            self.build_as::<D, true>(grid, points, queries, radius, exclude_self);
+        } else {
+            self.build_as::<D, false>(grid, points, queries, radius, exclude_self);
+        }
+    }
+
+    fn build_as<const D: usize, const PERIODIC: bool>(
+        &mut self,
+        grid: &CellGrid<D>,
+        points: &[Vector<D>],
+        queries: &[Vector<D>],
+        radius: f64,
+        exclude_self: bool,
+    ) {
         let r2 = radius * radius;
-        let dom = grid.domain();
         let nq = queries.len();
         self.counts.resize(nq, 0);
-        self.counts.par_iter_mut().enumerate().for_each(|(i, cnt)| {
-            let xi = &queries[i];
-            let mut c = 0u32;
-            grid.for_each_candidate(xi, |j| {
-                if exclude_self && j as usize == i {
-                    return;
-                }
-                if dom.displacement(xi, &points[j as usize]).norm_squared() < r2 {
-                    c += 1;
-                }
+        self.counts
+            .par_iter_mut()
+            .with_min_len(LIST_CHUNK)
+            .enumerate()
+            .for_each(|(i, cnt)| {
+                let mut c = 0u32;
+                scan_query::<D, PERIODIC>(
+                    grid,
+                    points,
+                    &queries[i],
+                    r2,
+                    exclude_self.then_some(i),
+                    &mut |_| c += 1,
+                );
+                *cnt = c;
             });
-            *cnt = c;
-        });
         self.start.resize(nq + 1, 0);
         self.start[0] = 0;
         for i in 0..nq {
@@ -311,28 +389,150 @@ impl NeighbourList {
         }
         let total = self.start[nq] as usize;
         self.idx.resize(total, 0);
-        // Split the index buffer into one disjoint slice per query and fill in parallel.
-        let mut slices: Vec<&mut [u32]> = Vec::with_capacity(nq);
-        let mut rest: &mut [u32] = &mut self.idx;
-        for i in 0..nq {
-            let (a, b) = rest.split_at_mut(self.counts[i] as usize);
-            slices.push(a);
-            rest = b;
-        }
-        slices.into_par_iter().enumerate().for_each(|(i, out)| {
-            let xi = &queries[i];
-            let mut k = 0;
-            grid.for_each_candidate(xi, |j| {
-                if exclude_self && j as usize == i {
-                    return;
-                }
-                if dom.displacement(xi, &points[j as usize]).norm_squared() < r2 {
-                    out[k] = j;
-                    k += 1;
-                }
-            });
-        });
+        // Fill each query's own slice of the index buffer, in parallel.
+        par_csr_for_each(
+            &self.start,
+            &mut self.counts[..],
+            &mut self.idx,
+            LIST_CHUNK,
+            &|i, cnt: &mut u32, out: &mut [u32]| {
+                let mut k = 0;
+                scan_query::<D, PERIODIC>(
+                    grid,
+                    points,
+                    &queries[i],
+                    r2,
+                    exclude_self.then_some(i),
+                    &mut |j| {
+                        out[k] = j;
+                        k += 1;
+                    },
+                );
+                debug_assert_eq!(k, *cnt as usize);
+            },
+        );
     }
+}
+
+/// Calls `hit(j)` for every point `j` of `grid` (positions `points`) closer than `sqrt(r2)` to
+/// `xi`, in cell order, leaving out `skip`.
+#[inline(always)]
+fn scan_query<const D: usize, const PERIODIC: bool>(
+    grid: &CellGrid<D>,
+    points: &[Vector<D>],
+    xi: &Vector<D>,
+    r2: f64,
+    skip: Option<usize>,
+    hit: &mut impl FnMut(u32),
+) {
+    let dom = grid.domain();
+    let sorted = grid.sorted();
+    let skip = skip.map_or(u32::MAX, |s| s as u32);
+    grid.for_each_candidate_range(xi, |lo, hi| {
+        for &j in &sorted[lo..hi] {
+            let near = dom
+                .displacement_as::<PERIODIC>(xi, &points[j as usize])
+                .norm_squared()
+                < r2;
+            if near && j != skip {
+                hit(j);
+            }
+        }
+    });
+}
+
+/// Queries per parallel task when building lists.
+const LIST_CHUNK: usize = 64;
+
+/// Per-query outputs that [`par_csr_for_each`] splits between threads: a mutable slice (one
+/// item per query), or a pair of them.
+pub trait QueryOutputs: Send + Sized {
+    /// What one query gets.
+    type Item;
+    /// Number of queries covered.
+    fn len(&self) -> usize;
+    /// True when no query is covered.
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// The outputs of queries `..mid` and `mid..`.
+    fn split_at(self, mid: usize) -> (Self, Self);
+    /// The items in query order.
+    fn into_items(self) -> impl Iterator<Item = Self::Item>;
+}
+
+impl<'a, T: Send> QueryOutputs for &'a mut [T] {
+    type Item = &'a mut T;
+    fn len(&self) -> usize {
+        <[T]>::len(self)
+    }
+    fn split_at(self, mid: usize) -> (Self, Self) {
+        self.split_at_mut(mid)
+    }
+    fn into_items(self) -> impl Iterator<Item = Self::Item> {
+        self.iter_mut()
+    }
+}
+
+impl<A: QueryOutputs, B: QueryOutputs> QueryOutputs for (A, B) {
+    type Item = (A::Item, B::Item);
+    fn len(&self) -> usize {
+        self.0.len()
+    }
+    fn split_at(self, mid: usize) -> (Self, Self) {
+        let (a0, a1) = self.0.split_at(mid);
+        let (b0, b1) = self.1.split_at(mid);
+        ((a0, b0), (a1, b1))
+    }
+    fn into_items(self) -> impl Iterator<Item = Self::Item> {
+        self.0.into_items().zip(self.1.into_items())
+    }
+}
+
+/// For compressed lists with offsets `start` (query `i` owns `start[i]..start[i+1]`), calls
+/// `f(i, out_i, &mut per_pair[start[i] - start[0]..start[i+1] - start[0]])` for every query,
+/// in parallel: the query range is halved with `rayon::join` down to `min_len` queries, and
+/// `out` and `per_pair` are split with it, so each call gets disjoint slots. No allocation;
+/// the result does not depend on the thread count.
+pub fn par_csr_for_each<O, T, F>(start: &[u32], out: O, per_pair: &mut [T], min_len: usize, f: &F)
+where
+    O: QueryOutputs,
+    T: Send,
+    F: Fn(usize, O::Item, &mut [T]) + Sync,
+{
+    assert_eq!(out.len() + 1, start.len(), "one output per query");
+    assert_eq!(
+        per_pair.len(),
+        (start[out.len()] - start[0]) as usize,
+        "one slot per pair"
+    );
+    split_csr(start, 0, out, per_pair, min_len.max(1), f);
+}
+
+fn split_csr<O, T, F>(start: &[u32], i0: usize, out: O, per_pair: &mut [T], min_len: usize, f: &F)
+where
+    O: QueryOutputs,
+    T: Send,
+    F: Fn(usize, O::Item, &mut [T]) + Sync,
+{
+    let n = out.len();
+    if n <= min_len {
+        let mut rest = per_pair;
+        for (k, item) in out.into_items().enumerate() {
+            let i = i0 + k;
+            let (mine, tail) = rest.split_at_mut((start[i + 1] - start[i]) as usize);
+            f(i, item, mine);
+            rest = tail;
+        }
+        return;
+    }
+    let mid = n / 2;
+    let (out_lo, out_hi) = out.split_at(mid);
+    let (pp_lo, pp_hi) = per_pair.split_at_mut((start[i0 + mid] - start[i0]) as usize);
+    rayon::join(
+        || split_csr(start, i0, out_lo, pp_lo, min_len, f),
+        || split_csr(start, i0 + mid, out_hi, pp_hi, min_len, f),
+    );
 }
 
 #[cfg(test)]
@@ -388,6 +588,61 @@ mod tests {
         check::<2>([true, false]);
         check::<3>([false, false, false]);
         check::<3>([true, true, false]);
+    }
+
+    /// The row ranges visit the candidates of the `3^D` cells one by one in cell order (x
+    /// fastest), wrapped where periodic: the same order as a plain loop over the cells, so the
+    /// lists (and sums over them) do not depend on how the cells are walked.
+    #[test]
+    fn candidates_come_in_cell_order() {
+        fn check<const D: usize>(periodic: [bool; D]) {
+            let dom = Domain::<D> {
+                min: Vector::<D>::zeros(),
+                max: Vector::<D>::from_element(1.0),
+                periodic,
+            };
+            let mut seed = 11;
+            let pts: Vec<Vector<D>> = (0..400)
+                .map(|_| Vector::<D>::from_fn(|_, _| lcg(&mut seed)))
+                .collect();
+            let mut grid = CellGrid::new(&dom, 0.2).expect("grid");
+            grid.bin(&pts);
+            for x in &pts {
+                let c = grid.cell_coords(x);
+                let mut expected = Vec::new();
+                let cells = 3usize.pow(D as u32);
+                for m in 0..cells {
+                    let mut cc = [0usize; D];
+                    let mut valid = true;
+                    let mut rest = m;
+                    for k in 0..D {
+                        let v = c[k] as i64 + (rest % 3) as i64 - 1;
+                        rest /= 3;
+                        let n = grid.dims[k] as i64;
+                        if (0..n).contains(&v) {
+                            cc[k] = v as usize;
+                        } else if periodic[k] {
+                            cc[k] = v.rem_euclid(n) as usize;
+                        } else {
+                            valid = false;
+                        }
+                    }
+                    if valid {
+                        let lc = grid.linear(&cc);
+                        let (s, e) = (grid.cell_start[lc], grid.cell_start[lc + 1]);
+                        expected.extend_from_slice(&grid.sorted[s as usize..e as usize]);
+                    }
+                }
+                let mut got = Vec::new();
+                grid.for_each_candidate(x, |j| got.push(j));
+                assert_eq!(got, expected);
+            }
+        }
+        check::<2>([false, false]);
+        check::<2>([true, false]);
+        check::<2>([true, true]);
+        check::<3>([false, false, false]);
+        check::<3>([true, false, true]);
     }
 
     #[test]

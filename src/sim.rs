@@ -12,7 +12,10 @@ use crate::integrators::timestep::{choose, limits, DtLimit, Limits};
 use crate::kernel::Kernel;
 use crate::neighbours::{CellGrid, NeighbourList};
 use crate::particles::Derived;
-use crate::physics::{momentum, strain_and_stress, wall_pressure, ForceContext};
+use crate::physics::{
+    gather_strain_neighbours, momentum, strain_and_stress, wall_pressure, ForceContext,
+    ForceScratch,
+};
 use crate::setup::Setup;
 use rayon::prelude::*;
 use std::fmt;
@@ -79,6 +82,7 @@ pub struct Simulation<const D: usize> {
     /// Accelerations of the last force evaluation (m/s^2).
     pub acc: Vec<Vector<D>>,
     xsph: Vec<Vector<D>>,
+    scratch: ForceScratch<D>,
     /// Normal stress on the shear plane per particle (Pa).
     pub sigma_n: Vec<f64>,
     grid_f: CellGrid<D>,
@@ -128,6 +132,7 @@ impl<const D: usize> Simulation<D> {
             derived: vec![Derived::default(); n],
             acc: vec![Vector::<D>::zeros(); n],
             xsph: vec![Vector::<D>::zeros(); n],
+            scratch: ForceScratch::default(),
             sigma_n: vec![0.0; n],
             grid_f,
             grid_w,
@@ -318,14 +323,20 @@ impl<const D: usize> Simulation<D> {
             },
             viscous_explicit: self.implicit.is_none(),
         };
+        let sc = &mut self.scratch;
+        sc.resize(s.fluid.len(), self.nl_ff.pairs());
+        gather_strain_neighbours(&s.fluid, &mut sc.strain);
         strain_and_stress(
             &ctx,
             &s.fluid,
+            &sc.strain,
             &self.sigma_n,
             &s.walls,
             &self.nl_ff,
             &self.nl_fw,
             &mut self.derived,
+            &mut sc.momentum,
+            &mut sc.pair,
         );
         wall_pressure(
             &ctx,
@@ -342,6 +353,8 @@ impl<const D: usize> Simulation<D> {
             &self.nl_ff,
             &self.nl_fw,
             &self.derived,
+            &sc.momentum,
+            &sc.pair,
             &self.wall_p,
             &mut self.acc,
             &mut self.xsph,
@@ -438,10 +451,10 @@ impl<const D: usize> Simulation<D> {
                 &mut s.fluid.rho,
             );
             // Rheology state (VGM failure and contact angle, Eq. 26) with the half-step rates
-            // (the implicit scheme does it after its viscous solve).
-            if self.implicit.is_none() {
-                let rh = &s.rheology;
-                let sig = &self.sigma_n;
+            // (the implicit scheme does it after its viscous solve; state-less models skip it).
+            let rh = &s.rheology;
+            let sig = &self.sigma_n;
+            if self.implicit.is_none() && rh.has_state() {
                 s.fluid
                     .state
                     .par_iter_mut()

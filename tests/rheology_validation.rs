@@ -237,6 +237,13 @@ fn explore_arrest() {
     if let Ok(v) = std::env::var("BETA") {
         case.material.beta_s = Some(v.parse().unwrap());
     }
+    if std::env::var("IMPLICIT").is_ok() {
+        case.sph.scheme = rheosph::case::Scheme::Implicit;
+        case.sph.implicit.picard_iterations = 3;
+    }
+    if let Ok(v) = std::env::var("DX") {
+        case.dx_m = v.parse().unwrap();
+    }
     case.end_time_s = 12.0;
     let r = arrest(&case, 1e-3).expect("run");
     let fr: Vec<_> = r.front.iter().step_by(10).collect();
