@@ -76,3 +76,23 @@ fn lflow_coarse_series_ordering() {
         "ordering No.1 < No.2 <= No.3: {d:?}"
     );
 }
+
+/// The L-flow geometry in 3D (coarse case shipped in cases/lflow_3d/): the mortar block is
+/// 10 x 25 x 10 particles, the gate moves, one step runs and conserves mass.
+#[test]
+fn lflow_3d_sets_up_and_steps() {
+    let case = common::load("lflow_3d/series1_vgm_3d.toml");
+    let mut sim = rheosph::run::build::<3>(&case, Path::new("series1_vgm_3d.toml")).expect("setup");
+    assert_eq!(sim.n_fluid(), 2500);
+    assert!(
+        sim.setup.wall_motion.iter().any(|m| m.is_some()),
+        "the gate moves"
+    );
+    let m0: f64 = sim.setup.fluid.mass.iter().sum();
+    for _ in 0..3 {
+        sim.step(case.end_time_s).expect("step");
+    }
+    let m1: f64 = sim.setup.fluid.mass.iter().sum();
+    assert_eq!(m0, m1);
+    assert!(sim.time_s > 0.0);
+}
