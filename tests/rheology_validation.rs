@@ -226,6 +226,9 @@ fn full_slip_gate_couette() {
     assert!(r.max_rel_error < 0.02, "max error {:.4}", r.max_rel_error);
 }
 
+/// Exploration of the open arrest case, not a check: prints the front and profile for
+/// `ETA_B`, `BETA`, `DX` and `IMPLICIT` (set to use the implicit scheme) from the environment.
+/// `ETA_B=20 IMPLICIT=1 cargo test --release --test rheology_validation explore_arrest -- --ignored --nocapture`
 #[test]
 #[ignore]
 fn explore_arrest() {
