@@ -255,84 +255,66 @@ fn strain_and_stress_as<const D: usize, const PERIODIC: bool>(
     let rc2 = ctx.kernel.support_radius().powi(2);
     let h = ctx.kernel.smoothing_length();
     let eta2 = 0.01 * h * h;
-    let wall_volume = ctx.dx.powi(D as i32);
-    let half_dx = 0.5 * ctx.dx;
-    let body =
-        |i: usize, o: &mut Derived<D>, mn: &mut MomentumNeighbour<D>, pt: &mut [PairTerms]| {
-            let xi = fluid.x[i];
-            let vi = fluid.v[i];
-            let rho_i = fluid.rho[i];
-            let mut l = Tensor::<D>::zeros();
-            let mut drho = 0.0;
-            // max |v_ij . r_ij| / (r^2 + 0.01 h^2); times h below (Eq. 25).
-            let mut vr_max: f64 = 0.0;
-            for (&j, t) in nl_ff.of(i).iter().zip(pt.iter_mut()) {
-                let nj = &strain[j as usize];
-                let r = ctx.domain.displacement_as::<PERIODIC>(&xi, &nj.x);
-                let r2 = r.norm_squared();
-                // Listed pairs beyond the support (the Verlet skin) get zero terms: the kernel
-                // gradient vanishes there, and the selected inverse distance keeps them out of
-                // the Courant limit. No branch.
-                let f = ctx.kernel.grad_factor(r2.sqrt());
-                let inv_r2_eta2 = if r2 < rc2 { 1.0 / (r2 + eta2) } else { 0.0 };
-                *t = PairTerms {
-                    grad_factor: f,
-                    inv_r2_eta2,
-                };
-                let gw = r * f;
-                let vij = vi - nj.v;
-                drho += nj.mass * vij.dot(&gw);
-                l -= (vij * nj.volume) * gw.transpose();
-                vr_max = vr_max.max((vij.dot(&r) * inv_r2_eta2).abs());
-            }
-            for &w in nl_fw.of(i) {
-                let w = w as usize;
-                let r = ctx.domain.displacement_as::<PERIODIC>(&xi, &walls.x[w]);
-                let r2 = r.norm_squared();
-                if r2 >= rc2 {
-                    continue;
-                }
-                let gw = r * ctx.kernel.grad_factor(r2.sqrt());
-                let n = walls.normal[w];
-                let d_i = (r.dot(&n) - walls.depth[w]).max(half_dx);
-                let cond = ctx.wall_conditions[walls.wall[w] as usize];
-                let ghost = cond.ghost_velocity(&vi, &walls.v[w], &n, walls.depth[w], d_i);
-                l -= ((vi - ghost) * wall_volume) * gw.transpose();
-                // Continuity (Eq. 9) with the wall particle as a mirror of mass rho_i V moving
-                // with the wall: approaching a wall compresses the fluid.
-                // Only the normal relative velocity counts: sliding along a flat wall does not
-                // compress the fluid (and must not excite the wall's particle corrugation).
-                drho += rho_i * wall_volume * (vi - walls.v[w]).dot(&n) * n.dot(&gw);
-            }
-            let dev = deviator(&sym(&l));
-            let gamma_dot = shear_rate_invariant(&dev);
-            let state = &fluid.state[i];
-            let resp = ctx.rheology.response(gamma_dot, sigma_n[i], state);
-            let rho = rho_i;
-            let p = ctx.eos.pressure(rho);
-            let inv_rho = 1.0 / rho;
-            *o = Derived {
-                p,
-                p_over_rho2: p * inv_rho * inv_rho,
-                inv_rho,
-                c: ctx.eos.sound_speed(rho),
-                tau: dev * (2.0 * resp.viscosity_pa_s),
-                gamma_dot,
-                viscosity: resp.viscosity_pa_s,
-                drho,
-                mu_max: h * vr_max,
+    let body = |i: usize,
+                o: &mut Derived<D>,
+                mn: &mut MomentumNeighbour<D>,
+                pt: &mut [PairTerms]| {
+        let xi = fluid.x[i];
+        let vi = fluid.v[i];
+        let rho_i = fluid.rho[i];
+        let mut l = Tensor::<D>::zeros();
+        let mut drho = 0.0;
+        // max |v_ij . r_ij| / (r^2 + 0.01 h^2); times h below (Eq. 25).
+        let mut vr_max: f64 = 0.0;
+        for (&j, t) in nl_ff.of(i).iter().zip(pt.iter_mut()) {
+            let nj = &strain[j as usize];
+            let r = ctx.domain.displacement_as::<PERIODIC>(&xi, &nj.x);
+            let r2 = r.norm_squared();
+            // Listed pairs beyond the support (the Verlet skin) get zero terms: the kernel
+            // gradient vanishes there, and the selected inverse distance keeps them out of
+            // the Courant limit. No branch.
+            let f = ctx.kernel.grad_factor(r2.sqrt());
+            let inv_r2_eta2 = if r2 < rc2 { 1.0 / (r2 + eta2) } else { 0.0 };
+            *t = PairTerms {
+                grad_factor: f,
+                inv_r2_eta2,
             };
-            *mn = MomentumNeighbour {
-                x: xi,
-                v: vi,
-                mass: fluid.mass[i],
-                rho,
-                p_over_rho2: o.p_over_rho2,
-                c: o.c,
-                inv_rho,
-                viscosity: o.viscosity,
-            };
+            let gw = r * f;
+            let vij = vi - nj.v;
+            drho += nj.mass * vij.dot(&gw);
+            l -= (vij * nj.volume) * gw.transpose();
+            vr_max = vr_max.max((vij.dot(&r) * inv_r2_eta2).abs());
+        }
+        add_wall_strain::<D, PERIODIC>(ctx, &xi, &vi, rho_i, walls, nl_fw.of(i), &mut l, &mut drho);
+        let dev = deviator(&sym(&l));
+        let gamma_dot = shear_rate_invariant(&dev);
+        let state = &fluid.state[i];
+        let resp = ctx.rheology.response(gamma_dot, sigma_n[i], state);
+        let rho = rho_i;
+        let p = ctx.eos.pressure(rho);
+        let inv_rho = 1.0 / rho;
+        *o = Derived {
+            p,
+            p_over_rho2: p * inv_rho * inv_rho,
+            inv_rho,
+            c: ctx.eos.sound_speed(rho),
+            tau: dev * (2.0 * resp.viscosity_pa_s),
+            gamma_dot,
+            viscosity: resp.viscosity_pa_s,
+            drho,
+            mu_max: h * vr_max,
         };
+        *mn = MomentumNeighbour {
+            x: xi,
+            v: vi,
+            mass: fluid.mass[i],
+            rho,
+            p_over_rho2: o.p_over_rho2,
+            c: o.c,
+            inv_rho,
+            viscosity: o.viscosity,
+        };
+    };
     nl_ff.par_for_each_mut((out, momentum), pair, MIN_CHUNK, &|i, (o, mn), pt| {
         body(i, o, mn, pt)
     });
@@ -341,8 +323,9 @@ fn strain_and_stress_as<const D: usize, const PERIODIC: bool>(
 /// The velocity gradient `L_i = -sum_j V_j v_ij (x) grad_i W_ij - sum_w V_w (v_i - v_ghost) (x)
 /// grad_i W_iw` of fluid particle `i` for the velocity field `v` (fluid and walls with their
 /// ghost velocities), with the continuity rate of Eq. 9 and the largest `|h v_ij . r_ij /
-/// (r_ij^2 + 0.01 h^2)|` of Eq. 25 as by-products: (L, drho/dt, mu_max). Shared by the explicit
-/// force evaluation and the implicit scheme's Picard passes.
+/// (r_ij^2 + 0.01 h^2)|` of Eq. 25 as by-products: (L, drho/dt, mu_max), for a velocity field
+/// other than the particles' own (the implicit scheme's Picard passes; the explicit pass 1
+/// reuses its pair records instead). The wall part is [`add_wall_strain`], as in pass 1.
 #[inline]
 pub fn velocity_gradient<const D: usize>(
     ctx: &ForceContext<'_, D>,
@@ -355,8 +338,6 @@ pub fn velocity_gradient<const D: usize>(
 ) -> (Tensor<D>, f64, f64) {
     let rc2 = ctx.kernel.support_radius().powi(2);
     let h = ctx.kernel.smoothing_length();
-    let wall_volume = ctx.dx.powi(D as i32);
-    let half_dx = 0.5 * ctx.dx;
     let xi = fluid.x[i];
     let vi = v[i];
     let mut l = Tensor::<D>::zeros();
@@ -377,9 +358,43 @@ pub fn velocity_gradient<const D: usize>(
         let vr = vij.dot(&r);
         mu_max = mu_max.max((h * vr / (r2 + 0.01 * h * h)).abs());
     }
-    for &w in nl_fw.of(i) {
+    add_wall_strain::<D, true>(
+        ctx,
+        &xi,
+        &vi,
+        fluid.rho[i],
+        walls,
+        nl_fw.of(i),
+        &mut l,
+        &mut drho,
+    );
+    (l, drho, mu_max)
+}
+
+/// Adds the wall particles' part of the velocity gradient and of the continuity rate of a fluid
+/// particle at `xi` with velocity `vi` and density `rho_i`: `L -= V_w (v_i - v_ghost) (x)
+/// grad_i W_iw` with the ghost velocity of the wall's condition, and Eq. 9 with the wall
+/// particle as a mirror of mass `rho_i V_w` moving with the wall. Only the normal relative
+/// velocity compresses the fluid: sliding along a flat wall must not (nor excite the wall's
+/// particle corrugation). Shared by pass 1 and [`velocity_gradient`].
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn add_wall_strain<const D: usize, const PERIODIC: bool>(
+    ctx: &ForceContext<'_, D>,
+    xi: &Vector<D>,
+    vi: &Vector<D>,
+    rho_i: f64,
+    walls: &Walls<D>,
+    wall_list: &[u32],
+    l: &mut Tensor<D>,
+    drho: &mut f64,
+) {
+    let rc2 = ctx.kernel.support_radius().powi(2);
+    let wall_volume = ctx.dx.powi(D as i32);
+    let half_dx = 0.5 * ctx.dx;
+    for &w in wall_list {
         let w = w as usize;
-        let r = ctx.domain.displacement(&xi, &walls.x[w]);
+        let r = ctx.domain.displacement_as::<PERIODIC>(xi, &walls.x[w]);
         let r2 = r.norm_squared();
         if r2 >= rc2 {
             continue;
@@ -388,15 +403,10 @@ pub fn velocity_gradient<const D: usize>(
         let n = walls.normal[w];
         let d_i = (r.dot(&n) - walls.depth[w]).max(half_dx);
         let cond = ctx.wall_conditions[walls.wall[w] as usize];
-        let ghost = cond.ghost_velocity(&vi, &walls.v[w], &n, walls.depth[w], d_i);
-        l -= ((vi - ghost) * wall_volume) * gw.transpose();
-        // Continuity (Eq. 9) with the wall particle as a mirror of mass rho_i V moving with the
-        // wall: approaching a wall compresses the fluid.
-        // Only the normal relative velocity counts: sliding along a flat wall does not
-        // compress the fluid (and must not excite the wall's particle corrugation).
-        drho += fluid.rho[i] * wall_volume * (vi - walls.v[w]).dot(&n) * n.dot(&gw);
+        let ghost = cond.ghost_velocity(vi, &walls.v[w], &n, walls.depth[w], d_i);
+        *l -= ((vi - ghost) * wall_volume) * gw.transpose();
+        *drho += rho_i * wall_volume * (vi - walls.v[w]).dot(&n) * n.dot(&gw);
     }
-    (l, drho, mu_max)
 }
 
 /// Wall pressure (Adami, Hu & Adams 2012, Eq. 27): each wall particle takes the
