@@ -8,6 +8,28 @@ use rheosph::validation_rheology::{
     arrest, bingham_poiseuille, couette_vgm, gate_release, slip_block,
 };
 
+/// Eq. 20 closed form: the terminal slip velocity within 3 % (the slip-block tests' tolerance).
+fn assert_terminal_slip(r: &rheosph::validation_rheology::SlipBlock) {
+    let e = (r.v_slip_m_s - r.v_expected_m_s) / r.v_expected_m_s;
+    assert!(
+        e.abs() < 0.03,
+        "slip velocity {} vs {}",
+        r.v_slip_m_s,
+        r.v_expected_m_s
+    );
+}
+
+/// validation.md 2.3: the plug half-width within 5 % (the tolerance).
+fn assert_plug_width(r: &rheosph::validation_rheology::BinghamPoiseuille) {
+    let e = (r.y0_m - r.y0_exact_m) / r.y0_exact_m;
+    assert!(
+        e.abs() < 0.05,
+        "plug half-width {:.4e} m vs {:.4e} m",
+        r.y0_m,
+        r.y0_exact_m
+    );
+}
+
 /// validation.md 2.3: steady Bingham Poiseuille (Buckingham), coarse 2H/20 (the shipped case,
 /// 2H/40, runs in `full_bingham_poiseuille`). Plug half-width within 5 % (the issue's
 /// tolerance). Profile: the 3 % holds at full resolution (measured 1.95 % at 2H/40); the
@@ -21,13 +43,7 @@ fn bingham_poiseuille_coarse() {
     let r = bingham_poiseuille(&case).expect("run");
     eprintln!("{r:#?}");
     assert!(r.unsteadiness < 0.01, "steady: {:.3e}", r.unsteadiness);
-    let e = (r.y0_m - r.y0_exact_m) / r.y0_exact_m;
-    assert!(
-        e.abs() < 0.05,
-        "plug half-width {:.4e} m vs {:.4e} m",
-        r.y0_m,
-        r.y0_exact_m
-    );
+    assert_plug_width(&r);
     assert!(r.l2_error < 0.10, "profile L2 {:.4}", r.l2_error);
 }
 
@@ -41,13 +57,7 @@ fn slip_block_terminal_velocity() {
     case.dx_m = 0.01;
     let r = slip_block::<2>(&case).expect("run");
     eprintln!("{r:?}");
-    let e = (r.v_slip_m_s - r.v_expected_m_s) / r.v_expected_m_s;
-    assert!(
-        e.abs() < 0.03,
-        "slip velocity {} vs {}",
-        r.v_slip_m_s,
-        r.v_expected_m_s
-    );
+    assert_terminal_slip(&r);
 }
 
 /// The slip block in 3D (periodic in x and z, dx = 10 mm): the same closed form and tolerance.
@@ -56,13 +66,7 @@ fn slip_block_terminal_velocity_3d() {
     let case = load("slip_block_3d.toml");
     let r = slip_block::<3>(&case).expect("run");
     eprintln!("{r:?}");
-    let e = (r.v_slip_m_s - r.v_expected_m_s) / r.v_expected_m_s;
-    assert!(
-        e.abs() < 0.03,
-        "slip velocity {} vs {}",
-        r.v_slip_m_s,
-        r.v_expected_m_s
-    );
+    assert_terminal_slip(&r);
 }
 
 /// Eq. 20 below the slip yield stress: tau_drive = 80 Pa < tau_sy = 100 Pa, so the wall row
@@ -174,13 +178,7 @@ fn full_bingham_poiseuille() {
     case.probes.clear();
     let r = bingham_poiseuille(&case).expect("run");
     eprintln!("{r:#?}");
-    let e = (r.y0_m - r.y0_exact_m) / r.y0_exact_m;
-    assert!(
-        e.abs() < 0.05,
-        "plug half-width {:.4e} m vs {:.4e} m",
-        r.y0_m,
-        r.y0_exact_m
-    );
+    assert_plug_width(&r);
     assert!(r.l2_error < 0.03, "profile L2 {:.4}", r.l2_error);
 }
 
@@ -209,13 +207,7 @@ fn full_arrest_bingham() {
 fn full_slip_gate_couette() {
     let case = load("slip_block_2d.toml");
     let r = slip_block::<2>(&case).expect("run");
-    let e = (r.v_slip_m_s - r.v_expected_m_s) / r.v_expected_m_s;
-    assert!(
-        e.abs() < 0.03,
-        "slip velocity {} vs {}",
-        r.v_slip_m_s,
-        r.v_expected_m_s
-    );
+    assert_terminal_slip(&r);
     let case = load("gate_release_2d.toml");
     let r = gate_release(&case, 1, 0).expect("run");
     assert!(r.max_speed_before_s < 0.01, "{}", r.max_speed_before_s);

@@ -152,22 +152,9 @@ impl<const D: usize> Simulation<D> {
     /// Steps 2-4 of the module docs on the state after the explicit part of the step, with
     /// time step `dt`. On a failed solve the velocity is left as it was and the divergence
     /// (naming the solve, its residual and the iteration cap) returned.
-    pub(crate) fn implicit_viscosity(&mut self, dt: f64) -> Result<(), Divergence> {
-        let mut sv = self
-            .implicit
-            .take()
-            .unwrap_or_else(|| Box::new(ImplicitSolver::new()));
-        let out = self.implicit_viscosity_with(&mut sv, dt);
-        self.implicit = Some(sv);
-        out
-    }
-
-    fn implicit_viscosity_with(
-        &mut self,
-        sv: &mut ImplicitSolver<D>,
-        dt: f64,
-    ) -> Result<(), Divergence> {
-        let n = self.n_fluid();
+    /// Binds the solver's pair geometry to the neighbour lists (when they were rebuilt) and
+    /// computes it at the current positions.
+    fn pair_geometry(&self, sv: &mut ImplicitSolver<D>) {
         if sv.lists_seen != self.rebuilds {
             sv.ff.bind(&self.nl_ff);
             sv.fw.bind(&self.nl_fw);
@@ -185,6 +172,26 @@ impl<const D: usize> Simulation<D> {
             Some(&s.walls),
             half_dx,
         );
+    }
+
+    pub(crate) fn implicit_viscosity(&mut self, dt: f64) -> Result<(), Divergence> {
+        let mut sv = self
+            .implicit
+            .take()
+            .unwrap_or_else(|| Box::new(ImplicitSolver::new()));
+        let out = self.implicit_viscosity_with(&mut sv, dt);
+        self.implicit = Some(sv);
+        out
+    }
+
+    fn implicit_viscosity_with(
+        &mut self,
+        sv: &mut ImplicitSolver<D>,
+        dt: f64,
+    ) -> Result<(), Divergence> {
+        let n = self.n_fluid();
+        self.pair_geometry(sv);
+        let s = &self.setup;
         // Murata's tau_sy: nearest Murata wall particle (the selection of physics::momentum)
         // and the stick/slip impulse on v*.
         sv.v_star.resize(n, Vector::<D>::zeros());
@@ -380,20 +387,8 @@ impl<const D: usize> Simulation<D> {
     pub fn implicit_viscous_acceleration(&mut self, v: &[Vector<D>]) -> Vec<Vector<D>> {
         let n = self.n_fluid();
         let mut sv = ImplicitSolver::<D>::new();
-        sv.ff.bind(&self.nl_ff);
-        sv.fw.bind(&self.nl_fw);
+        self.pair_geometry(&mut sv);
         let s = &self.setup;
-        let half_dx = 0.5 * s.dx;
-        sv.ff
-            .compute(&s.kernel, &s.domain, &s.fluid.x, &s.fluid.x, None, half_dx);
-        sv.fw.compute(
-            &s.kernel,
-            &s.domain,
-            &s.fluid.x,
-            &s.walls.x,
-            Some(&s.walls),
-            half_dx,
-        );
         let (mut gd, mut eta, mut tau) =
             (vec![0.0; n], vec![0.0; n], vec![Tensor::<D>::zeros(); n]);
         let ctx = force_context(s, 1.0);
