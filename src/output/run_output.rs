@@ -3,7 +3,7 @@
 //! atomically (temp file, then rename), so an interrupted run never leaves a torn file.
 
 use super::atomic::write_atomic;
-use super::vtk::{write_vtu_at_time, Field, FieldData, PvdSeries};
+use super::vtk::{write_vtu_at_time, Field, PvdSeries};
 use crate::dim::to_3d;
 use crate::measure::{bulk, failed_means, flow_distance, front, interpolate};
 use crate::sim::Simulation;
@@ -406,54 +406,18 @@ impl Recorder {
             failed.push(f.state[i].failed as i32);
         }
         let fields = [
-            Field {
-                name: "velocity",
-                data: FieldData::Vector(&vel),
-            },
-            Field {
-                name: "pressure",
-                data: FieldData::Scalar(&p),
-            },
-            Field {
-                name: "density",
-                data: FieldData::Scalar(&f.rho),
-            },
-            Field {
-                name: "gamma_dot",
-                data: FieldData::Scalar(&gd),
-            },
-            Field {
-                name: "viscosity",
-                data: FieldData::Scalar(&visc),
-            },
-            Field {
-                name: "tau",
-                data: FieldData::Scalar(&tau),
-            },
-            Field {
-                name: "sigma_n",
-                data: FieldData::Scalar(&sim.sigma_n),
-            },
-            Field {
-                name: "tau_f_star",
-                data: FieldData::Scalar(&yield_stress),
-            },
-            Field {
-                name: "eta_t",
-                data: FieldData::Scalar(&eta_t),
-            },
-            Field {
-                name: "theta",
-                data: FieldData::Scalar(&theta),
-            },
-            Field {
-                name: "failed",
-                data: FieldData::Int(&failed),
-            },
-            Field {
-                name: "id",
-                data: FieldData::Int(&id),
-            },
+            Field::vector("velocity", &vel),
+            Field::scalar("pressure", &p),
+            Field::scalar("density", &f.rho),
+            Field::scalar("gamma_dot", &gd),
+            Field::scalar("viscosity", &visc),
+            Field::scalar("tau", &tau),
+            Field::scalar("sigma_n", &sim.sigma_n),
+            Field::scalar("tau_f_star", &yield_stress),
+            Field::scalar("eta_t", &eta_t),
+            Field::scalar("theta", &theta),
+            Field::int("failed", &failed),
+            Field::int("id", &id),
         ];
         let rel = format!("particles/particles_{tag}.vtu");
         write_vtu_at_time(&self.dir.join(&rel), sim.time_s, &pts, &fields)?;
@@ -466,22 +430,10 @@ impl Recorder {
             let wn: Vec<[f64; 3]> = w.normal.iter().map(to_3d).collect();
             let wid: Vec<i32> = w.wall.iter().map(|&k| k as i32).collect();
             let fields = [
-                Field {
-                    name: "velocity",
-                    data: FieldData::Vector(&wv),
-                },
-                Field {
-                    name: "normal",
-                    data: FieldData::Vector(&wn),
-                },
-                Field {
-                    name: "depth",
-                    data: FieldData::Scalar(&w.depth),
-                },
-                Field {
-                    name: "wall",
-                    data: FieldData::Int(&wid),
-                },
+                Field::vector("velocity", &wv),
+                Field::vector("normal", &wn),
+                Field::scalar("depth", &w.depth),
+                Field::int("wall", &wid),
             ];
             let rel = format!("walls/walls_{tag}.vtu");
             write_vtu_at_time(&self.dir.join(&rel), sim.time_s, &wp, &fields)?;
