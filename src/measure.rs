@@ -107,8 +107,16 @@ pub fn neighbour_counts<const D: usize>(sim: &Simulation<D>) -> Vec<usize> {
 /// least [`FRONT_MIN_NEIGHBOURS`] neighbours, plus dx/2 (a particle stands for a cell of side dx
 /// centred on it, so the initial front of a block is its face). Returns `None` without fluid.
 pub fn front<const D: usize>(sim: &Simulation<D>, axis: usize) -> Option<f64> {
+    front_with(sim, axis, &neighbour_counts(sim))
+}
+
+/// [`front`] with the [`neighbour_counts`] already at hand.
+pub fn front_with<const D: usize>(
+    sim: &Simulation<D>,
+    axis: usize,
+    counts: &[usize],
+) -> Option<f64> {
     let f = &sim.setup.fluid;
-    let counts = neighbour_counts(sim);
     (0..f.len())
         .filter(|&i| counts[i] >= FRONT_MIN_NEIGHBOURS)
         .map(|i| f.x[i][axis])
@@ -154,9 +162,18 @@ pub const FLOOR_BAND_DX: f64 = 3.0;
 /// plus dx/2, measured from `origin_x_m` (the gate's downstream face); 0 before the fluid
 /// passes the gate.
 pub fn flow_distance<const D: usize>(sim: &Simulation<D>, origin_x_m: f64, floor_y_m: f64) -> f64 {
+    flow_distance_with(sim, origin_x_m, floor_y_m, &neighbour_counts(sim))
+}
+
+/// [`flow_distance`] with the [`neighbour_counts`] already at hand.
+pub fn flow_distance_with<const D: usize>(
+    sim: &Simulation<D>,
+    origin_x_m: f64,
+    floor_y_m: f64,
+    counts: &[usize],
+) -> f64 {
     let f = &sim.setup.fluid;
     let dx = sim.setup.dx;
-    let counts = neighbour_counts(sim);
     let x = (0..f.len())
         .filter(|&i| {
             counts[i] >= FRONT_MIN_NEIGHBOURS && f.x[i][1] - floor_y_m < FLOOR_BAND_DX * dx

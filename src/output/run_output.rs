@@ -5,7 +5,9 @@
 use super::atomic::write_atomic;
 use super::vtk::{write_vtu_at_time, Field, PvdSeries};
 use crate::dim::to_3d;
-use crate::measure::{bulk, failed_means, flow_distance, front, interpolate};
+use crate::measure::{
+    bulk, failed_means, flow_distance_with, front_with, interpolate, neighbour_counts,
+};
 use crate::sim::Simulation;
 use std::fmt::Write as _;
 use std::io;
@@ -278,11 +280,13 @@ impl Recorder {
     /// Records one output time: a time-series row and the snapshots.
     pub fn record<const D: usize>(&mut self, sim: &Simulation<D>) -> io::Result<Row> {
         let b = bulk(sim);
-        let front_m = front(sim, sim.setup.flow_axis).unwrap_or(f64::NAN);
+        // One neighbour count for both fronts.
+        let counts = neighbour_counts(sim);
+        let front_m = front_with(sim, sim.setup.flow_axis, &counts).unwrap_or(f64::NAN);
         let dx = sim.setup.dx;
         let (flow_distance_m, stop_speed) = match &sim.setup.lflow {
             Some(l) => (
-                flow_distance(sim, l.gate_face_x_m, l.floor_y_m),
+                flow_distance_with(sim, l.gate_face_x_m, l.floor_y_m, &counts),
                 l.stop_speed_m_s,
             ),
             None => {
