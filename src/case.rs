@@ -138,6 +138,9 @@ pub struct SphConfig {
     /// Factor of the viscous limit dt <= k h^2 rho / mu (default 0.125).
     #[serde(default = "default_visc")]
     pub viscous_dt_factor: f64,
+    /// Upper bound on the time step (s), on top of the limits of Eqs. 24-25 (default: none).
+    #[serde(default)]
+    pub max_dt_s: Option<f64>,
     /// XSPH epsilon (default 0: off).
     #[serde(default)]
     pub xsph_epsilon: f64,
@@ -206,7 +209,7 @@ fn default_max_iterations() -> usize {
     1000
 }
 fn default_picard() -> usize {
-    3
+    10
 }
 fn default_picard_tol() -> f64 {
     1e-3
@@ -247,6 +250,7 @@ impl Default for SphConfig {
             alpha: default_alpha(),
             cfl: default_cfl(),
             viscous_dt_factor: default_visc(),
+            max_dt_s: None,
             xsph_epsilon: 0.0,
             skin_over_h: default_skin(),
             hydrostatic_init: true,

@@ -146,6 +146,7 @@ pub fn limit_code(l: DtLimit) -> u8 {
         DtLimit::Courant => 1,
         DtLimit::Viscous => 2,
         DtLimit::Output => 3,
+        DtLimit::Max => 4,
     }
 }
 
@@ -154,6 +155,7 @@ fn limit_of(c: u8) -> DtLimit {
         0 => DtLimit::Force,
         1 => DtLimit::Courant,
         2 => DtLimit::Viscous,
+        4 => DtLimit::Max,
         _ => DtLimit::Output,
     }
 }

@@ -13,7 +13,6 @@
 
 use crate::case::{Case, CaseError};
 use crate::checkpoint::{self, Checkpoint};
-use crate::integrators::timestep::choose;
 use crate::output::atomic::write_atomic;
 use crate::output::run_output::{Recorder, Row};
 use crate::setup::{dimension_of, Setup};
@@ -561,7 +560,7 @@ pub fn check_file(path: &Path) -> Result<CheckReport, RunError> {
     let dim = dimension_of(&case, path).map_err(RunError::Case)?;
     fn go<const D: usize>(case: &Case, path: &Path) -> Result<CheckReport, RunError> {
         let sim = build::<D>(case, path)?;
-        let (dt, lim) = choose(&sim.last_limits_now(), case.sph.cfl);
+        let (dt, lim) = sim.next_dt();
         Ok(CheckReport {
             dimension: D,
             fluid_particles: sim.n_fluid(),

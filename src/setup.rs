@@ -166,6 +166,9 @@ impl<const D: usize> Setup<D> {
             sph.viscous_dt_factor > 0.0 && sph.viscous_dt_factor <= 0.5,
             "in (0, 0.5]",
         );
+        if let Some(m) = sph.max_dt_s {
+            pr.range("sph.max_dt_s", m, m.is_finite() && m > 0.0, "> 0 (s)");
+        }
         pr.range(
             "sph.xsph_epsilon",
             sph.xsph_epsilon,

@@ -362,9 +362,18 @@ impl<const D: usize> Simulation<D> {
         self.force_evals += 1;
     }
 
-    /// The time-step limits at the current state (from the last force evaluation).
-    pub fn last_limits_now(&self) -> Limits {
-        self.current_limits()
+    /// The time step of Eqs. 24-25 (and the viscous limit of the explicit scheme) at the
+    /// current state, capped by `sph.max_dt_s`, and the limit that set it.
+    pub fn next_dt(&self) -> (f64, DtLimit) {
+        self.dt_from(&self.current_limits())
+    }
+
+    fn dt_from(&self, lim: &Limits) -> (f64, DtLimit) {
+        let (dt, which) = choose(lim, self.setup.case.sph.cfl);
+        match self.setup.case.sph.max_dt_s {
+            Some(cap) if dt > cap => (cap, DtLimit::Max),
+            _ => (dt, which),
+        }
     }
 
     fn current_limits(&self) -> Limits {
@@ -396,7 +405,7 @@ impl<const D: usize> Simulation<D> {
         // end state only if nothing moved; always re-evaluate for clarity).
         self.evaluate();
         let lim = self.current_limits();
-        let (mut dt, mut which) = choose(&lim, self.setup.case.sph.cfl);
+        let (mut dt, mut which) = self.dt_from(&lim);
         self.last_limits = lim;
         self.natural_dt = (dt, which);
         if dt.is_nan() || dt < self.bounds.dt_floor_s {

@@ -8,7 +8,7 @@
 mod common;
 
 use common::{out_dir, run};
-use rheosph::case::Case;
+use rheosph::case::{Case, Scheme};
 use rheosph::lflow_report::CASES;
 use rheosph::validation::read_timeseries;
 use std::path::Path;
@@ -95,4 +95,87 @@ fn lflow_3d_sets_up_and_steps() {
     let m1: f64 = sim.setup.fluid.mass.iter().sum();
     assert_eq!(m0, m1);
     assert!(sim.time_s > 0.0);
+}
+
+/// Runs series 1 VGM at dx = 10 mm to `end_s` with the explicit scheme (the reference, at its
+/// viscous step limit, about 3.2e-6 s) and with the shipped implicit scheme (sound-speed step,
+/// about 1.7e-4 s); returns the two output folders.
+fn explicit_and_implicit(end_s: f64, tag: &str) -> (std::path::PathBuf, std::path::PathBuf) {
+    let implicit = coarse("series1_vgm", end_s);
+    assert_eq!(implicit.sph.scheme, Scheme::Implicit, "shipped scheme");
+    let mut explicit = implicit.clone();
+    explicit.sph.scheme = Scheme::ExplicitWcsph;
+    let (de, di) = (
+        out_dir(&format!("lflow-{tag}-explicit")),
+        out_dir(&format!("lflow-{tag}-implicit")),
+    );
+    run(&explicit, &de, None);
+    run(&implicit, &di, None);
+    (de, di)
+}
+
+fn column(dir: &Path, name: &str) -> Vec<(f64, f64)> {
+    read_timeseries(&dir.join("timeseries.csv"), name).expect(name)
+}
+
+/// Issue 5, the implicit scheme against the explicit one on the VGM law behind the rising gate
+/// (series 1, Murata walls, dx = 10 mm, first 0.5 s: the gate opens 50 mm and the mortar starts
+/// to squeeze under it). Reference: the explicit run, converged in dt (a 4x smaller viscous
+/// step changed its kinetic energy by < 1e-5 relative). Tolerance 3 % (the issue's): kinetic
+/// energy at every output time relative to the explicit one, and x momentum relative to its
+/// largest explicit magnitude (it changes sign). Measured: KE within 0.8 %, momentum within
+/// 0.8 %. Before the implicit step corrected the density for its viscous velocity change
+/// (docs/equations.md section 12) the implicit kinetic energy was 3-5x too low here.
+#[test]
+fn vgm_gate_release_implicit_matches_explicit() {
+    let (de, di) = explicit_and_implicit(0.5, "gate");
+    let (ke, ki) = (
+        column(&de, "kinetic_energy_J"),
+        column(&di, "kinetic_energy_J"),
+    );
+    let (me, mi) = (
+        column(&de, "momentum_x_kg_m_s"),
+        column(&di, "momentum_x_kg_m_s"),
+    );
+    assert_eq!(ke.len(), ki.len());
+    assert!(ke.len() >= 11, "{} outputs", ke.len());
+    let m_scale = me.iter().map(|r| r.1.abs()).fold(0.0, f64::max);
+    assert!(m_scale > 0.0);
+    let (mut worst_ke, mut worst_m) = (0.0f64, 0.0f64);
+    for k in 1..ke.len() {
+        assert!((ke[k].0 - ki[k].0).abs() < 1e-9, "output times");
+        worst_ke = worst_ke.max((ki[k].1 - ke[k].1).abs() / ke[k].1);
+        worst_m = worst_m.max((mi[k].1 - me[k].1).abs() / m_scale);
+    }
+    eprintln!("gate release: KE within {worst_ke:.4}, momentum within {worst_m:.4}");
+    assert!(worst_ke < 0.03, "kinetic energy differs by {worst_ke:.4}");
+    assert!(
+        worst_m < 0.03,
+        "x momentum differs by {worst_m:.4} of its scale"
+    );
+}
+
+/// Issue 5 at full length: the same pair of runs to 3 s (the mortar flows about 0.1 m along the
+/// channel); the implicit front within 3 % of the explicit front at every output time.
+/// Measured: 0.36 %. The explicit run takes about 7 minutes:
+/// `cargo test --release --test lflow -- --ignored full_`.
+#[test]
+#[ignore]
+fn full_lflow_implicit_matches_explicit() {
+    let (de, di) = explicit_and_implicit(3.0, "full");
+    let (fe, fi) = (column(&de, "front_m"), column(&di, "front_m"));
+    assert_eq!(fe.len(), fi.len());
+    let worst = fe
+        .iter()
+        .zip(&fi)
+        .map(|(e, i)| (i.1 - e.1).abs() / e.1)
+        .fold(0.0, f64::max);
+    let (de3, di3) = (
+        column(&de, "flow_distance_m").last().expect("row").1,
+        column(&di, "flow_distance_m").last().expect("row").1,
+    );
+    eprintln!(
+        "front within {worst:.4}; flow distance at 3 s: explicit {de3:.4} m, implicit {di3:.4} m"
+    );
+    assert!(worst < 0.03, "front differs by {worst:.4}");
 }

@@ -24,7 +24,7 @@ use crate::dim::{Tensor, Vector};
 use crate::kernel::{CubicSpline, Kernel};
 use crate::neighbours::{Domain, NeighbourList};
 use crate::particles::Walls;
-use crate::physics::ForceContext;
+use crate::physics::{continuity_change, ForceContext};
 use crate::sim::{Divergence, Simulation};
 use crate::walls::slip::murata_acceleration;
 use crate::walls::WallCondition;
@@ -359,6 +359,36 @@ impl<const D: usize> Simulation<D> {
                 *x += (vn[i] - v0[i]) * (0.5 * dt);
                 dom.wrap(x);
             });
+        }
+        {
+            // The same for the density: the explicit part integrated Eq. 9 with the velocity
+            // before the viscous and slip forces. Eq. 9 is affine in v, so adding
+            // dt/2 C(v^{n+1} - v*) gives the continuity rate of the velocity corrected by half
+            // the viscous change, as in the explicit corrector (without it the implicit run of
+            // a gate release lagged the explicit one by 11 % in kinetic energy at the same dt).
+            let dv = &mut sv.v_new;
+            dv.par_iter_mut()
+                .zip(sv.v_iter.par_iter())
+                .zip(sv.v_star.par_iter())
+                .for_each(|((d, a), b)| *d = a - b);
+            let dv = &sv.v_new;
+            let ctx = force_context(s, dt);
+            let (fluid, walls, nl_ff, nl_fw) = (&s.fluid, &s.walls, &self.nl_ff, &self.nl_fw);
+            sv.partials.clear();
+            sv.partials.par_extend(
+                (0..n)
+                    .into_par_iter()
+                    .with_min_len(MIN_CHUNK)
+                    .map(|i| continuity_change(&ctx, i, fluid, dv, walls, nl_ff, nl_fw)),
+            );
+        }
+        {
+            let c = &sv.partials;
+            s.fluid
+                .rho
+                .par_iter_mut()
+                .enumerate()
+                .for_each(|(i, r)| *r += 0.5 * dt * c[i]);
         }
         s.fluid.v.copy_from_slice(&sv.v_iter);
         let rh = &s.rheology;

@@ -19,6 +19,8 @@ pub enum DtLimit {
     Viscous,
     /// Shortened to land on an output or probe time.
     Output,
+    /// Capped by the case's `sph.max_dt_s`.
+    Max,
 }
 
 impl DtLimit {
@@ -29,6 +31,7 @@ impl DtLimit {
             DtLimit::Courant => "courant",
             DtLimit::Viscous => "viscous",
             DtLimit::Output => "output",
+            DtLimit::Max => "max_dt",
         }
     }
 }
