@@ -157,7 +157,7 @@ fn vgm_gate_release_implicit_matches_explicit() {
 
 /// Issue 5 at full length: the same pair of runs to 3 s (the mortar flows about 0.1 m along the
 /// channel); the implicit front within 3 % of the explicit front at every output time.
-/// Measured: 0.36 %. The explicit run takes about 7 minutes:
+/// Measured: 0.47 %. The explicit run takes about 7 minutes:
 /// `cargo test --release --test lflow -- --ignored full_`.
 #[test]
 #[ignore]
