@@ -274,6 +274,14 @@ impl<const D: usize> Simulation<D> {
             );
             // A Newtonian viscosity does not depend on the velocity: one solve is exact.
             let newtonian = matches!(s.rheology, crate::rheology::Rheology::Newtonian(_));
+            // Picard passes stop at a velocity change of picard_tolerance: a linear solve ten
+            // times tighter than that is as accurate as the iteration can use (an exact one
+            // halves nothing but the speed: docs/equations.md section 12).
+            let cg_tolerance = if newtonian || cfg.picard_iterations == 1 {
+                cfg.viscosity_tolerance
+            } else {
+                cfg.viscosity_tolerance.max(0.1 * cfg.picard_tolerance)
+            };
             if pass >= cfg.picard_iterations || (newtonian && pass == 1) {
                 break;
             }
@@ -303,7 +311,7 @@ impl<const D: usize> Simulation<D> {
                 &mut op,
                 &sv.sys.rhs,
                 &mut sv.v_new,
-                cfg.viscosity_tolerance,
+                cg_tolerance,
                 cfg.max_iterations,
                 &mut sv.cg,
             );
@@ -314,8 +322,8 @@ impl<const D: usize> Simulation<D> {
                 sv.stats = stats;
                 return Err(Divergence {
                     what: format!(
-                        "viscosity solve did not converge: relative residual {:.3e} after {} iterations (cap sph.implicit.max_iterations = {}, tolerance sph.implicit.viscosity_tolerance = {:.1e})",
-                        out.residual, out.iterations, cfg.max_iterations, cfg.viscosity_tolerance
+                        "viscosity solve did not converge: relative residual {:.3e} after {} iterations (cap sph.implicit.max_iterations = {}, tolerance {:.1e}: sph.implicit.viscosity_tolerance, or 0.1 sph.implicit.picard_tolerance when Picard passes iterate and that is larger)",
+                        out.residual, out.iterations, cfg.max_iterations, cg_tolerance
                     ),
                     particle: None,
                     position: None,
