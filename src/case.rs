@@ -138,6 +138,13 @@ pub struct SphConfig {
     /// Factor of the viscous limit dt <= k h^2 rho / mu (default 0.125).
     #[serde(default = "default_visc")]
     pub viscous_dt_factor: f64,
+    /// Kernel-gradient correction of the velocity gradient that gives the shear rate of Eq. 14
+    /// (default false).
+    #[serde(default)]
+    pub shear_rate_correction: bool,
+    /// Coefficient delta of the density diffusion term (default 0: off; 0.1 is usual).
+    #[serde(default)]
+    pub density_diffusion: f64,
     /// Upper bound on the time step (s), on top of the limits of Eqs. 24-25 (default: none).
     #[serde(default)]
     pub max_dt_s: Option<f64>,
@@ -251,6 +258,8 @@ impl Default for SphConfig {
             cfl: default_cfl(),
             viscous_dt_factor: default_visc(),
             max_dt_s: None,
+            shear_rate_correction: false,
+            density_diffusion: 0.0,
             xsph_epsilon: 0.0,
             skin_over_h: default_skin(),
             hydrostatic_init: true,

@@ -57,6 +57,11 @@ pub struct ForceContext<'a, const D: usize> {
     /// Whether the momentum pass includes the viscous force and Murata's slip traction
     /// (false: the implicit scheme applies them in its own solve, `src/implicit/`).
     pub viscous_explicit: bool,
+    /// Kernel-gradient correction of the velocity gradient that gives the shear rate
+    /// (`sph.shear_rate_correction`, [`corrected_gradient`]).
+    pub gradient_correction: bool,
+    /// Coefficient delta of the density diffusion term (`sph.density_diffusion`, 0: off).
+    pub density_diffusion: f64,
 }
 
 const MIN_CHUNK: usize = 64;
@@ -255,66 +260,89 @@ fn strain_and_stress_as<const D: usize, const PERIODIC: bool>(
     let rc2 = ctx.kernel.support_radius().powi(2);
     let h = ctx.kernel.smoothing_length();
     let eta2 = 0.01 * h * h;
-    let body = |i: usize,
-                o: &mut Derived<D>,
-                mn: &mut MomentumNeighbour<D>,
-                pt: &mut [PairTerms]| {
-        let xi = fluid.x[i];
-        let vi = fluid.v[i];
-        let rho_i = fluid.rho[i];
-        let mut l = Tensor::<D>::zeros();
-        let mut drho = 0.0;
-        // max |v_ij . r_ij| / (r^2 + 0.01 h^2); times h below (Eq. 25).
-        let mut vr_max: f64 = 0.0;
-        for (&j, t) in nl_ff.of(i).iter().zip(pt.iter_mut()) {
-            let nj = &strain[j as usize];
-            let r = ctx.domain.displacement_as::<PERIODIC>(&xi, &nj.x);
-            let r2 = r.norm_squared();
-            // Listed pairs beyond the support (the Verlet skin) get zero terms: the kernel
-            // gradient vanishes there, and the selected inverse distance keeps them out of
-            // the Courant limit. No branch.
-            let f = ctx.kernel.grad_factor(r2.sqrt());
-            let inv_r2_eta2 = if r2 < rc2 { 1.0 / (r2 + eta2) } else { 0.0 };
-            *t = PairTerms {
-                grad_factor: f,
-                inv_r2_eta2,
+    // Density diffusion (Molteni & Colagrossi 2009 with the hydrostatic part removed,
+    // Fourtakas et al. 2019): drho_i += 2 delta h c0 sum_j V_j (rho_j - rho_i - rho^H_ji)
+    // (-r_ij . grad_i W_ij) / (r_ij^2 + 0.01 h^2), rho^H_ji = -rho_i g . r_ij / c_i^2 the
+    // hydrostatic density difference (the Tait hydrostatic state has grad rho = rho g / c^2,
+    // Eq. 11), so a fluid at rest under gravity feels nothing.
+    let diffusion = 2.0 * ctx.density_diffusion * h * ctx.eos.c0_m_s;
+    let body =
+        |i: usize, o: &mut Derived<D>, mn: &mut MomentumNeighbour<D>, pt: &mut [PairTerms]| {
+            let xi = fluid.x[i];
+            let vi = fluid.v[i];
+            let rho_i = fluid.rho[i];
+            let c_i = ctx.eos.sound_speed(rho_i);
+            let hydro = ctx.gravity * (-rho_i / (c_i * c_i));
+            let mut l = Tensor::<D>::zeros();
+            let mut m = Tensor::<D>::zeros();
+            let mut drho = 0.0;
+            let mut diff = 0.0;
+            // max |v_ij . r_ij| / (r^2 + 0.01 h^2); times h below (Eq. 25).
+            let mut vr_max: f64 = 0.0;
+            for (&j, t) in nl_ff.of(i).iter().zip(pt.iter_mut()) {
+                let nj = &strain[j as usize];
+                let r = ctx.domain.displacement_as::<PERIODIC>(&xi, &nj.x);
+                let r2 = r.norm_squared();
+                // Listed pairs beyond the support (the Verlet skin) get zero terms: the kernel
+                // gradient vanishes there, and the selected inverse distance keeps them out of
+                // the Courant limit. No branch.
+                let f = ctx.kernel.grad_factor(r2.sqrt());
+                let inv_r2_eta2 = if r2 < rc2 { 1.0 / (r2 + eta2) } else { 0.0 };
+                *t = PairTerms {
+                    grad_factor: f,
+                    inv_r2_eta2,
+                };
+                let gw = r * f;
+                let vij = vi - nj.v;
+                drho += nj.mass * vij.dot(&gw);
+                let rho_h = hydro.dot(&r);
+                diff += (nj.mass - nj.volume * (rho_i + rho_h)) * (-r.dot(&gw)) * inv_r2_eta2;
+                l -= (vij * nj.volume) * gw.transpose();
+                m -= (r * nj.volume) * gw.transpose();
+                vr_max = vr_max.max((vij.dot(&r) * inv_r2_eta2).abs());
+            }
+            add_wall_strain::<D, PERIODIC>(
+                ctx,
+                &xi,
+                &vi,
+                rho_i,
+                walls,
+                nl_fw.of(i),
+                &mut l,
+                &mut m,
+                &mut drho,
+            );
+            let l = corrected_gradient(ctx.gradient_correction, l, &m);
+            drho += diffusion * diff;
+            let dev = deviator(&sym(&l));
+            let gamma_dot = shear_rate_invariant(&dev);
+            let state = &fluid.state[i];
+            let resp = ctx.rheology.response(gamma_dot, sigma_n[i], state);
+            let rho = rho_i;
+            let p = ctx.eos.pressure(rho);
+            let inv_rho = 1.0 / rho;
+            *o = Derived {
+                p,
+                p_over_rho2: p * inv_rho * inv_rho,
+                inv_rho,
+                c: ctx.eos.sound_speed(rho),
+                tau: dev * (2.0 * resp.viscosity_pa_s),
+                gamma_dot,
+                viscosity: resp.viscosity_pa_s,
+                drho,
+                mu_max: h * vr_max,
             };
-            let gw = r * f;
-            let vij = vi - nj.v;
-            drho += nj.mass * vij.dot(&gw);
-            l -= (vij * nj.volume) * gw.transpose();
-            vr_max = vr_max.max((vij.dot(&r) * inv_r2_eta2).abs());
-        }
-        add_wall_strain::<D, PERIODIC>(ctx, &xi, &vi, rho_i, walls, nl_fw.of(i), &mut l, &mut drho);
-        let dev = deviator(&sym(&l));
-        let gamma_dot = shear_rate_invariant(&dev);
-        let state = &fluid.state[i];
-        let resp = ctx.rheology.response(gamma_dot, sigma_n[i], state);
-        let rho = rho_i;
-        let p = ctx.eos.pressure(rho);
-        let inv_rho = 1.0 / rho;
-        *o = Derived {
-            p,
-            p_over_rho2: p * inv_rho * inv_rho,
-            inv_rho,
-            c: ctx.eos.sound_speed(rho),
-            tau: dev * (2.0 * resp.viscosity_pa_s),
-            gamma_dot,
-            viscosity: resp.viscosity_pa_s,
-            drho,
-            mu_max: h * vr_max,
+            *mn = MomentumNeighbour {
+                x: xi,
+                v: vi,
+                mass: fluid.mass[i],
+                rho,
+                p_over_rho2: o.p_over_rho2,
+                c: o.c,
+                inv_rho,
+                viscosity: o.viscosity,
+            };
         };
-        *mn = MomentumNeighbour {
-            x: xi,
-            v: vi,
-            mass: fluid.mass[i],
-            rho,
-            p_over_rho2: o.p_over_rho2,
-            c: o.c,
-            inv_rho,
-            viscosity: o.viscosity,
-        };
-    };
     nl_ff.par_for_each_mut((out, momentum), pair, MIN_CHUNK, &|i, (o, mn), pt| {
         body(i, o, mn, pt)
     });
@@ -341,6 +369,7 @@ pub fn velocity_gradient<const D: usize>(
     let xi = fluid.x[i];
     let vi = v[i];
     let mut l = Tensor::<D>::zeros();
+    let mut m = Tensor::<D>::zeros();
     let mut drho = 0.0;
     let mut mu_max: f64 = 0.0;
     for &j in nl_ff.of(i) {
@@ -354,7 +383,9 @@ pub fn velocity_gradient<const D: usize>(
         let vij = vi - v[j];
         let mj = fluid.mass[j];
         drho += mj * vij.dot(&gw);
-        l -= (vij * (mj / fluid.rho[j])) * gw.transpose();
+        let vol = mj / fluid.rho[j];
+        l -= (vij * vol) * gw.transpose();
+        m -= (r * vol) * gw.transpose();
         let vr = vij.dot(&r);
         mu_max = mu_max.max((h * vr / (r2 + 0.01 * h * h)).abs());
     }
@@ -366,9 +397,14 @@ pub fn velocity_gradient<const D: usize>(
         walls,
         nl_fw.of(i),
         &mut l,
+        &mut m,
         &mut drho,
     );
-    (l, drho, mu_max)
+    (
+        corrected_gradient(ctx.gradient_correction, l, &m),
+        drho,
+        mu_max,
+    )
 }
 
 /// The change of the continuity rate of Eq. 9 of fluid particle `i` when the fluid velocities
@@ -412,6 +448,44 @@ pub fn continuity_change<const D: usize>(
     drho
 }
 
+/// Smallest `det M` (of the `D x D` moment below) for which the correction is applied: a
+/// particle that has lost most of its kernel support (a splash, a corner of the free surface)
+/// keeps the uncorrected gradient rather than an amplified one. A flat free surface has
+/// `det M` about 0.5 in 2D.
+pub const GRADIENT_CORRECTION_MIN_DET: f64 = 0.1;
+
+/// The kernel-gradient correction of Bonet & Lok (1999) / Randles & Libersky (1996) applied to
+/// the velocity gradient: `L M^-1` with `M = sum_j V_j (x_j - x_i) (x) grad_i W_ij` over fluid
+/// and wall particles, so that a linear velocity field gives its exact gradient even where the
+/// kernel support is cut by the free surface (where the plain sum underestimates the shear
+/// rate by up to half). `M` is the identity for a full support, so only particles near the
+/// free surface change. `L` unchanged when `apply` is false or `det M <
+/// GRADIENT_CORRECTION_MIN_DET`.
+#[inline]
+pub fn corrected_gradient<const D: usize>(apply: bool, l: Tensor<D>, m: &Tensor<D>) -> Tensor<D> {
+    if !apply || det(m) < GRADIENT_CORRECTION_MIN_DET {
+        return l;
+    }
+    match m.try_inverse() {
+        Some(minv) => l * minv,
+        None => l,
+    }
+}
+
+/// Determinant of a 1x1, 2x2 or 3x3 tensor (nalgebra offers it only for typenum dimensions).
+#[inline]
+fn det<const D: usize>(m: &Tensor<D>) -> f64 {
+    match D {
+        1 => m[(0, 0)],
+        2 => m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)],
+        _ => {
+            m[(0, 0)] * (m[(1, 1)] * m[(2, 2)] - m[(1, 2)] * m[(2, 1)])
+                - m[(0, 1)] * (m[(1, 0)] * m[(2, 2)] - m[(1, 2)] * m[(2, 0)])
+                + m[(0, 2)] * (m[(1, 0)] * m[(2, 1)] - m[(1, 1)] * m[(2, 0)])
+        }
+    }
+}
+
 /// Adds the wall particles' part of the velocity gradient and of the continuity rate of a fluid
 /// particle at `xi` with velocity `vi` and density `rho_i`: `L -= V_w (v_i - v_ghost) (x)
 /// grad_i W_iw` with the ghost velocity of the wall's condition, and Eq. 9 with the wall
@@ -428,6 +502,7 @@ fn add_wall_strain<const D: usize, const PERIODIC: bool>(
     walls: &Walls<D>,
     wall_list: &[u32],
     l: &mut Tensor<D>,
+    m: &mut Tensor<D>,
     drho: &mut f64,
 ) {
     let rc2 = ctx.kernel.support_radius().powi(2);
@@ -446,6 +521,7 @@ fn add_wall_strain<const D: usize, const PERIODIC: bool>(
         let cond = ctx.wall_conditions[walls.wall[w] as usize];
         let ghost = cond.ghost_velocity(vi, &walls.v[w], &n, walls.depth[w], d_i);
         *l -= ((vi - ghost) * wall_volume) * gw.transpose();
+        *m -= (r * wall_volume) * gw.transpose();
         *drho += rho_i * wall_volume * (vi - walls.v[w]).dot(&n) * n.dot(&gw);
     }
 }

@@ -166,6 +166,12 @@ impl<const D: usize> Setup<D> {
             sph.viscous_dt_factor > 0.0 && sph.viscous_dt_factor <= 0.5,
             "in (0, 0.5]",
         );
+        pr.range(
+            "sph.density_diffusion",
+            sph.density_diffusion,
+            (0.0..=1.0).contains(&sph.density_diffusion),
+            "in [0, 1] (0: off; 0.1 is usual)",
+        );
         if let Some(m) = sph.max_dt_s {
             pr.range("sph.max_dt_s", m, m.is_finite() && m > 0.0, "> 0 (s)");
         }

@@ -301,8 +301,10 @@ impl<const D: usize> Simulation<D> {
         }
     }
 
-    /// One force evaluation at the current state (both passes).
-    fn evaluate(&mut self) {
+    /// One force evaluation at the current state (both passes): pressure, strain rate,
+    /// rheology, continuity rate and accelerations in `derived` and the accelerations. Public
+    /// for tests and diagnostics that set a state and read the rates.
+    pub fn evaluate(&mut self) {
         let s = &self.setup;
         let ctx = ForceContext {
             kernel: &s.kernel,
@@ -322,6 +324,8 @@ impl<const D: usize> Simulation<D> {
                 f64::INFINITY
             },
             viscous_explicit: self.implicit.is_none(),
+            gradient_correction: s.case.sph.shear_rate_correction,
+            density_diffusion: s.case.sph.density_diffusion,
         };
         let sc = &mut self.scratch;
         sc.resize(s.fluid.len(), self.nl_ff.pairs());

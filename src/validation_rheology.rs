@@ -152,6 +152,9 @@ pub fn bingham_poiseuille(case: &Case) -> Result<BinghamPoiseuille, String> {
     })
 }
 
+/// Width of the columns of the arrest case's height profile, in particle spacings.
+pub const COLUMN_WIDTH_OVER_DX: f64 = 4.0;
+
 /// validation.md 2.5: the front of an arrested 2D heap of area `area_m2` (per unit depth)
 /// spreading one way from a wall.
 pub fn arrest_front_exact(area_m2: f64, rho_g: f64, tau0: f64) -> f64 {
@@ -170,7 +173,7 @@ pub struct Arrest {
     /// Front speed at that time (m/s).
     pub front_speed_m_s: f64,
     /// Heights at arrest: (x (m), simulated h (m), exact h (m)) for columns of width dx; the
-    /// simulated height is the particle volume in the column over dx.
+    /// simulated height is the particle volume in the column (`COLUMN_WIDTH_OVER_DX` dx wide) over its width.
     pub profile: Vec<(f64, f64, f64)>,
     /// Largest relative height error over `0.05 x_f <= x <= 0.8 x_f`.
     pub max_height_error: f64,
@@ -216,18 +219,20 @@ pub fn arrest(case: &Case, arrest_speed_m_s: f64) -> Result<Arrest, String> {
         k += 1;
     }
     let x_f_m = front[front.len() - 1].1;
-    // Height per column of width dx: the volume of its particles (m_i / rho_i) over dx, robust
-    // against the particle disorder that makes the top particle jump by a dx.
+    // Height per column of width 4 dx: the volume of its particles (m_i / rho_i) over the
+    // width, robust against the particle disorder that makes the top particle jump by a dx
+    // (a column one dx wide catches 0 to 2 particles per row once the lattice has sheared).
+    let width = COLUMN_WIDTH_OVER_DX * dx;
     let mut cols: std::collections::BTreeMap<i64, f64> = Default::default();
     let f = &sim.setup.fluid;
     for i in 0..f.len() {
-        let c = (f.x[i][0] / dx).floor() as i64;
-        *cols.entry(c).or_insert(0.0) += f.mass[i] / f.rho[i] / dx;
+        let c = (f.x[i][0] / width).floor() as i64;
+        *cols.entry(c).or_insert(0.0) += f.mass[i] / f.rho[i] / width;
     }
     let profile: Vec<(f64, f64, f64)> = cols
         .into_iter()
         .map(|(c, hgt)| {
-            let x = (c as f64 + 0.5) * dx;
+            let x = (c as f64 + 0.5) * width;
             let he = (2.0 * tau0 * (x_f_exact_m - x).max(0.0) / rho_g).sqrt();
             (x, hgt, he)
         })

@@ -226,6 +226,7 @@ fn full_slip_gate_couette() {
 fn explore_arrest() {
     let mut case = load("arrest_bingham_2d.toml");
     case.dx_m = 0.005;
+    case.end_time_s = 12.0;
     if let Ok(v) = std::env::var("ETA_B") {
         case.material.eta_b_pa_s = Some(v.parse().unwrap());
     }
@@ -234,12 +235,16 @@ fn explore_arrest() {
     }
     if std::env::var("IMPLICIT").is_ok() {
         case.sph.scheme = rheosph::case::Scheme::Implicit;
-        case.sph.implicit.picard_iterations = 3;
+    }
+    if let Ok(v) = std::env::var("SRC") {
+        case.sph.shear_rate_correction = v == "1";
+    }
+    if let Ok(v) = std::env::var("END") {
+        case.end_time_s = v.parse().unwrap();
     }
     if let Ok(v) = std::env::var("DX") {
         case.dx_m = v.parse().unwrap();
     }
-    case.end_time_s = 12.0;
     let r = arrest(&case, 1e-3).expect("run");
     let fr: Vec<_> = r.front.iter().step_by(10).collect();
     eprintln!(

@@ -490,5 +490,7 @@ fn force_context<const D: usize>(s: &crate::setup::Setup<D>, dt: f64) -> ForceCo
         viscous: crate::physics::ViscousOperator::Laplacian,
         dt_s: dt,
         viscous_explicit: false,
+        gradient_correction: s.case.sph.shear_rate_correction,
+        density_diffusion: s.case.sph.density_diffusion,
     }
 }
