@@ -207,6 +207,9 @@ pub struct ImplicitConfig {
     /// Picard stops once the velocity changes by less than this fraction, default 1e-3.
     #[serde(default = "default_picard_tol")]
     pub picard_tolerance: f64,
+    /// Anderson acceleration (depth 1) of the Picard passes (default true).
+    #[serde(default = "default_true")]
+    pub picard_acceleration: bool,
 }
 
 fn default_visc_tol() -> f64 {
@@ -229,6 +232,7 @@ impl Default for ImplicitConfig {
             max_iterations: default_max_iterations(),
             picard_iterations: default_picard(),
             picard_tolerance: default_picard_tol(),
+            picard_acceleration: true,
         }
     }
 }

@@ -134,6 +134,11 @@ pub struct ImplicitSolver<const D: usize> {
     sys: ViscousSystem<D>,
     cg: CgScratch<D>,
     partials: Vec<f64>,
+    /// Anderson acceleration: the last residual `f = g - x`, the last solve output `g`, and
+    /// scratch.
+    f_prev: Vec<Vector<D>>,
+    g_prev: Vec<Vector<D>>,
+    f_cur: Vec<Vector<D>>,
     /// Statistics of the last step.
     pub stats: SolveStats,
 }
@@ -259,6 +264,7 @@ impl<const D: usize> Simulation<D> {
         let mut stats = SolveStats::default();
         let ctx = force_context(s, dt);
         let mut pass = 0usize;
+        let mut have_prev = false;
         loop {
             rheology_pass(
                 &ctx,
@@ -334,9 +340,19 @@ impl<const D: usize> Simulation<D> {
             // Picard change |v_new - v_iter| / |v_new|.
             let diff = dist2(&sv.v_new, &sv.v_iter, &mut sv.partials).sqrt();
             let norm = dot(&sv.v_new, &sv.v_new, &mut sv.partials).sqrt();
-            std::mem::swap(&mut sv.v_iter, &mut sv.v_new);
             pass += 1;
-            if diff <= cfg.picard_tolerance * norm {
+            let converged = diff <= cfg.picard_tolerance * norm;
+            if !converged && pass < cfg.picard_iterations && cfg.picard_acceleration {
+                // Anderson acceleration of depth 1 (docs/equations.md section 12): the next
+                // iterate mixes the last two solve outputs g_k, g_{k-1} with the weight that
+                // minimises the linearised residual |f_k - gamma (f_k - f_{k-1})|,
+                // f = g - x (Walker & Ni 2011).
+                anderson_step(sv, have_prev);
+                have_prev = true;
+            } else {
+                std::mem::swap(&mut sv.v_iter, &mut sv.v_new);
+            }
+            if converged {
                 // Converged: one more rheology pass gives gamma_dot and eta of this velocity.
                 rheology_pass(
                     &ctx,
@@ -472,6 +488,41 @@ impl<const D: usize> Simulation<D> {
             .map(|i| -(out[i] - v[i] * s.fluid.mass[i] - sv.sys.rhs[i]) / s.fluid.mass[i])
             .collect()
     }
+}
+
+/// One Anderson(1) update of the Picard iteration: with `x = sv.v_iter` the last iterate and
+/// `g = sv.v_new` the solve output for it, `f = g - x`; the next iterate is
+/// `g - gamma (g - g_prev)` with `gamma = f . (f - f_prev) / |f - f_prev|^2` when a previous
+/// pair exists (`have_prev`), else `g`. Leaves the next iterate in `sv.v_iter` and stores `f`
+/// and `g` for the next pass. Deterministic (fixed-chunk dot products).
+fn anderson_step<const D: usize>(sv: &mut ImplicitSolver<D>, have_prev: bool) {
+    let n = sv.v_new.len();
+    sv.f_cur.resize(n, Vector::<D>::zeros());
+    sv.f_prev.resize(n, Vector::<D>::zeros());
+    sv.g_prev.resize(n, Vector::<D>::zeros());
+    sv.f_cur
+        .par_iter_mut()
+        .zip(sv.v_new.par_iter().zip(sv.v_iter.par_iter()))
+        .for_each(|(f, (g, x))| *f = g - x);
+    if have_prev {
+        // f_prev <- f - f_prev
+        sv.f_prev
+            .par_iter_mut()
+            .zip(sv.f_cur.par_iter())
+            .for_each(|(fp, f)| *fp = f - *fp);
+        let num = dot(&sv.f_cur, &sv.f_prev, &mut sv.partials);
+        let den = dot(&sv.f_prev, &sv.f_prev, &mut sv.partials);
+        let gamma = if den > 0.0 { num / den } else { 0.0 };
+        let (g, gp) = (&sv.v_new, &sv.g_prev);
+        sv.v_iter
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(i, x)| *x = g[i] - (g[i] - gp[i]) * gamma);
+    } else {
+        sv.v_iter.copy_from_slice(&sv.v_new);
+    }
+    std::mem::swap(&mut sv.f_prev, &mut sv.f_cur);
+    sv.g_prev.copy_from_slice(&sv.v_new);
 }
 
 /// The force context of the implicit scheme's rheology passes.
