@@ -14,8 +14,12 @@
 //!    it stops the slip, never reverses it);
 //! 3. backward Euler on the viscous force at x^{n+1} ([`viscosity`]):
 //!    `(M + dt K(eta)) v^{n+1} = M v* + wall terms`, block-Jacobi PCG ([`cg`]), with eta from
-//!    the rheology lagged and re-evaluated from the new velocity by Picard passes;
-//! 4. the rheology state update (Eq. 26) with the final gamma_dot and dt.
+//!    the rheology lagged and re-evaluated from the new velocity by Picard passes
+//!    (Anderson-accelerated);
+//! 4. the half-step of the viscous velocity change `v^{n+1} - v*` added to the positions and,
+//!    through Eq. 9 (affine in v), to the densities, so that both are integrated with the
+//!    velocity of the whole step as in the explicit corrector;
+//! 5. the rheology state update (Eq. 26) with the final gamma_dot and dt.
 
 pub mod cg;
 pub mod viscosity;
