@@ -233,6 +233,15 @@ fn dist(runs: &[LflowRun], name: &str) -> f64 {
     get(runs, name).map_or(f64::NAN, |r| r.summary.final_flow_distance_m)
 }
 
+/// All the named runs exist and none was stopped by the end wall: a run that reached it has
+/// the channel's length as its distance, not the mortar's, so a distance finding that
+/// involves it is not decidable.
+fn free(runs: &[LflowRun], names: &[&str]) -> bool {
+    names
+        .iter()
+        .all(|n| get(runs, n).is_some_and(|r| !reached_end(r)))
+}
+
 fn vmax(runs: &[LflowRun], name: &str) -> f64 {
     get(runs, name).map_or(f64::NAN, |r| {
         r.series.iter().map(|s| s[2]).fold(0.0, f64::max)
@@ -266,10 +275,11 @@ pub fn findings(runs: &[LflowRun]) -> Vec<Finding> {
         dist(runs, "series3_vgm"),
     );
     let ok = d1.is_finite() && d2.is_finite() && d3.is_finite();
+    let decidable = free(runs, &["series1_vgm", "series2_vgm", "series3_vgm"]);
     f.push((
         "Final distance No.1 < No.2 ~ No.3 (VGM; ~ = within 15 %)".into(),
         format!("{d1:.3} / {d2:.3} / {d3:.3} m"),
-        if ok {
+        if ok && decidable {
             yes(d1 < d2 && ((d2 - d3) / d3).abs() < 0.15)
         } else {
             None
@@ -302,7 +312,10 @@ pub fn findings(runs: &[LflowRun]) -> Vec<Finding> {
         f.push((
             format!("No.{k}: VGM final distance {rel} Bingham"),
             format!("VGM {dv:.3} m, Bingham {db:.3} m"),
-            if dv.is_finite() && db.is_finite() {
+            if free(
+                runs,
+                &[&format!("series{k}_vgm"), &format!("series{k}_bingham")],
+            ) {
                 yes(pass)
             } else {
                 None
@@ -326,7 +339,10 @@ pub fn findings(runs: &[LflowRun]) -> Vec<Finding> {
                 "with slip {dv:.3} m, without {dn:.3} m ({:+.1} %)",
                 100.0 * change
             ),
-            if change.is_finite() {
+            if free(
+                runs,
+                &[&format!("series{k}_vgm"), &format!("series{k}_vgm_noslip")],
+            ) {
                 yes(if k == 3 { !matters } else { matters })
             } else {
                 None
@@ -575,7 +591,7 @@ fn write_report(opts: &LflowOptions, runs: &[LflowRun], wall_s: f64) -> Result<(
             match ok {
                 Some(true) => "yes",
                 Some(false) => "**no**",
-                None => "no data",
+                None => "not decidable (a run missing, or stopped by the end wall)",
             }
         );
     }
