@@ -1,4 +1,4 @@
-//! The optional corrections of the SPH operators against their defining properties
+//! The optional corrections of the SPH operators and the step cap against their defining properties
 //! (docs/equations.md "Kernel-gradient correction of the shear rate" and "Density diffusion").
 
 use rheosph::case::Case;
@@ -145,4 +145,21 @@ fn density_diffusion_ignores_hydrostatics_and_smooths_a_bump() {
     let vol = 0.01 * 0.01;
     assert!(raised >= 8, "{raised} neighbours raised");
     assert!(sum.abs() < 1e-6 * vol * scale, "sum V drho = {sum:e}");
+}
+
+/// `sph.max_dt_s` caps the step of Eqs. 24-25 and names itself as the limit; a cap above the
+/// natural step changes nothing. Source: the definition in docs/case-format.md.
+#[test]
+fn max_dt_caps_the_step_and_names_the_limit() {
+    use rheosph::integrators::timestep::DtLimit;
+    let natural = sim_from(BLOCK, |_| {}).next_dt();
+    assert_ne!(natural.1, DtLimit::Max);
+    let capped = sim_from(BLOCK, |c| c.sph.max_dt_s = Some(0.25 * natural.0)).next_dt();
+    assert_eq!(capped, (0.25 * natural.0, DtLimit::Max));
+    let loose = sim_from(BLOCK, |c| c.sph.max_dt_s = Some(4.0 * natural.0)).next_dt();
+    assert_eq!(loose, natural);
+    let mut sim = sim_from(BLOCK, |c| c.sph.max_dt_s = Some(0.25 * natural.0));
+    sim.step(1.0).expect("step");
+    assert_eq!(sim.dt_limit, DtLimit::Max);
+    assert!((sim.dt_s - 0.25 * natural.0).abs() < 1e-15);
 }
