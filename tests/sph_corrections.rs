@@ -1,5 +1,6 @@
-//! The optional corrections of the SPH operators and the step cap against their defining properties
-//! (docs/equations.md "Kernel-gradient correction of the shear rate" and "Density diffusion").
+//! The optional corrections of the SPH operators and the step cap against their defining
+//! properties (docs/equations.md "Kernel-gradient correction of the shear rate" and "Density
+//! diffusion"; docs/case-format.md `max_dt_s`).
 
 use rheosph::case::Case;
 use rheosph::dim::Vector;
