@@ -266,13 +266,19 @@ fn strain_and_stress_as<const D: usize, const PERIODIC: bool>(
     // hydrostatic density difference (the Tait hydrostatic state has grad rho = rho g / c^2,
     // Eq. 11), so a fluid at rest under gravity feels nothing.
     let diffusion = 2.0 * ctx.density_diffusion * h * ctx.eos.c0_m_s;
+    // Either option off: no per-pair work for it (the moment M, the diffusion sum).
+    let (diffuse, correct) = (ctx.density_diffusion > 0.0, ctx.gradient_correction);
     let body =
         |i: usize, o: &mut Derived<D>, mn: &mut MomentumNeighbour<D>, pt: &mut [PairTerms]| {
             let xi = fluid.x[i];
             let vi = fluid.v[i];
             let rho_i = fluid.rho[i];
-            let c_i = ctx.eos.sound_speed(rho_i);
-            let hydro = ctx.gravity * (-rho_i / (c_i * c_i));
+            let hydro = if diffuse {
+                let c_i = ctx.eos.sound_speed(rho_i);
+                ctx.gravity * (-rho_i / (c_i * c_i))
+            } else {
+                Vector::<D>::zeros()
+            };
             let mut l = Tensor::<D>::zeros();
             let mut m = Tensor::<D>::zeros();
             let mut drho = 0.0;
@@ -295,10 +301,14 @@ fn strain_and_stress_as<const D: usize, const PERIODIC: bool>(
                 let gw = r * f;
                 let vij = vi - nj.v;
                 drho += nj.mass * vij.dot(&gw);
-                let rho_h = hydro.dot(&r);
-                diff += (nj.mass - nj.volume * (rho_i + rho_h)) * (-r.dot(&gw)) * inv_r2_eta2;
+                if diffuse {
+                    let rho_h = hydro.dot(&r);
+                    diff += (nj.mass - nj.volume * (rho_i + rho_h)) * (-r.dot(&gw)) * inv_r2_eta2;
+                }
                 l -= (vij * nj.volume) * gw.transpose();
-                m -= (r * nj.volume) * gw.transpose();
+                if correct {
+                    m -= (r * nj.volume) * gw.transpose();
+                }
                 vr_max = vr_max.max((vij.dot(&r) * inv_r2_eta2).abs());
             }
             add_wall_strain::<D, PERIODIC>(
@@ -385,7 +395,9 @@ pub fn velocity_gradient<const D: usize>(
         drho += mj * vij.dot(&gw);
         let vol = mj / fluid.rho[j];
         l -= (vij * vol) * gw.transpose();
-        m -= (r * vol) * gw.transpose();
+        if ctx.gradient_correction {
+            m -= (r * vol) * gw.transpose();
+        }
         let vr = vij.dot(&r);
         mu_max = mu_max.max((h * vr / (r2 + 0.01 * h * h)).abs());
     }
@@ -521,7 +533,9 @@ fn add_wall_strain<const D: usize, const PERIODIC: bool>(
         let cond = ctx.wall_conditions[walls.wall[w] as usize];
         let ghost = cond.ghost_velocity(vi, &walls.v[w], &n, walls.depth[w], d_i);
         *l -= ((vi - ghost) * wall_volume) * gw.transpose();
-        *m -= (r * wall_volume) * gw.transpose();
+        if ctx.gradient_correction {
+            *m -= (r * wall_volume) * gw.transpose();
+        }
         *drho += rho_i * wall_volume * (vi - walls.v[w]).dot(&n) * n.dot(&gw);
     }
 }

@@ -123,8 +123,8 @@ fn column(dir: &Path, name: &str) -> Vec<(f64, f64)> {
 /// to squeeze under it). Reference: the explicit run, converged in dt (a 4x smaller viscous
 /// step changed its kinetic energy by < 1e-5 relative). Tolerance 3 % (the issue's): kinetic
 /// energy at every output time relative to the explicit one, and x momentum relative to its
-/// largest explicit magnitude (it changes sign). Measured: KE within 0.8 %, momentum within
-/// 0.8 %. Before the implicit step corrected the density for its viscous velocity change
+/// largest explicit magnitude (it changes sign). Measured: KE within 0.9 %, momentum within
+/// 0.7 % (0.8 % and 0.7 % before the Picard-pass CG tolerance and Anderson acceleration). Before the implicit step corrected the density for its viscous velocity change
 /// (docs/equations.md section 12) the implicit kinetic energy was 3-5x too low here.
 #[test]
 fn vgm_gate_release_implicit_matches_explicit() {
