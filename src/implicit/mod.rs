@@ -138,6 +138,8 @@ pub struct ImplicitSolver<const D: usize> {
     sys: ViscousSystem<D>,
     cg: CgScratch<D>,
     partials: Vec<f64>,
+    /// Continuity-rate change of the viscous velocity change, per particle (1/s kg/m^3).
+    drho_fix: Vec<f64>,
     /// Anderson acceleration: the last residual `f = g - x`, the last solve output `g`, and
     /// scratch.
     f_prev: Vec<Vector<D>>,
@@ -402,8 +404,8 @@ impl<const D: usize> Simulation<D> {
             let dv = &sv.v_new;
             let ctx = force_context(s, dt);
             let (fluid, walls, nl_ff, nl_fw) = (&s.fluid, &s.walls, &self.nl_ff, &self.nl_fw);
-            sv.partials.clear();
-            sv.partials.par_extend(
+            sv.drho_fix.clear();
+            sv.drho_fix.par_extend(
                 (0..n)
                     .into_par_iter()
                     .with_min_len(MIN_CHUNK)
@@ -411,7 +413,7 @@ impl<const D: usize> Simulation<D> {
             );
         }
         {
-            let c = &sv.partials;
+            let c = &sv.drho_fix;
             s.fluid
                 .rho
                 .par_iter_mut()
