@@ -170,6 +170,7 @@ pub struct SphConfig {
     /// (default) or "pressure".
     #[serde(default)]
     pub sigma_n: crate::stress_state::SigmaNMode,
+
     /// Time integration scheme: "explicit-wcsph" (default) or "implicit".
     #[serde(default)]
     pub scheme: Scheme,
@@ -210,6 +211,37 @@ pub struct ImplicitConfig {
     /// Anderson acceleration (depth 1) of the Picard passes (default true).
     #[serde(default = "default_true")]
     pub picard_acceleration: bool,
+    /// How the pressure is integrated: "explicit" (the weakly compressible predictor-corrector
+    /// of Eqs. 21-23, step limited by the sound speed) or "implicit" (backward Euler on the
+    /// linearised Eq. 11, step limited by the flow velocity; docs/equations.md section 13).
+    #[serde(default)]
+    pub pressure: PressureScheme,
+    /// RMS residual of the implicit pressure's density equation, as a fraction of rho0, at
+    /// which the solve stops (default 1e-5).
+    #[serde(default = "default_pressure_tol")]
+    pub pressure_tolerance: f64,
+    /// Implicit pressure: largest acoustic Courant number `c dt / h` (default 0.5).
+    #[serde(default = "default_acoustic_courant")]
+    pub acoustic_courant: f64,
+}
+
+fn default_acoustic_courant() -> f64 {
+    0.5
+}
+
+/// `[sph.implicit] pressure`: explicit (weakly compressible) or implicit pressure.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Deserialize, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PressureScheme {
+    /// Eqs. 9-11 with the explicit predictor-corrector (step below `h / c`).
+    #[default]
+    Explicit,
+    /// Backward Euler on the linearised Eq. 11 with Eq. 9 (step set by the flow velocity).
+    Implicit,
+}
+
+fn default_pressure_tol() -> f64 {
+    1e-5
 }
 
 fn default_visc_tol() -> f64 {
@@ -233,6 +265,9 @@ impl Default for ImplicitConfig {
             picard_iterations: default_picard(),
             picard_tolerance: default_picard_tol(),
             picard_acceleration: true,
+            pressure: PressureScheme::default(),
+            pressure_tolerance: default_pressure_tol(),
+            acoustic_courant: default_acoustic_courant(),
         }
     }
 }

@@ -147,6 +147,8 @@ pub fn limit_code(l: DtLimit) -> u8 {
         DtLimit::Viscous => 2,
         DtLimit::Output => 3,
         DtLimit::Max => 4,
+        DtLimit::Velocity => 5,
+        DtLimit::Acoustic => 6,
     }
 }
 
@@ -156,6 +158,8 @@ fn limit_of(c: u8) -> DtLimit {
         1 => DtLimit::Courant,
         2 => DtLimit::Viscous,
         4 => DtLimit::Max,
+        5 => DtLimit::Velocity,
+        6 => DtLimit::Acoustic,
         _ => DtLimit::Output,
     }
 }
@@ -311,6 +315,8 @@ pub fn apply<const D: usize>(ck: &Checkpoint, sim: &mut Simulation<D>) -> Result
             gamma_dot: c[2],
             viscosity: c[3],
             drho: c[4],
+            // Only read within a step (recomputed by its first evaluation).
+            drho_diffusion: 0.0,
             mu_max: c[5],
             p_over_rho2: c[6],
             inv_rho: c[7],
@@ -327,6 +333,8 @@ pub fn apply<const D: usize>(ck: &Checkpoint, sim: &mut Simulation<D>) -> Result
         force_s: st.last_limits_s[0],
         courant_s: st.last_limits_s[1],
         viscous_s: st.last_limits_s[2],
+        // Not stored: it only names the limit of the implicit pressure's next step.
+        acoustic_s: f64::INFINITY,
     };
     sim.force_evals = st.force_evals;
     sim.rebuilds = st.rebuilds;

@@ -94,6 +94,8 @@ pub struct Derived<const D: usize> {
     pub viscosity: f64,
     /// Density rate drho/dt (kg/m^3/s), Eq. 9.
     pub drho: f64,
+    /// The density-diffusion part of `drho` (kg/m^3/s).
+    pub drho_diffusion: f64,
     /// The largest |h v_ij . r_ij / r_ij^2| over the neighbours (m/s), Eq. 25.
     pub mu_max: f64,
     /// p / rho^2 (m^2/s^2/(kg/m^3)... i.e. Pa m^6/kg^2), precomputed for the momentum pass.
@@ -111,6 +113,7 @@ impl<const D: usize> Default for Derived<D> {
             gamma_dot: 0.0,
             viscosity: 0.0,
             drho: 0.0,
+            drho_diffusion: 0.0,
             mu_max: 0.0,
             p_over_rho2: 0.0,
             inv_rho: 0.0,

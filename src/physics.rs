@@ -57,6 +57,9 @@ pub struct ForceContext<'a, const D: usize> {
     /// Whether the momentum pass includes the viscous force and Murata's slip traction
     /// (false: the implicit scheme applies them in its own solve, `src/implicit/`).
     pub viscous_explicit: bool,
+    /// Whether the pressure force is part of the momentum pass (false with the implicit
+    /// pressure, which applies it in its own solve; the artificial viscosity of Eq. 12 stays).
+    pub pressure_explicit: bool,
     /// Kernel-gradient correction of the velocity gradient that gives the shear rate
     /// (`sph.shear_rate_correction`, [`corrected_gradient`]).
     pub gradient_correction: bool,
@@ -323,7 +326,8 @@ fn strain_and_stress_as<const D: usize, const PERIODIC: bool>(
                 &mut drho,
             );
             let l = corrected_gradient(ctx.gradient_correction, l, &m);
-            drho += diffusion * diff;
+            let drho_diffusion = diffusion * diff;
+            drho += drho_diffusion;
             let dev = deviator(&sym(&l));
             let gamma_dot = shear_rate_invariant(&dev);
             let state = &fluid.state[i];
@@ -340,6 +344,7 @@ fn strain_and_stress_as<const D: usize, const PERIODIC: bool>(
                 gamma_dot,
                 viscosity: resp.viscosity_pa_s,
                 drho,
+                drho_diffusion,
                 mu_max: h * vr_max,
             };
             *mn = MomentumNeighbour {
@@ -663,7 +668,12 @@ fn momentum_as<const D: usize, const PERIODIC: bool>(
                 // with c_bar = (c_i + c_j)/2 and rho_bar = (rho_i + rho_j)/2.
                 let pi_ij =
                     alpha_h * (ni.c + nj.c) * (-vr).max(0.0) * t.inv_r2_eta2 / (rho_i + nj.rho);
-                let scalar = p_i + nj.p_over_rho2 + pi_ij;
+                // With the implicit pressure only the artificial viscosity stays here.
+                let scalar = if ctx.pressure_explicit {
+                    p_i + nj.p_over_rho2 + pi_ij
+                } else {
+                    pi_ij
+                };
                 match ctx.viscous {
                     ViscousOperator::Laplacian if !ctx.viscous_explicit => {
                         a -= gw * (scalar * mj);
@@ -727,7 +737,12 @@ fn momentum_as<const D: usize, const PERIODIC: bool>(
                 };
                 let (p_w, rho_w) = wall_p[w];
                 // Eq. 10 against the wall particle of mass rho_w V (Adami et al. 2012).
-                a -= gw * ((p_i + p_w / (rho_w * rho_w) + pi_iw) * rho_w * wall_mass_factor);
+                let p_term = if ctx.pressure_explicit {
+                    p_i + p_w / (rho_w * rho_w)
+                } else {
+                    0.0
+                };
+                a -= gw * ((p_term + pi_iw) * rho_w * wall_mass_factor);
                 let n = &walls.normal[w];
                 if rr < r0 {
                     // Monaghan's force projected on the wall normal for a particle in front of

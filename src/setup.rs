@@ -228,6 +228,30 @@ impl<const D: usize> Setup<D> {
             imp.picard_tolerance > 0.0 && imp.picard_tolerance <= 1.0,
             "in (0, 1]",
         );
+        pr.range(
+            "sph.implicit.pressure_tolerance",
+            imp.pressure_tolerance,
+            imp.pressure_tolerance >= 1e-12 && imp.pressure_tolerance <= 1e-2,
+            "in [1e-12, 1e-2]",
+        );
+        pr.range(
+            "sph.implicit.acoustic_courant",
+            imp.acoustic_courant,
+            imp.acoustic_courant > 0.0 && imp.acoustic_courant <= 100.0,
+            "in (0, 100]",
+        );
+        if sph.xsph_epsilon > 0.0
+            && sph.scheme == crate::case::Scheme::Implicit
+            && imp.pressure == crate::case::PressureScheme::Implicit
+        {
+            pr.push(
+                "sph.xsph_epsilon",
+                format!(
+                    "= {}: XSPH is not available with sph.implicit.pressure = \"implicit\" (use 0)",
+                    sph.xsph_epsilon
+                ),
+            );
+        }
         let rep = &sph.repulsive;
         pr.range(
             "sph.repulsive.r0_over_dx",

@@ -4,7 +4,7 @@
 //! (Eq. 21) -> force evaluation at n+1/2 -> corrector (Eqs. 22-23) -> rheology state update
 //! (Eq. 26) -> health checks.
 
-use crate::case::Scheme;
+use crate::case::{PressureScheme, Scheme};
 use crate::dim::Vector;
 use crate::implicit::{ImplicitSolver, SolveStats};
 use crate::integrators::predictor_corrector::{correct, predict, StepStart};
@@ -89,7 +89,7 @@ pub struct Simulation<const D: usize> {
     grid_w: CellGrid<D>,
     pub(crate) nl_ff: NeighbourList,
     pub(crate) nl_fw: NeighbourList,
-    nl_wf: NeighbourList,
+    pub(crate) nl_wf: NeighbourList,
     /// Pressure (Pa) and density (kg/m^3) of each wall particle.
     pub wall_p: Vec<(f64, f64)>,
     x_ref: Vec<Vector<D>>,
@@ -154,6 +154,7 @@ impl<const D: usize> Simulation<D> {
                 force_s: f64::INFINITY,
                 courant_s: f64::INFINITY,
                 viscous_s: f64::INFINITY,
+                acoustic_s: f64::INFINITY,
             },
             force_evals: 0,
             rebuilds: 0,
@@ -173,7 +174,7 @@ impl<const D: usize> Simulation<D> {
         sim.rebuild(true);
         sim.update_sigma_n();
         sim.evaluate();
-        let (dt, lim) = choose(&sim.current_limits(), sim.setup.case.sph.cfl);
+        let (dt, lim) = sim.dt_from(&sim.current_limits());
         sim.dt_s = dt;
         sim.dt_limit = lim;
         sim.natural_dt = (dt, lim);
@@ -324,6 +325,7 @@ impl<const D: usize> Simulation<D> {
                 f64::INFINITY
             },
             viscous_explicit: self.implicit.is_none(),
+            pressure_explicit: !self.pressure_implicit(),
             gradient_correction: s.case.sph.shear_rate_correction,
             density_diffusion: s.case.sph.density_diffusion,
         };
@@ -372,15 +374,25 @@ impl<const D: usize> Simulation<D> {
         self.dt_from(&self.current_limits())
     }
 
-    fn dt_from(&self, lim: &Limits) -> (f64, DtLimit) {
-        let (dt, which) = choose(lim, self.setup.case.sph.cfl);
+    /// Whether the pressure is integrated implicitly (`scheme = "implicit"` with
+    /// `sph.implicit.pressure = "implicit"`).
+    pub fn pressure_implicit(&self) -> bool {
+        self.setup.case.sph.scheme == Scheme::Implicit
+            && self.setup.case.sph.implicit.pressure == PressureScheme::Implicit
+    }
+
+    pub(crate) fn dt_from(&self, lim: &Limits) -> (f64, DtLimit) {
+        let (dt, mut which) = choose(lim, self.setup.case.sph.cfl);
+        if which == DtLimit::Courant && self.pressure_implicit() {
+            which = DtLimit::Velocity;
+        }
         match self.setup.case.sph.max_dt_s {
             Some(cap) if dt > cap => (cap, DtLimit::Max),
             _ => (dt, which),
         }
     }
 
-    fn current_limits(&self) -> Limits {
+    pub(crate) fn current_limits(&self) -> Limits {
         let s = &self.setup;
         let mut l = limits(
             s.kernel.smoothing_length(),
@@ -393,41 +405,55 @@ impl<const D: usize> Simulation<D> {
             // The viscous force is implicit: no viscous diffusion limit.
             l.viscous_s = f64::INFINITY;
         }
+        if self.pressure_implicit() {
+            // The pressure is implicit: the Courant limit of Eq. 25 without the sound speed,
+            // h / max |v| over the fluid and the moving walls.
+            // The pressure's geometric stiffness (the pressure force of Eq. 10 changes with
+            // the particle spacing at fixed p) is explicit: its speed sqrt(|p| / rho) joins
+            // the flow speed (docs/equations.md section 13).
+            let vf = s
+                .fluid
+                .v
+                .par_iter()
+                .zip(self.derived.par_iter())
+                .zip(s.fluid.rho.par_iter())
+                .map(|((v, d), &r)| v.norm() + (d.p.abs() / r).sqrt())
+                .reduce(|| 0.0, f64::max);
+            let vw = s.walls.v.iter().map(|v| v.norm()).fold(0.0, f64::max);
+            let vmax = vf.max(vw);
+            let h = s.kernel.smoothing_length();
+            l.courant_s = if vmax > 0.0 { h / vmax } else { f64::INFINITY };
+            // The artificial viscosity of Eq. 12 stays explicit: it acts as a kinematic
+            // viscosity alpha h c / 8 (Monaghan 2005), so the diffusion limit 0.125 h^2 / nu
+            // gives h / (alpha c).
+            let alpha = s.case.sph.alpha;
+            let cmax = self
+                .derived
+                .par_iter()
+                .map(|d| d.c)
+                .reduce(|| 0.0, f64::max);
+            if cmax > 0.0 {
+                if alpha > 0.0 {
+                    l.viscous_s = l.viscous_s.min(h / (alpha * cmax));
+                }
+                // The acoustic Courant number c dt / h: backward Euler damps the pressure waves
+                // it resolves poorly, and the L-flow departs from the explicit run when it
+                // exceeds about 0.5 (docs/equations.md section 13).
+                l.acoustic_s = s.case.sph.implicit.acoustic_courant * h / cmax;
+            }
+        }
         l
     }
 
     /// Advances one step, never past `t_max_s`. On a failed health check the state is rolled
     /// back to the start of the step (the last good state) and the divergence returned.
     pub fn step(&mut self, t_max_s: f64) -> Result<(), Divergence> {
+        if self.pressure_implicit() {
+            return self.step_implicit_pressure(t_max_s);
+        }
         let t0 = self.time_s;
-        self.move_walls(t0);
-        if self.lists_stale() {
-            self.rebuild(true);
-        }
-        self.update_sigma_n();
-        // Rates at n (the first step reuses the evaluation done in `new` or the last step's
-        // end state only if nothing moved; always re-evaluate for clarity).
-        self.evaluate();
-        let lim = self.current_limits();
-        let (mut dt, mut which) = self.dt_from(&lim);
-        self.last_limits = lim;
-        self.natural_dt = (dt, which);
-        if dt.is_nan() || dt < self.bounds.dt_floor_s {
-            return Err(self.divergence(format!(
-                "time step {dt:.3e} s fell below the floor {:.1e} s (limits: force {:.3e}, courant {:.3e}, viscous {:.3e} s)",
-                self.bounds.dt_floor_s, lim.force_s, lim.courant_s, lim.viscous_s
-            ), None));
-        }
-        if t0 + dt > t_max_s {
-            dt = (t_max_s - t0).max(0.0);
-            which = DtLimit::Output;
-        } else if t0 + 1.5 * dt > t_max_s {
-            // Avoid a sliver of a step before the target.
-            dt = 0.5 * (t_max_s - t0);
-            which = DtLimit::Output;
-        }
-        self.dt_s = dt;
-        self.dt_limit = which;
+        self.begin_step(t0);
+        let dt = self.choose_step(t0, t_max_s)?;
         {
             let s = &mut self.setup;
             self.start.save(&s.fluid.x, &s.fluid.v, &s.fluid.rho);
@@ -486,6 +512,55 @@ impl<const D: usize> Simulation<D> {
             }
             failed = self.implicit_viscosity(dt).err();
         }
+        self.finish_step(t0, dt, failed)
+    }
+
+    /// Start of a step at `t0`: walls placed, lists rebuilt when stale, sigma_n and the rates
+    /// at `n` (always re-evaluated: the last step may have moved walls or particles).
+    pub(crate) fn begin_step(&mut self, t0: f64) {
+        self.move_walls(t0);
+        if self.lists_stale() {
+            self.rebuild(true);
+        }
+        self.update_sigma_n();
+        self.evaluate();
+    }
+
+    /// The step from the limits of the last evaluation, never past `t_max_s` (and without a
+    /// sliver before it); records it and its limit. Fails below the time-step floor.
+    pub(crate) fn choose_step(&mut self, t0: f64, t_max_s: f64) -> Result<f64, Divergence> {
+        let lim = self.current_limits();
+        let (mut dt, mut which) = self.dt_from(&lim);
+        self.last_limits = lim;
+        self.natural_dt = (dt, which);
+        if dt.is_nan() || dt < self.bounds.dt_floor_s {
+            return Err(self.divergence(format!(
+                "time step {dt:.3e} s fell below the floor {:.1e} s (limits: force {:.3e}, courant {:.3e}, viscous {:.3e} s)",
+                self.bounds.dt_floor_s, lim.force_s, lim.courant_s, lim.viscous_s
+            ), None));
+        }
+        if t0 + dt > t_max_s {
+            dt = (t_max_s - t0).max(0.0);
+            which = DtLimit::Output;
+        } else if t0 + 1.5 * dt > t_max_s {
+            // Avoid a sliver of a step before the target.
+            dt = 0.5 * (t_max_s - t0);
+            which = DtLimit::Output;
+        }
+        self.dt_s = dt;
+        self.dt_limit = which;
+        Ok(dt)
+    }
+
+    /// End of a step from `t0` of length `dt`: the clock advances, and on a failed solve
+    /// (`failed`) or health check the state is rolled back to the start of the step (the last
+    /// good state) and the divergence returned.
+    pub(crate) fn finish_step(
+        &mut self,
+        t0: f64,
+        dt: f64,
+        failed: Option<Divergence>,
+    ) -> Result<(), Divergence> {
         self.time_s = t0 + dt;
         self.step += 1;
         self.move_walls(self.time_s);
@@ -494,7 +569,6 @@ impl<const D: usize> Simulation<D> {
             None => self.check_health(),
         };
         if let Err(e) = health {
-            // Roll back to the last good state.
             let s = &mut self.setup;
             s.fluid.x.copy_from_slice(&self.start.x);
             s.fluid.v.copy_from_slice(&self.start.v);
@@ -507,12 +581,21 @@ impl<const D: usize> Simulation<D> {
         Ok(())
     }
 
+    /// Wall time spent so far in the implicit pressure and viscosity solves (s; zeros for
+    /// the explicit scheme).
+    pub fn solve_seconds(&self) -> [f64; 2] {
+        self.implicit
+            .as_ref()
+            .map(|s| s.seconds)
+            .unwrap_or_default()
+    }
+
     /// Iterations and residuals of the last step's solves (zeros for the explicit scheme).
     pub fn solve_stats(&self) -> SolveStats {
         self.implicit.as_ref().map(|s| s.stats).unwrap_or_default()
     }
 
-    fn divergence(&self, what: String, particle: Option<usize>) -> Divergence {
+    pub(crate) fn divergence(&self, what: String, particle: Option<usize>) -> Divergence {
         let f = &self.setup.fluid;
         Divergence {
             what,

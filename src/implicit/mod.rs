@@ -22,6 +22,7 @@
 //! 5. the rheology state update (Eq. 26) with the final gamma_dot and dt.
 
 pub mod cg;
+pub mod pressure;
 pub mod viscosity;
 
 use crate::dim::{Tensor, Vector};
@@ -120,6 +121,10 @@ pub struct SolveStats {
     pub viscosity_residual: f64,
     /// Picard passes (linear solves) taken.
     pub picard_passes: u64,
+    /// BiCGSTAB iterations of the implicit pressure solve (0 with the explicit pressure).
+    pub pressure_iterations: u64,
+    /// RMS residual of the implicit pressure's density equation over rho0.
+    pub pressure_residual: f64,
 }
 
 /// Scratch of the implicit viscosity solve, owned by the [`Simulation`] (sized once, reused).
@@ -145,6 +150,12 @@ pub struct ImplicitSolver<const D: usize> {
     f_prev: Vec<Vector<D>>,
     g_prev: Vec<Vector<D>>,
     f_cur: Vec<Vector<D>>,
+    /// The implicit pressure (`pressure = "implicit"` only).
+    pub(crate) pressure: pressure::PressureSolver<D>,
+    /// Density-diffusion rates of the step (kg/m^3/s), for the implicit pressure.
+    pub(crate) drho_explicit: Vec<f64>,
+    /// Wall time spent so far in the pressure solves and in the viscous solves (s).
+    pub(crate) seconds: [f64; 2],
     /// Statistics of the last step.
     pub stats: SolveStats,
 }
@@ -190,15 +201,22 @@ impl<const D: usize> Simulation<D> {
             .implicit
             .take()
             .unwrap_or_else(|| Box::new(ImplicitSolver::new()));
-        let out = self.implicit_viscosity_with(&mut sv, dt);
+        let t = std::time::Instant::now();
+        let out = self.implicit_viscosity_with(&mut sv, dt, 0.5);
+        sv.seconds[1] += t.elapsed().as_secs_f64();
         self.implicit = Some(sv);
         out
     }
 
-    fn implicit_viscosity_with(
+    /// The viscous solve on the current velocity `v*`; `fix` is the fraction of the step over
+    /// which the positions and densities were integrated with `v*` and must be corrected for
+    /// the viscous change (1/2 after the explicit trapezoidal part, 1 after the implicit
+    /// pressure's backward Euler part).
+    pub(crate) fn implicit_viscosity_with(
         &mut self,
         sv: &mut ImplicitSolver<D>,
         dt: f64,
+        fix: f64,
     ) -> Result<(), Divergence> {
         let n = self.n_fluid();
         self.pair_geometry(sv);
@@ -267,7 +285,11 @@ impl<const D: usize> Simulation<D> {
         sv.eta.resize(n, 0.0);
         sv.gamma_dot.resize(n, 0.0);
         sv.tau.resize(n, Tensor::<D>::zeros());
-        let mut stats = SolveStats::default();
+        let mut stats = SolveStats {
+            pressure_iterations: sv.stats.pressure_iterations,
+            pressure_residual: sv.stats.pressure_residual,
+            ..Default::default()
+        };
         let ctx = force_context(s, dt);
         let mut pass = 0usize;
         let mut have_prev = false;
@@ -386,7 +408,7 @@ impl<const D: usize> Simulation<D> {
             let dom = &s.domain;
             let (vn, v0) = (&sv.v_iter, &s.fluid.v);
             s.fluid.x.par_iter_mut().enumerate().for_each(|(i, x)| {
-                *x += (vn[i] - v0[i]) * (0.5 * dt);
+                *x += (vn[i] - v0[i]) * (fix * dt);
                 dom.wrap(x);
             });
         }
@@ -418,7 +440,7 @@ impl<const D: usize> Simulation<D> {
                 .rho
                 .par_iter_mut()
                 .enumerate()
-                .for_each(|(i, r)| *r += 0.5 * dt * c[i]);
+                .for_each(|(i, r)| *r += fix * dt * c[i]);
         }
         s.fluid.v.copy_from_slice(&sv.v_iter);
         let rh = &s.rheology;
@@ -532,7 +554,10 @@ fn anderson_step<const D: usize>(sv: &mut ImplicitSolver<D>, have_prev: bool) {
 }
 
 /// The force context of the implicit scheme's rheology passes.
-fn force_context<const D: usize>(s: &crate::setup::Setup<D>, dt: f64) -> ForceContext<'_, D> {
+pub(crate) fn force_context<const D: usize>(
+    s: &crate::setup::Setup<D>,
+    dt: f64,
+) -> ForceContext<'_, D> {
     ForceContext {
         kernel: &s.kernel,
         eos: &s.eos,
@@ -547,6 +572,7 @@ fn force_context<const D: usize>(s: &crate::setup::Setup<D>, dt: f64) -> ForceCo
         viscous: crate::physics::ViscousOperator::Laplacian,
         dt_s: dt,
         viscous_explicit: false,
+        pressure_explicit: true,
         gradient_correction: s.case.sph.shear_rate_correction,
         density_diffusion: s.case.sph.density_diffusion,
     }

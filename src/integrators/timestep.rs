@@ -21,6 +21,10 @@ pub enum DtLimit {
     Output,
     /// Capped by the case's `sph.max_dt_s`.
     Max,
+    /// Velocity limit `cfl h / max(|v| + sqrt(|p| / rho))` of the implicit pressure.
+    Velocity,
+    /// Acoustic Courant number cap `acoustic_courant h / c` of the implicit pressure.
+    Acoustic,
 }
 
 impl DtLimit {
@@ -32,6 +36,8 @@ impl DtLimit {
             DtLimit::Viscous => "viscous",
             DtLimit::Output => "output",
             DtLimit::Max => "max_dt",
+            DtLimit::Velocity => "velocity",
+            DtLimit::Acoustic => "acoustic",
         }
     }
 }
@@ -51,6 +57,8 @@ pub struct Limits {
     pub courant_s: f64,
     /// k_v h^2 min(rho/eta) (s).
     pub viscous_s: f64,
+    /// Implicit pressure only: `acoustic_courant h / c_max` (s; infinite otherwise).
+    pub acoustic_s: f64,
 }
 
 /// Computes the limits from the last force evaluation.
@@ -89,6 +97,7 @@ pub fn limits<const D: usize>(
         } else {
             f64::INFINITY
         },
+        acoustic_s: f64::INFINITY,
     }
 }
 
@@ -100,6 +109,9 @@ pub fn choose(l: &Limits, cfl: f64) -> (f64, DtLimit) {
     }
     if l.viscous_s < best.0 {
         best = (l.viscous_s, DtLimit::Viscous);
+    }
+    if l.acoustic_s < best.0 {
+        best = (l.acoustic_s, DtLimit::Acoustic);
     }
     best
 }

@@ -57,6 +57,12 @@ pub struct Row {
     pub viscosity_residual: f64,
     /// Implicit scheme, last step: Picard passes (viscous solves) (0: explicit).
     pub picard_passes: u64,
+    /// Implicit pressure, last step: BiCGSTAB iterations (0: explicit pressure).
+    #[serde(default)]
+    pub pressure_iterations: u64,
+    /// Implicit pressure, last step: RMS residual of the density equation over rho0.
+    #[serde(default)]
+    pub pressure_residual: f64,
 }
 
 /// Window of the backward difference of `flow_velocity_m_s` (s): smooths the particle-scale
@@ -71,14 +77,15 @@ pub const TIMESERIES_HEADER: &str =
 /// The header of `timeseries.csv` in `dimension` dimensions: [`TIMESERIES_HEADER`], then the
 /// momentum components `momentum_x_kg_m_s`, `momentum_y_kg_m_s` (and `momentum_z_kg_m_s` in
 /// 3D), `potential_energy_J` and `total_energy_J`, then the implicit solver's
-/// `viscosity_iterations`, `viscosity_residual` and `picard_passes`.
+/// `viscosity_iterations`, `viscosity_residual` and `picard_passes`, and the implicit
+/// pressure's `pressure_iterations` and `pressure_residual`.
 pub fn timeseries_header(dimension: usize) -> String {
     let mut h = TIMESERIES_HEADER.to_string();
     for a in ["x", "y", "z"].iter().take(dimension) {
         h.push_str(&format!(",momentum_{a}_kg_m_s"));
     }
     h.push_str(
-        ",potential_energy_J,total_energy_J,viscosity_iterations,viscosity_residual,picard_passes",
+        ",potential_energy_J,total_energy_J,viscosity_iterations,viscosity_residual,picard_passes,pressure_iterations,pressure_residual",
     );
     h
 }
@@ -336,6 +343,8 @@ impl Recorder {
             viscosity_iterations: stats.viscosity_iterations,
             viscosity_residual: stats.viscosity_residual,
             picard_passes: stats.picard_passes,
+            pressure_iterations: stats.pressure_iterations,
+            pressure_residual: stats.pressure_residual,
         };
         self.rows.push(row.clone());
         let mut csv = String::with_capacity(160 * (self.rows.len() + 1));
@@ -363,12 +372,14 @@ impl Recorder {
             }
             let _ = writeln!(
                 csv,
-                ",{:.9e},{:.9e},{},{:.3e},{}",
+                ",{:.9e},{:.9e},{},{:.3e},{},{},{:.3e}",
                 r.potential_energy_j,
                 r.total_energy_j,
                 r.viscosity_iterations,
                 r.viscosity_residual,
-                r.picard_passes
+                r.picard_passes,
+                r.pressure_iterations,
+                r.pressure_residual
             );
         }
         write_atomic(&self.dir.join("timeseries.csv"), csv.as_bytes())?;
