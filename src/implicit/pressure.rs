@@ -215,9 +215,10 @@ impl<const D: usize> PressureSolver<D> {
     }
 
     /// The diagonal of the operator (Jacobi preconditioner), without the Shepard wall
-    /// pressure's dependence on the particle's own pressure: `1/c_i^2 - dt^2 [sum_j m_j (G_ii
-    /// - G_ji) . g_ij + rho_i V sum_w (G_ii . n_w)(n_w . g_iw)]` with `G_ii = -(1/rho_i^2)
-    /// (sum_j m_j g_ij + sum_w rho_w V g_iw)` and `G_ji = (m_i / rho_i^2) g_ij`.
+    /// pressure's dependence on the particle's own pressure:
+    /// `1/c_i^2 - dt^2 [sum_j m_j (G_ii - G_ji) . g_ij + rho_i V sum_w (G_ii . n_w)(n_w . g_iw)]`
+    /// with `G_ii = -(1/rho_i^2) (sum_j m_j g_ij + sum_w rho_w V g_iw)` and
+    /// `G_ji = (m_i / rho_i^2) g_ij`.
     fn diagonal(&mut self, inp: &PressureInputs<'_, D>) {
         let (fluid, walls) = (inp.fluid, inp.walls);
         let vol = inp.ctx.dx.powi(D as i32);
