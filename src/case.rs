@@ -170,6 +170,11 @@ pub struct SphConfig {
     /// (default) or "pressure".
     #[serde(default)]
     pub sigma_n: crate::stress_state::SigmaNMode,
+    /// Experimental: the wall pressure force of Eq. 10 along the wall normal and gravity only
+    /// (`physics::wall_pressure_direction`; default false, the whole kernel gradient as in
+    /// Adami et al. 2012). See docs/equations.md "Wall pressure" for what it fixes and breaks.
+    #[serde(default)]
+    pub wall_pressure_projection: bool,
 
     /// Time integration scheme: "explicit-wcsph" (default) or "implicit".
     #[serde(default)]
@@ -306,6 +311,7 @@ impl Default for SphConfig {
             wall_layers: None,
             viscous_operator: Default::default(),
             sigma_n: Default::default(),
+            wall_pressure_projection: false,
             scheme: Scheme::default(),
             implicit: ImplicitConfig::default(),
         }

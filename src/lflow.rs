@@ -59,7 +59,8 @@ pub struct LflowConfig {
     /// 0.015 (the paper's criterion, Section 4.2).
     #[serde(default = "d_stop_speed")]
     pub stop_speed_m_s: f64,
-    /// End the run when the flow has stopped (default false).
+    /// End the run when the flow has stopped, or when its front has reached the end wall of
+    /// the channel and nothing more can be measured (default false).
     #[serde(default)]
     pub stop_when_arrested: bool,
 }
@@ -101,8 +102,11 @@ pub struct LflowMeasure {
     pub floor_y_m: f64,
     /// Flow-stop speed (m/s).
     pub stop_speed_m_s: f64,
-    /// End the run at flow stop.
+    /// End the run at flow stop, or when the front reaches the end wall (`end_distance_m`).
     pub stop_when_arrested: bool,
+    /// Flow distance at which the front has reached the channel's end wall: the channel
+    /// length less 2 dx (m).
+    pub end_distance_m: f64,
 }
 
 impl LflowConfig {
@@ -179,6 +183,7 @@ impl LflowConfig {
             floor_y_m: 0.0,
             stop_speed_m_s: self.stop_speed_m_s,
             stop_when_arrested: self.stop_when_arrested,
+            end_distance_m: self.channel_length_m - 2.0 * dx,
         }
     }
 

@@ -60,6 +60,9 @@ pub struct ForceContext<'a, const D: usize> {
     /// Whether the pressure force is part of the momentum pass (false with the implicit
     /// pressure, which applies it in its own solve; the artificial viscosity of Eq. 12 stays).
     pub pressure_explicit: bool,
+    /// The wall pressure force along the wall normal and gravity only
+    /// (`sph.wall_pressure_projection`, [`wall_pressure_direction`]).
+    pub wall_projection: bool,
     /// Kernel-gradient correction of the velocity gradient that gives the shear rate
     /// (`sph.shear_rate_correction`, [`corrected_gradient`]).
     pub gradient_correction: bool,
@@ -588,6 +591,38 @@ pub fn wall_pressure<const D: usize>(
         });
 }
 
+/// The part of the kernel gradient `gw` (fluid particle at offset `r = x_i - x_w` from a wall
+/// particle with normal `n`) that carries the wall pressure force of Eq. 10: its projection on
+/// the plane spanned by `n` and gravity `g` for a particle in front of the wall particle
+/// (`r . n > |r| / 2`), all of `gw` beside or behind it (the edges and corners of blocks, as
+/// for the repulsion). With `g` along `n` (a floor) or `g = 0` it is the projection on `n`.
+///
+/// The wall particles complete the kernel of a fluid particle next to the wall. Along
+/// gravity this completion is the hydrostatic support the particle needs (without it the
+/// particles along a side wall sink). Along the wall and across gravity it is the along-wall
+/// pressure gradient, whose sum over the wall is a net force that a flat wall cannot exert (its
+/// pressure acts along its normal): under a heap whose depth falls towards its front the
+/// Shepard wall pressure pushed a plug sliding on the floor forward, `~ h rho g dH` per unit
+/// width, and on the L-flow it ran away (docs/equations.md "Wall pressure").
+#[inline]
+pub fn wall_pressure_direction<const D: usize>(
+    gw: &Vector<D>,
+    r: &Vector<D>,
+    n: &Vector<D>,
+    gravity: &Vector<D>,
+) -> Vector<D> {
+    if r.dot(n) <= 0.5 * r.norm() {
+        return *gw;
+    }
+    let mut out = n * n.dot(gw);
+    let t = gravity - n * n.dot(gravity);
+    let t2 = t.norm_squared();
+    if t2 > 1e-12 * gravity.norm_squared() && t2 > 0.0 {
+        out += t * (t.dot(gw) / t2);
+    }
+    out
+}
+
 /// Pass 2: the momentum equation (Eq. 10) with artificial viscosity (Eq. 12), wall coupling,
 /// repulsion (Section 2.6), slip traction (Eq. 20) and gravity; also the XSPH correction.
 /// `momentum` and `pair` are pass 1's.
@@ -736,13 +771,17 @@ fn momentum_as<const D: usize, const PERIODIC: bool>(
                     0.0
                 };
                 let (p_w, rho_w) = wall_p[w];
-                // Eq. 10 against the wall particle of mass rho_w V (Adami et al. 2012).
-                let p_term = if ctx.pressure_explicit {
-                    p_i + p_w / (rho_w * rho_w)
-                } else {
-                    0.0
-                };
-                a -= gw * ((p_term + pi_iw) * rho_w * wall_mass_factor);
+                // Eq. 10 against the wall particle of mass rho_w V (Adami et al. 2012); with
+                // `wall_projection` along the wall normal and gravity only.
+                if ctx.pressure_explicit {
+                    let gp = if ctx.wall_projection {
+                        wall_pressure_direction(&gw, &r, &walls.normal[w], &ctx.gravity)
+                    } else {
+                        gw
+                    };
+                    a -= gp * ((p_i + p_w / (rho_w * rho_w)) * rho_w * wall_mass_factor);
+                }
+                a -= gw * (pi_iw * rho_w * wall_mass_factor);
                 let n = &walls.normal[w];
                 if rr < r0 {
                     // Monaghan's force projected on the wall normal for a particle in front of

@@ -475,9 +475,10 @@ fn run_dim<const D: usize>(
             while next_out <= sim.time_s + 1e-12 {
                 next_out += interval;
             }
-            if rec.flow_stop_time_s.is_some()
-                && sim.setup.lflow.is_some_and(|l| l.stop_when_arrested)
-            {
+            if sim.setup.lflow.is_some_and(|l| {
+                l.stop_when_arrested
+                    && (rec.flow_stop_time_s.is_some() || row.flow_distance_m >= l.end_distance_m)
+            }) {
                 break;
             }
         }

@@ -326,6 +326,7 @@ impl<const D: usize> Simulation<D> {
             },
             viscous_explicit: self.implicit.is_none(),
             pressure_explicit: !self.pressure_implicit(),
+            wall_projection: s.case.sph.wall_pressure_projection,
             gradient_correction: s.case.sph.shear_rate_correction,
             density_diffusion: s.case.sph.density_diffusion,
         };
@@ -588,6 +589,17 @@ impl<const D: usize> Simulation<D> {
             .as_ref()
             .map(|s| s.seconds)
             .unwrap_or_default()
+    }
+
+    /// The pressure (Pa) of the last implicit pressure solve, per fluid particle in the current
+    /// order (`None` without the implicit pressure or before its first step).
+    pub fn last_pressure_solution(&self) -> Option<&[f64]> {
+        match &self.implicit {
+            Some(sv) if self.pressure_implicit() && !sv.pressure.p.is_empty() => {
+                Some(&sv.pressure.p)
+            }
+            _ => None,
+        }
     }
 
     /// Iterations and residuals of the last step's solves (zeros for the explicit scheme).

@@ -573,6 +573,7 @@ pub(crate) fn force_context<const D: usize>(
         dt_s: dt,
         viscous_explicit: false,
         pressure_explicit: true,
+        wall_projection: s.case.sph.wall_pressure_projection,
         gradient_correction: s.case.sph.shear_rate_correction,
         density_diffusion: s.case.sph.density_diffusion,
     }

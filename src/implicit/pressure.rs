@@ -27,7 +27,7 @@ use crate::dim::Vector;
 use crate::kernel::Kernel;
 use crate::neighbours::NeighbourList;
 use crate::particles::{Fluid, Walls};
-use crate::physics::ForceContext;
+use crate::physics::{wall_pressure_direction, ForceContext};
 use crate::sim::{Divergence, Simulation};
 use rayon::prelude::*;
 
@@ -49,8 +49,9 @@ pub struct PressureOutcome {
 pub struct PressureSolver<const D: usize> {
     /// `grad_i W_ij` per fluid-fluid pair (zero beyond the support).
     g_ff: Vec<Vector<D>>,
-    /// `grad_i W_iw` per fluid-wall pair.
-    g_fw: Vec<Vector<D>>,
+    /// `grad_i W_iw` per fluid-wall pair, and the part of it that carries the wall pressure
+    /// force (`physics::wall_pressure_direction`).
+    g_fw: Vec<(Vector<D>, Vector<D>)>,
     /// Shepard weight `W_wf / sum_f W_wf` per wall-fluid pair.
     s_wf: Vec<f64>,
     /// Hydrostatic part of the wall pressure, `g . sum_f rho_f (x_w - x_f) W_wf / sum W` (Pa).
@@ -134,7 +135,10 @@ impl<const D: usize> PressureSolver<D> {
             }
         };
         self.g_ff.resize(inp.nl_ff.pairs(), Vector::<D>::zeros());
-        self.g_fw.resize(inp.nl_fw.pairs(), Vector::<D>::zeros());
+        self.g_fw.resize(
+            inp.nl_fw.pairs(),
+            (Vector::<D>::zeros(), Vector::<D>::zeros()),
+        );
         self.s_wf.resize(inp.nl_wf.pairs(), 0.0);
         for v in [
             &mut self.inv_c2,
@@ -168,7 +172,15 @@ impl<const D: usize> PressureSolver<D> {
             MIN_CHUNK,
             &|i, q, g| {
                 for (gk, &w) in g.iter_mut().zip(inp.nl_fw.of(i)) {
-                    *gk = grad(&fluid.x[i], &walls.x[w as usize]);
+                    let w = w as usize;
+                    let gw = grad(&fluid.x[i], &walls.x[w]);
+                    let r = ctx.domain.displacement(&fluid.x[i], &walls.x[w]);
+                    let gp = if ctx.wall_projection {
+                        wall_pressure_direction(&gw, &r, &walls.normal[w], &ctx.gravity)
+                    } else {
+                        gw
+                    };
+                    *gk = (gw, gp);
                 }
                 *q = 1.0 / (fluid.rho[i] * fluid.rho[i]);
             },
@@ -243,7 +255,7 @@ impl<const D: usize> PressureSolver<D> {
                 }
                 let wbase = inp.nl_fw.offset(i);
                 for (k, &w) in inp.nl_fw.of(i).iter().enumerate() {
-                    sum_g += g_fw[wbase + k] * (rho_w[w as usize] * vol);
+                    sum_g += g_fw[wbase + k].1 * (rho_w[w as usize] * vol);
                 }
                 let g_ii = sum_g * (-q);
                 let mut c = 0.0;
@@ -254,7 +266,7 @@ impl<const D: usize> PressureSolver<D> {
                 c -= mi * q * sum_g2;
                 for (k, &w) in inp.nl_fw.of(i).iter().enumerate() {
                     let n = walls.normal[w as usize];
-                    c += fluid.rho[i] * vol * g_ii.dot(&n) * n.dot(&g_fw[wbase + k]);
+                    c += fluid.rho[i] * vol * g_ii.dot(&n) * n.dot(&g_fw[wbase + k].0);
                 }
                 *d = inv_c2[i] - dt2 * c;
             });
@@ -301,7 +313,7 @@ impl<const D: usize> PressureSolver<D> {
                 for (k, &w) in inp.nl_fw.of(i).iter().enumerate() {
                     let w = w as usize;
                     let rw = rho_w[w];
-                    acc -= g_fw[wbase + k] * ((qi + pw[w] / (rw * rw)) * rw * vol);
+                    acc -= g_fw[wbase + k].1 * ((qi + pw[w] / (rw * rw)) * rw * vol);
                 }
                 *a = acc;
                 *u = if affine {
@@ -329,7 +341,7 @@ impl<const D: usize> PressureSolver<D> {
                     let w = w as usize;
                     let n = walls.normal[w];
                     let rel = if affine { ui - walls.v[w] } else { ui };
-                    c += fluid.rho[i] * vol * rel.dot(&n) * n.dot(&g_fw[wbase + k]);
+                    c += fluid.rho[i] * vol * rel.dot(&n) * n.dot(&g_fw[wbase + k].0);
                 }
                 let mut e = p[i] * inv_c2[i] - dt * c;
                 if affine {
