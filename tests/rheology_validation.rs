@@ -239,6 +239,14 @@ fn explore_arrest() {
     if let Ok(v) = std::env::var("SRC") {
         case.sph.shear_rate_correction = v == "1";
     }
+    if let Ok(v) = std::env::var("ACOUSTIC") {
+        case.sph.scheme = rheosph::case::Scheme::Implicit;
+        case.sph.implicit.pressure = rheosph::case::PressureScheme::Implicit;
+        case.sph.implicit.acoustic_courant = v.parse().unwrap();
+    }
+    if std::env::var("PROJ").is_ok() {
+        case.sph.wall_pressure_projection = true;
+    }
     if let Ok(v) = std::env::var("END") {
         case.end_time_s = v.parse().unwrap();
     }
