@@ -280,7 +280,14 @@ impl<const D: usize> Simulation<D> {
         // Backward Euler on the viscous force with Picard passes on the viscosity.
         let cfg = &s.case.sph.implicit;
         sv.v_iter.clear();
-        sv.v_iter.extend_from_slice(&sv.v_star);
+        if fix == 1.0 && self.start.v.len() == n {
+            // After the implicit pressure `v*` carries the whole inviscid kick of the step
+            // (in creeping flow the viscous force takes it back): `v^n` is the closer first
+            // iterate, for the shear rate of the first Picard pass and for CG.
+            sv.v_iter.extend_from_slice(&self.start.v);
+        } else {
+            sv.v_iter.extend_from_slice(&sv.v_star);
+        }
         sv.v_new.resize(n, Vector::<D>::zeros());
         sv.eta.resize(n, 0.0);
         sv.gamma_dot.resize(n, 0.0);

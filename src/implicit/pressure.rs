@@ -79,7 +79,8 @@ pub struct PressureSolver<const D: usize> {
     diag: Vec<f64>,
     /// The solution (Pa).
     pub p: Vec<f64>,
-    b: Vec<f64>,
+    /// The equation at the solution (its true residual).
+    check: Vec<f64>,
     r: Vec<f64>,
     r0: Vec<f64>,
     dir: Vec<f64>,
@@ -365,7 +366,7 @@ impl<const D: usize> PressureSolver<D> {
         self.prepare(inp);
         let n = inp.fluid.len();
         for v in [
-            &mut self.b,
+            &mut self.check,
             &mut self.r,
             &mut self.r0,
             &mut self.dir,
@@ -379,8 +380,7 @@ impl<const D: usize> PressureSolver<D> {
         }
         let scale = 1.0 / (inp.ctx.eos.rho0_kg_m3 * (n.max(1) as f64).sqrt());
         // r = b - A p0 = -F(p0), F the affine equation.
-        let mut tmp = std::mem::take(&mut self.b);
-        tmp.par_iter_mut().for_each(|x| *x = 0.0);
+        let mut check = std::mem::take(&mut self.check);
         let mut x = std::mem::take(&mut self.p);
         x.copy_from_slice(&self.p_eos);
         let mut r = std::mem::take(&mut self.r);
@@ -480,9 +480,9 @@ impl<const D: usize> PressureSolver<D> {
             }
         }
         // Final state: the acceleration and velocity of the solution, and its true residual.
-        self.eval(inp, &x, true, &mut tmp);
-        let true_res = dot(&tmp, &tmp, &mut self.partials).sqrt() * scale;
-        self.b = tmp;
+        self.eval(inp, &x, true, &mut check);
+        let true_res = dot(&check, &check, &mut self.partials).sqrt() * scale;
+        self.check = check;
         self.r = r;
         self.p = x;
         let residual = if res.is_finite() { true_res } else { res };
