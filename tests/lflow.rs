@@ -132,9 +132,8 @@ fn column(dir: &Path, name: &str) -> Vec<(f64, f64)> {
 /// to squeeze under it). Reference: the explicit run, converged in dt (a 4x smaller viscous
 /// step changed its kinetic energy by < 1e-5 relative). Tolerance 3 % (the issue's): kinetic
 /// energy at every output time relative to the explicit one, and x momentum relative to its
-/// largest explicit magnitude (it changes sign). Measured with the shipped case's projected wall
-/// pressure: KE within 0.30 %, momentum within 0.33 % (0.9 % and 0.7 % with the Adami wall
-/// pressure). Before the implicit step corrected the density for its viscous velocity change
+/// largest explicit magnitude (it changes sign). Measured: KE within 0.9 %, momentum within
+/// 0.7 % (0.30 % and 0.33 % with `sph.wall_pressure_projection`). Before the implicit step corrected the density for its viscous velocity change
 /// (docs/equations.md section 12) the implicit kinetic energy was 3-5x too low here. The
 /// implicit pressure is compared on the front over 5 s in `full_lflow_implicit_matches_explicit`:
 /// in this quasi-static gate phase it damps the small pressure-driven motions the explicit
@@ -171,10 +170,10 @@ fn vgm_gate_release_implicit_matches_explicit() {
 /// Issue 5 at full length: the pair of runs to 5 s (the mortar flows about 0.2 m along the
 /// channel), the implicit scheme with the implicit pressure at `c dt / h <= 0.5` (the default
 /// `acoustic_courant`); its front (`front_m`) within 3 % of the explicit front at every output
-/// time. Measured with the projected wall pressure of the shipped case: 0.7 % (flow distance
-/// within 4.2 % once past 0.02 m); with the step set by the flow speed (the shipped
-/// `acoustic_courant = 100`) 6.5 % at the onset of the flow (2.5 s) and 0.05 % at 5 s, with
-/// `c dt / h <= 1` 3.0 %. The explicit run takes about 12 minutes:
+/// time. Measured over 0-3 s: 0.26 % (flow distance within 1.6 % once past 0.02 m); with
+/// `c dt / h <= 1` 2.2 %, with the step set by the flow speed 4.3 % (and 32 % at 8 s). With
+/// `sph.wall_pressure_projection` on in both runs: 0.7 %, 3.0 % and 6.5 %. The explicit run
+/// takes about 12 minutes:
 /// `cargo test --release --test lflow -- --ignored full_`.
 #[test]
 #[ignore]
