@@ -34,12 +34,21 @@ fn last(dir: &Path, column: &str) -> f64 {
 /// Measured: 0.8 % and 0.9 %, 780 steps. With the step set by the flow speed alone (363 steps)
 /// the square lattice rearranges at 0.85 s (kinetic energy 8e-4 J/m, 3.8 % at 1 s), as the
 /// explicit lattice does at 0.75 s without the artificial viscosity.
+/// The same with density diffusion (`delta = 0.1`, its rate an explicit source in the pressure
+/// equation): measured 0.8 % and 1.1 %.
 #[test]
 fn implicit_pressure_hydrostatic_2d_coarse() {
+    for delta in [0.0, 0.1] {
+        hydrostatic_implicit_pressure(delta);
+    }
+}
+
+fn hydrostatic_implicit_pressure(delta: f64) {
     let mut case = implicit_pressure(load("hydrostatic_2d.toml"));
     case.dx_m = 0.01;
     case.sph.implicit.acoustic_courant = 2.0;
-    let dir = out_dir("ip-hydro2d");
+    case.sph.density_diffusion = delta;
+    let dir = out_dir(&format!("ip-hydro2d-{delta}"));
     run(&case, &dir, None);
     let h = 1.3 * case.dx_m;
     let samples = read_probe(&dir.join("probes/vertical.csv")).expect("probe");
@@ -55,7 +64,10 @@ fn implicit_pressure_hydrostatic_2d_coarse() {
         );
         assert!(errs.len() >= 10, "{errs:?}");
         for (y, e) in &errs {
-            assert!(e.abs() < 0.03, "t = {t}: pressure error {e:.4} at y = {y}");
+            assert!(
+                e.abs() < 0.03,
+                "delta {delta}, t = {t}: pressure error {e:.4} at y = {y}"
+            );
         }
     }
     let ke = read_timeseries(&dir.join("timeseries.csv"), "kinetic_energy_J").expect("ke");
