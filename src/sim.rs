@@ -408,18 +408,18 @@ impl<const D: usize> Simulation<D> {
         }
         if self.pressure_implicit() {
             // The pressure is implicit: the Courant limit of Eq. 25 without the sound speed,
-            // h / max |v| over the fluid and the moving walls.
-            // The pressure's geometric stiffness (the pressure force of Eq. 10 changes with
-            // the particle spacing at fixed p) is explicit: its speed sqrt(|p| / rho) joins
-            // the flow speed (docs/equations.md section 13).
-            let vf = s
+            // h / max |v| over the fluid and the moving walls. The pressure's geometric
+            // stiffness (the pressure force of Eq. 10 changes with the particle spacing at
+            // fixed p) is explicit: its speed sqrt(|p| / rho) joins the flow speed
+            // (docs/equations.md section 13). One pass also gives the largest sound speed.
+            let (vf, cmax) = s
                 .fluid
                 .v
                 .par_iter()
                 .zip(self.derived.par_iter())
                 .zip(s.fluid.rho.par_iter())
-                .map(|((v, d), &r)| v.norm() + (d.p.abs() / r).sqrt())
-                .reduce(|| 0.0, f64::max);
+                .map(|((v, d), &r)| (v.norm() + (d.p.abs() / r).sqrt(), d.c))
+                .reduce(|| (0.0, 0.0), |a, b| (a.0.max(b.0), a.1.max(b.1)));
             let vw = s.walls.v.iter().map(|v| v.norm()).fold(0.0, f64::max);
             let vmax = vf.max(vw);
             let h = s.kernel.smoothing_length();
@@ -428,11 +428,6 @@ impl<const D: usize> Simulation<D> {
             // viscosity alpha h c / 8 (Monaghan 2005), so the diffusion limit 0.125 h^2 / nu
             // gives h / (alpha c).
             let alpha = s.case.sph.alpha;
-            let cmax = self
-                .derived
-                .par_iter()
-                .map(|d| d.c)
-                .reduce(|| 0.0, f64::max);
             if cmax > 0.0 {
                 if alpha > 0.0 {
                     l.viscous_s = l.viscous_s.min(h / (alpha * cmax));
@@ -580,15 +575,6 @@ impl<const D: usize> Simulation<D> {
             return Err(e);
         }
         Ok(())
-    }
-
-    /// Wall time spent so far in the implicit pressure and viscosity solves (s; zeros for
-    /// the explicit scheme).
-    pub fn solve_seconds(&self) -> [f64; 2] {
-        self.implicit
-            .as_ref()
-            .map(|s| s.seconds)
-            .unwrap_or_default()
     }
 
     /// The pressure (Pa) of the last implicit pressure solve, per fluid particle in the current

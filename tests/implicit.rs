@@ -306,33 +306,6 @@ fn implicit_hydrostatic_2d_coarse() {
     assert!(ke.last().expect("rows").1 < 0.1 * ke_max);
 }
 
-const COLLAPSE: &str = r#"
-name = "viscous_collapse"
-dimension = 2
-dx_m = 0.005
-gravity_m_s2 = [0.0, -9.81]
-end_time_s = 0.5
-output_interval_s = 0.025
-flow_axis = "x"
-[material]
-model = "newtonian"
-mu_pa_s = 100.0
-density_kg_m3 = 1000.0
-[sph]
-alpha = 0.02
-[[fluid]]
-min_m = [0.0, 0.0]
-max_m = [0.05, 0.1]
-[[walls]]
-kind = "tank"
-min_m = [0.0, 0.0]
-max_m = [0.3, 0.15]
-open = ["+y"]
-condition = "free-slip"
-[output]
-vtk = false
-"#;
-
 /// A viscous column collapse (Newtonian, mu = 100 Pa s, column 0.05 m x 0.1 m, free-slip tank,
 /// dx = 5 mm, Reynolds number about 0.1): the explicit scheme runs at its viscous limit
 /// (5.2e-5 s), the implicit one at the courant limit (1.35e-4 s). Source: the explicit run.
@@ -340,7 +313,7 @@ vtk = false
 /// has moved more than dx (measured: at most 0.9 %).
 #[test]
 fn viscous_collapse_implicit_matches_explicit() {
-    let case = case_from(COLLAPSE);
+    let case = case_from(common::COLLAPSE);
     let dir_e = out_dir("collapse-explicit");
     run(&case, &dir_e, None);
     let dir_i = out_dir("collapse-implicit");
@@ -374,7 +347,7 @@ fn viscous_collapse_implicit_matches_explicit() {
 /// products, gather loops): the time series of a short collapse match exactly.
 #[test]
 fn implicit_is_thread_count_independent() {
-    let mut case = implicit(case_from(COLLAPSE));
+    let mut case = implicit(case_from(common::COLLAPSE));
     case.end_time_s = 0.05;
     let d1 = out_dir("implicit-1t");
     let d2 = out_dir("implicit-2t");

@@ -98,35 +98,8 @@ fn implicit_pressure_poiseuille_2d_coarse() {
     }
 }
 
-const COLLAPSE: &str = r#"
-name = "viscous_collapse"
-dimension = 2
-dx_m = 0.005
-gravity_m_s2 = [0.0, -9.81]
-end_time_s = 0.5
-output_interval_s = 0.025
-flow_axis = "x"
-[material]
-model = "newtonian"
-mu_pa_s = 100.0
-density_kg_m3 = 1000.0
-[sph]
-alpha = 0.02
-[[fluid]]
-min_m = [0.0, 0.0]
-max_m = [0.05, 0.1]
-[[walls]]
-kind = "tank"
-min_m = [0.0, 0.0]
-max_m = [0.3, 0.15]
-open = ["+y"]
-condition = "free-slip"
-[output]
-vtk = false
-"#;
-
 fn collapse() -> Case {
-    Case::from_toml(COLLAPSE, Path::new("collapse.toml")).unwrap_or_else(|e| panic!("{e}"))
+    Case::from_toml(common::COLLAPSE, Path::new("collapse.toml")).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// The viscous column collapse of `implicit::viscous_collapse_implicit_matches_explicit`

@@ -45,6 +45,17 @@ pub fn dist2<const D: usize>(a: &[Vector<D>], b: &[Vector<D>], partials: &mut Ve
     partials.iter().sum()
 }
 
+/// `sum_i a_i b_i` over scalars, in fixed chunks (see [`dot`]).
+pub fn dot_scalar(a: &[f64], b: &[f64], partials: &mut Vec<f64>) -> f64 {
+    let n = a.len().div_ceil(CHUNK);
+    partials.resize(n, 0.0);
+    partials
+        .par_iter_mut()
+        .zip(a.par_chunks(CHUNK).zip(b.par_chunks(CHUNK)))
+        .for_each(|(s, (x, y))| *s = x.iter().zip(y).map(|(u, v)| u * v).sum());
+    partials.iter().sum()
+}
+
 /// `sum_i a_i` in fixed chunks (see [`dot`]).
 pub fn sum(a: &[f64], partials: &mut Vec<f64>) -> f64 {
     let n = a.len().div_ceil(CHUNK);

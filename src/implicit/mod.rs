@@ -154,8 +154,6 @@ pub struct ImplicitSolver<const D: usize> {
     pub(crate) pressure: pressure::PressureSolver<D>,
     /// Density-diffusion rates of the step (kg/m^3/s), for the implicit pressure.
     pub(crate) drho_explicit: Vec<f64>,
-    /// Wall time spent so far in the pressure solves and in the viscous solves (s).
-    pub(crate) seconds: [f64; 2],
     /// Statistics of the last step.
     pub stats: SolveStats,
 }
@@ -201,9 +199,7 @@ impl<const D: usize> Simulation<D> {
             .implicit
             .take()
             .unwrap_or_else(|| Box::new(ImplicitSolver::new()));
-        let t = std::time::Instant::now();
         let out = self.implicit_viscosity_with(&mut sv, dt, 0.5);
-        sv.seconds[1] += t.elapsed().as_secs_f64();
         self.implicit = Some(sv);
         out
     }

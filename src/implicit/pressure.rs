@@ -21,7 +21,7 @@
 //! preconditioner, matrix-free over the neighbour lists, with fixed-chunk reductions (the
 //! same bits with any thread count).
 
-use super::cg::CHUNK;
+use super::cg::dot_scalar as dot;
 use super::{force_context, ImplicitSolver};
 use crate::dim::Vector;
 use crate::kernel::Kernel;
@@ -69,7 +69,7 @@ pub struct PressureSolver<const D: usize> {
     /// Wall pressures of the current iterate (Pa).
     pw: Vec<f64>,
     /// Pressure acceleration of the current iterate (m/s^2).
-    pub a: Vec<Vector<D>>,
+    a: Vec<Vector<D>>,
     /// Velocity of the current iterate (m/s).
     pub u: Vec<Vector<D>>,
     /// Density change over the step, `dt C(u) + dt drho_explicit`, of the last affine
@@ -90,17 +90,6 @@ pub struct PressureSolver<const D: usize> {
     y: Vec<f64>,
     z: Vec<f64>,
     partials: Vec<f64>,
-}
-
-/// `sum_i a_i b_i` in fixed chunks (see `cg::dot`).
-fn dot(a: &[f64], b: &[f64], partials: &mut Vec<f64>) -> f64 {
-    let n = a.len().div_ceil(CHUNK);
-    partials.resize(n, 0.0);
-    partials
-        .par_iter_mut()
-        .zip(a.par_chunks(CHUNK).zip(b.par_chunks(CHUNK)))
-        .for_each(|(s, (x, y))| *s = x.iter().zip(y).map(|(u, v)| u * v).sum());
-    partials.iter().sum()
 }
 
 /// Everything a pressure solve reads.
@@ -543,7 +532,6 @@ impl<const D: usize> Simulation<D> {
                 .for_each(|(i, d)| *d = der[i].drho_diffusion);
         }
         let cfg = self.setup.case.sph.implicit.clone();
-        let clock = std::time::Instant::now();
         let outcome = {
             let s = &self.setup;
             let ctx = force_context(s, dt);
@@ -561,7 +549,6 @@ impl<const D: usize> Simulation<D> {
             sv.pressure
                 .solve(&inp, cfg.pressure_tolerance, cfg.max_iterations)
         };
-        sv.seconds[0] += clock.elapsed().as_secs_f64();
         sv.stats.pressure_iterations = outcome.iterations as u64;
         sv.stats.pressure_residual = outcome.residual;
         if !outcome.converged {
@@ -598,10 +585,7 @@ impl<const D: usize> Simulation<D> {
         if self.lists_stale() {
             self.rebuild(false);
         }
-        let clock = std::time::Instant::now();
-        let visc = self.implicit_viscosity_with(sv, dt, 1.0);
-        sv.seconds[1] += clock.elapsed().as_secs_f64();
-        visc?;
+        self.implicit_viscosity_with(sv, dt, 1.0)?;
         // Pressure of the end state (Eq. 11) for the outputs and sigma_n.
         let eos = self.setup.eos;
         let rho = &self.setup.fluid.rho;

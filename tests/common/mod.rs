@@ -36,3 +36,32 @@ pub fn run(case: &Case, dir: &Path, threads: Option<usize>) -> RunSummary {
     };
     run_case(case, Path::new("test.toml"), &opts).unwrap_or_else(|e| panic!("{e}"))
 }
+
+/// A viscous column collapse (Newtonian, mu = 100 Pa s, column 0.05 m x 0.1 m in a free-slip
+/// tank, dx = 5 mm, Reynolds number about 0.1), shared by the implicit-scheme tests.
+pub const COLLAPSE: &str = r#"
+name = "viscous_collapse"
+dimension = 2
+dx_m = 0.005
+gravity_m_s2 = [0.0, -9.81]
+end_time_s = 0.5
+output_interval_s = 0.025
+flow_axis = "x"
+[material]
+model = "newtonian"
+mu_pa_s = 100.0
+density_kg_m3 = 1000.0
+[sph]
+alpha = 0.02
+[[fluid]]
+min_m = [0.0, 0.0]
+max_m = [0.05, 0.1]
+[[walls]]
+kind = "tank"
+min_m = [0.0, 0.0]
+max_m = [0.3, 0.15]
+open = ["+y"]
+condition = "free-slip"
+[output]
+vtk = false
+"#;
