@@ -228,6 +228,15 @@ pub struct ImplicitConfig {
     /// Implicit pressure: largest acoustic Courant number `c dt / h` (default 0.5).
     #[serde(default = "default_acoustic_courant")]
     pub acoustic_courant: f64,
+    /// Implicit pressure: weight `theta` of the end-of-step state in the pressure and the
+    /// continuity update (1 = backward Euler, 0.5 = trapezoidal, no acoustic damping;
+    /// docs/equations.md section 13). Default 1.
+    #[serde(default = "default_theta")]
+    pub pressure_theta: f64,
+}
+
+fn default_theta() -> f64 {
+    1.0
 }
 
 fn default_acoustic_courant() -> f64 {
@@ -273,6 +282,7 @@ impl Default for ImplicitConfig {
             pressure: PressureScheme::default(),
             pressure_tolerance: default_pressure_tol(),
             acoustic_courant: default_acoustic_courant(),
+            pressure_theta: default_theta(),
         }
     }
 }

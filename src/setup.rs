@@ -240,6 +240,12 @@ impl<const D: usize> Setup<D> {
             imp.acoustic_courant > 0.0 && imp.acoustic_courant <= 100.0,
             "in (0, 100]",
         );
+        pr.range(
+            "sph.implicit.pressure_theta",
+            imp.pressure_theta,
+            (0.5..=1.0).contains(&imp.pressure_theta),
+            "in [0.5, 1]",
+        );
         if sph.xsph_epsilon > 0.0
             && sph.scheme == crate::case::Scheme::Implicit
             && imp.pressure == crate::case::PressureScheme::Implicit

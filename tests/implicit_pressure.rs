@@ -38,17 +38,18 @@ fn last(dir: &Path, column: &str) -> f64 {
 /// equation): measured 0.8 % and 1.1 %.
 #[test]
 fn implicit_pressure_hydrostatic_2d_coarse() {
-    for delta in [0.0, 0.1] {
-        hydrostatic_implicit_pressure(delta);
+    for (delta, theta) in [(0.0, 1.0), (0.1, 1.0), (0.0, 0.55)] {
+        hydrostatic_implicit_pressure(delta, theta);
     }
 }
 
-fn hydrostatic_implicit_pressure(delta: f64) {
+fn hydrostatic_implicit_pressure(delta: f64, theta: f64) {
     let mut case = implicit_pressure(load("hydrostatic_2d.toml"));
     case.dx_m = 0.01;
     case.sph.implicit.acoustic_courant = 2.0;
+    case.sph.implicit.pressure_theta = theta;
     case.sph.density_diffusion = delta;
-    let dir = out_dir(&format!("ip-hydro2d-{delta}"));
+    let dir = out_dir(&format!("ip-hydro2d-{delta}-{theta}"));
     run(&case, &dir, None);
     let h = 1.3 * case.dx_m;
     let samples = read_probe(&dir.join("probes/vertical.csv")).expect("probe");
@@ -66,13 +67,26 @@ fn hydrostatic_implicit_pressure(delta: f64) {
         for (y, e) in &errs {
             assert!(
                 e.abs() < 0.03,
-                "delta {delta}, t = {t}: pressure error {e:.4} at y = {y}"
+                "delta {delta}, theta {theta}, t = {t}: pressure error {e:.4} at y = {y}"
             );
         }
     }
     let ke = read_timeseries(&dir.join("timeseries.csv"), "kinetic_energy_J").expect("ke");
     let ke_max = ke.iter().map(|r| r.1).fold(0.0, f64::max);
-    assert!(ke.last().expect("rows").1 < 0.1 * ke_max, "{ke:?}");
+    if theta == 1.0 {
+        // Backward Euler damps the settling oscillation.
+        assert!(ke.last().expect("rows").1 < 0.1 * ke_max, "{ke:?}");
+    } else {
+        // The trapezoidal rule conserves the acoustic energy of a linear wave: the settling
+        // oscillation persists (the artificial viscosity alone damps it) but must not grow.
+        let max_in = |a: f64, b: f64| {
+            ke.iter()
+                .filter(|r| r.0 > a && r.0 <= b)
+                .map(|r| r.1)
+                .fold(0.0, f64::max)
+        };
+        assert!(max_in(0.5, 1.0) <= max_in(0.0, 0.5), "{ke:?}");
+    }
     let mass = read_timeseries(&dir.join("timeseries.csv"), "mass_kg").expect("mass");
     assert_eq!(mass.first().map(|m| m.1), mass.last().map(|m| m.1));
     let steps = last(&dir, "step");
@@ -140,43 +154,56 @@ fn viscous_collapse_implicit_pressure_matches_explicit() {
 
 /// The pressure solve satisfies its own equation: after one step from a disturbed state (a
 /// column released in a tank), the density change of every particle equals the linearised
-/// Eq. 11 between the start-of-step pressure and the solved one, `rho^{n+1} - rho^n = (p -
-/// p(rho^n)) / c^2` up to the solve's residual, for a Newtonian fluid with no viscous
+/// Eq. 11 between the start-of-step pressure and the solved one, `rho^{n+1} - rho^n = (p^theta -
+/// p(rho^n)) / (theta c^2)` up to the solve's residual (`p^theta = theta p^{n+1} + (1 - theta)
+/// p^n` is the pressure the solve returns; docs/equations.md section 13), for backward Euler
+/// (theta = 1) and the trapezoidal rule (theta = 1/2), a Newtonian fluid with no viscous
 /// correction (mu tiny) and no density diffusion. Tolerance: 1e-6 rho0 per particle, ten times
 /// the tight solve tolerance (1e-8 RMS) allows for its largest local residual.
 #[test]
 fn pressure_solve_satisfies_its_equation() {
-    let mut case = implicit_pressure(collapse());
-    case.material.mu_pa_s = Some(1e-6);
-    case.sph.implicit.pressure_tolerance = 1e-8;
-    let mut sim: Simulation<2> =
-        build::<2>(&case, Path::new("collapse.toml")).unwrap_or_else(|e| panic!("{e}"));
-    sim.step(1.0).unwrap_or_else(|e| panic!("{e}"));
-    let rho0 = sim.setup.eos.rho0_kg_m3;
-    let f = &sim.setup.fluid;
-    let mut rho_n = vec![0.0; f.len()];
-    for (i, &id) in f.id.iter().enumerate() {
-        rho_n[id as usize] = f.rho[i];
+    for theta in [1.0, 0.5] {
+        let mut case = implicit_pressure(collapse());
+        case.material.mu_pa_s = Some(1e-6);
+        case.sph.implicit.pressure_tolerance = 1e-8;
+        case.sph.implicit.pressure_theta = theta;
+        let mut sim: Simulation<2> =
+            build::<2>(&case, Path::new("collapse.toml")).unwrap_or_else(|e| panic!("{e}"));
+        sim.step(1.0).unwrap_or_else(|e| panic!("{e}"));
+        let rho0 = sim.setup.eos.rho0_kg_m3;
+        let f = &sim.setup.fluid;
+        let mut rho_n = vec![0.0; f.len()];
+        for (i, &id) in f.id.iter().enumerate() {
+            rho_n[id as usize] = f.rho[i];
+        }
+        let eos = sim.setup.eos;
+        sim.step(1.0).unwrap_or_else(|e| panic!("{e}"));
+        let p = sim
+            .last_pressure_solution()
+            .expect("implicit pressure")
+            .to_vec();
+        let stats = sim.solve_stats();
+        assert!(stats.pressure_iterations > 0 && stats.pressure_residual <= 1e-8);
+        // The solve ran after any reordering of the step: p, rho and id are aligned.
+        let f = &sim.setup.fluid;
+        let mut worst = 0.0f64;
+        let mut change = 0.0f64;
+        for (i, &r_new) in f.rho.iter().enumerate() {
+            let r0 = rho_n[f.id[i] as usize];
+            let c = eos.sound_speed(r0);
+            let predicted = r0 + (p[i] - eos.pressure(r0)) / (theta * c * c);
+            worst = worst.max((r_new - predicted).abs() / rho0);
+            change = change.max((r_new - r0).abs() / rho0);
+        }
+        eprintln!(
+            "theta {theta}: pressure equation worst {worst:.3e} rho0 (largest change {change:.3e})"
+        );
+        assert!(
+            change > 1e-5,
+            "the step must change the density: {change:e}"
+        );
+        assert!(worst < 1e-6, "theta {theta}: {worst:e}");
     }
-    let eos = sim.setup.eos;
-    sim.step(1.0).unwrap_or_else(|e| panic!("{e}"));
-    let p = sim
-        .last_pressure_solution()
-        .expect("implicit pressure")
-        .to_vec();
-    let stats = sim.solve_stats();
-    assert!(stats.pressure_iterations > 0 && stats.pressure_residual <= 1e-8);
-    // The solve ran after any reordering of the step: p, rho and id are aligned.
-    let f = &sim.setup.fluid;
-    let mut worst = 0.0f64;
-    for (i, &r_new) in f.rho.iter().enumerate() {
-        let r0 = rho_n[f.id[i] as usize];
-        let c = eos.sound_speed(r0);
-        let predicted = r0 + (p[i] - eos.pressure(r0)) / (c * c);
-        worst = worst.max((r_new - predicted).abs() / rho0);
-    }
-    eprintln!("pressure equation: worst {worst:.3e} rho0");
-    assert!(worst < 1e-6, "{worst:e}");
 }
 
 /// The implicit pressure gives bit-identical results with 1 and 2 threads (fixed-chunk dot
@@ -194,8 +221,8 @@ fn implicit_pressure_is_thread_count_independent() {
     assert_eq!(a, b);
 }
 
-/// Case checks: XSPH is refused with the implicit pressure, and an acoustic Courant number or a
-/// pressure tolerance out of range names its key.
+/// Case checks: XSPH is refused with the implicit pressure, and an acoustic Courant number, a
+/// pressure tolerance or a theta out of range names its key.
 #[test]
 fn implicit_pressure_case_errors_name_the_key() {
     let mut case = implicit_pressure(collapse());
@@ -219,4 +246,14 @@ fn implicit_pressure_case_errors_name_the_key() {
         .expect("refused")
         .to_string();
     assert!(e.contains("sph.implicit.pressure_tolerance"), "{e}");
+    let mut case = implicit_pressure(collapse());
+    case.sph.implicit.pressure_theta = 0.4;
+    let e = build::<2>(&case, Path::new("c.toml"))
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(
+        e.contains("sph.implicit.pressure_theta") && e.contains("0.4") && e.contains("[0.5, 1]"),
+        "{e}"
+    );
 }

@@ -101,25 +101,32 @@ fn lflow_3d_sets_up_and_steps() {
 /// viscous step limit, about 3.2e-6 s) and with the implicit scheme, its pressure `pressure`
 /// and the acoustic Courant cap `acoustic` (the shipped case's wall pressure for all);
 /// returns the two output folders.
-fn explicit_and_implicit(
+/// The coarse series 1 VGM L-flow to `end_s` by the implicit scheme with the given pressure
+/// scheme, acoustic Courant number and theta.
+fn implicit_run(
     end_s: f64,
     tag: &str,
     pressure: PressureScheme,
     acoustic: f64,
-) -> (std::path::PathBuf, std::path::PathBuf) {
+    theta: f64,
+) -> std::path::PathBuf {
     let mut implicit = coarse("series1_vgm", end_s);
     assert_eq!(implicit.sph.scheme, Scheme::Implicit, "shipped scheme");
     implicit.sph.implicit.pressure = pressure;
     implicit.sph.implicit.acoustic_courant = acoustic;
-    let mut explicit = implicit.clone();
-    explicit.sph.scheme = Scheme::ExplicitWcsph;
-    let (de, di) = (
-        out_dir(&format!("lflow-{tag}-explicit")),
-        out_dir(&format!("lflow-{tag}-implicit")),
-    );
-    run(&explicit, &de, None);
+    implicit.sph.implicit.pressure_theta = theta;
+    let di = out_dir(&format!("lflow-{tag}-implicit"));
     run(&implicit, &di, None);
-    (de, di)
+    di
+}
+
+/// The same case by the explicit scheme (explicit viscosity and pressure).
+fn explicit_run(end_s: f64, tag: &str) -> std::path::PathBuf {
+    let mut explicit = coarse("series1_vgm", end_s);
+    explicit.sph.scheme = Scheme::ExplicitWcsph;
+    let de = out_dir(&format!("lflow-{tag}-explicit"));
+    run(&explicit, &de, None);
+    de
 }
 
 fn column(dir: &Path, name: &str) -> Vec<(f64, f64)> {
@@ -134,37 +141,51 @@ fn column(dir: &Path, name: &str) -> Vec<(f64, f64)> {
 /// energy at every output time relative to the explicit one, and x momentum relative to its
 /// largest explicit magnitude (it changes sign). Measured: KE within 0.9 %, momentum within
 /// 0.7 % (0.30 % and 0.33 % with `sph.wall_pressure_projection`). Before the implicit step corrected the density for its viscous velocity change
-/// (docs/equations.md section 12) the implicit kinetic energy was 3-5x too low here. The
-/// implicit pressure is compared on the front over 5 s in `full_lflow_implicit_matches_explicit`:
-/// in this quasi-static gate phase it damps the small pressure-driven motions the explicit
-/// run keeps (kinetic energy 6-10 % apart at `c dt / h = 0.5`, 2-3x at the velocity step).
+/// (docs/equations.md section 12) the implicit kinetic energy was 3-5x too low here.
+/// The same with the implicit pressure by the trapezoidal rule (`pressure_theta = 0.5`) at
+/// `c dt / h <= 0.5`: measured KE and momentum within 2.3 %. This quasi-static phase is made of
+/// small pressure-driven oscillations, so its kinetic energy converges with the step as the
+/// rule's phase error does (second order): 0.45 % at `c dt / h <= 0.25`, 11 % at 1 (13 % at
+/// theta 0.55), against 9 % for backward Euler at 0.5. The front, which the L-flow cases are
+/// judged on, is compared over 5 s in `full_lflow_implicit_matches_explicit`.
 #[test]
 fn vgm_gate_release_implicit_matches_explicit() {
-    let (de, di) = explicit_and_implicit(0.5, "gate", PressureScheme::Explicit, 0.5);
-    let (ke, ki) = (
-        column(&de, "kinetic_energy_J"),
-        column(&di, "kinetic_energy_J"),
-    );
-    let (me, mi) = (
-        column(&de, "momentum_x_kg_m_s"),
-        column(&di, "momentum_x_kg_m_s"),
-    );
-    assert_eq!(ke.len(), ki.len());
-    assert!(ke.len() >= 11, "{} outputs", ke.len());
-    let m_scale = me.iter().map(|r| r.1.abs()).fold(0.0, f64::max);
-    assert!(m_scale > 0.0);
-    let (mut worst_ke, mut worst_m) = (0.0f64, 0.0f64);
-    for k in 1..ke.len() {
-        assert!((ke[k].0 - ki[k].0).abs() < 1e-9, "output times");
-        worst_ke = worst_ke.max((ki[k].1 - ke[k].1).abs() / ke[k].1);
-        worst_m = worst_m.max((mi[k].1 - me[k].1).abs() / m_scale);
+    let de = explicit_run(0.5, "gate");
+    for (pressure, acoustic, theta, tag) in [
+        (PressureScheme::Explicit, 0.5, 1.0, "gate"),
+        (PressureScheme::Implicit, 0.5, 0.5, "gate-ip"),
+    ] {
+        let di = implicit_run(0.5, tag, pressure, acoustic, theta);
+        let (ke, ki) = (
+            column(&de, "kinetic_energy_J"),
+            column(&di, "kinetic_energy_J"),
+        );
+        let (me, mi) = (
+            column(&de, "momentum_x_kg_m_s"),
+            column(&di, "momentum_x_kg_m_s"),
+        );
+        assert_eq!(ke.len(), ki.len());
+        assert!(ke.len() >= 11, "{} outputs", ke.len());
+        let m_scale = me.iter().map(|r| r.1.abs()).fold(0.0, f64::max);
+        assert!(m_scale > 0.0);
+        let (mut worst_ke, mut worst_m) = (0.0f64, 0.0f64);
+        for k in 1..ke.len() {
+            assert!((ke[k].0 - ki[k].0).abs() < 1e-9, "output times");
+            worst_ke = worst_ke.max((ki[k].1 - ke[k].1).abs() / ke[k].1);
+            worst_m = worst_m.max((mi[k].1 - me[k].1).abs() / m_scale);
+        }
+        eprintln!(
+            "gate release, {pressure:?} pressure (c dt/h <= {acoustic}, theta {theta}): KE within {worst_ke:.4}, momentum within {worst_m:.4}"
+        );
+        assert!(
+            worst_ke < 0.03,
+            "{tag}: kinetic energy differs by {worst_ke:.4}"
+        );
+        assert!(
+            worst_m < 0.03,
+            "{tag}: x momentum differs by {worst_m:.4} of its scale"
+        );
     }
-    eprintln!("gate release: KE within {worst_ke:.4}, momentum within {worst_m:.4}");
-    assert!(worst_ke < 0.03, "kinetic energy differs by {worst_ke:.4}");
-    assert!(
-        worst_m < 0.03,
-        "x momentum differs by {worst_m:.4} of its scale"
-    );
 }
 
 /// Issue 5 at full length: the pair of runs to 5 s (the mortar flows about 0.2 m along the
@@ -178,7 +199,8 @@ fn vgm_gate_release_implicit_matches_explicit() {
 #[test]
 #[ignore]
 fn full_lflow_implicit_matches_explicit() {
-    let (de, di) = explicit_and_implicit(5.0, "full", PressureScheme::Implicit, 0.5);
+    let de = explicit_run(5.0, "full");
+    let di = implicit_run(5.0, "full", PressureScheme::Implicit, 1.0, 0.5);
     let (fe, fi) = (column(&de, "front_m"), column(&di, "front_m"));
     assert_eq!(fe.len(), fi.len());
     let worst = fe

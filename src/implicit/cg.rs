@@ -68,12 +68,24 @@ pub fn sum(a: &[f64], partials: &mut Vec<f64>) -> f64 {
 }
 
 /// A symmetric positive definite operator on per-particle vectors with a block-diagonal
-/// preconditioner.
-pub trait BlockOperator<const D: usize> {
-    /// `out = A x` (may use scratch held by the operator).
-    fn apply(&mut self, x: &[Vector<D>], out: &mut [Vector<D>]);
-    /// `z = P^-1 r` (P: the block diagonal of A).
-    fn precondition(&self, r: &[Vector<D>], z: &mut [Vector<D>]);
+/// preconditioner, given row by row so that [`pcg`] can fuse each row with the vector
+/// updates and partial sums of its iteration (two parallel passes per iteration instead of
+/// eight: at a few thousand particles the passes, not the arithmetic, set the cost on two
+/// threads).
+pub trait BlockOperator<const D: usize>: Sync {
+    /// Row `i` of `A x`, with `x_j` given by `x(j)`.
+    fn row(&self, i: usize, x: impl Fn(usize) -> Vector<D>) -> Vector<D>;
+    /// Row `i` of `P^-1 r` (P: the block diagonal of A).
+    fn precondition_row(&self, i: usize, r: &Vector<D>) -> Vector<D>;
+
+    /// `out = A x`.
+    fn apply(&self, x: &[Vector<D>], out: &mut [Vector<D>]) {
+        out.par_chunks_mut(CHUNK).enumerate().for_each(|(c, o)| {
+            for (k, oi) in o.iter_mut().enumerate() {
+                *oi = self.row(c * CHUNK + k, |j| x[j]);
+            }
+        });
+    }
 }
 
 /// Scratch vectors of [`pcg`], kept between solves (no allocation once sized).
@@ -82,8 +94,10 @@ pub struct CgScratch<const D: usize> {
     r: Vec<Vector<D>>,
     z: Vec<Vector<D>>,
     p: Vec<Vector<D>>,
+    p_next: Vec<Vector<D>>,
     q: Vec<Vector<D>>,
     partials: Vec<f64>,
+    partials2: Vec<f64>,
 }
 
 /// What a solve achieved.
@@ -98,8 +112,10 @@ pub struct CgOutcome {
 }
 
 /// Solves `A x = b` from the initial guess in `x` until `|b - A x| <= tol |b|` or `max_it`
-/// iterations. Every reduction is a fixed-chunk [`dot`], every vector update a parallel map, so
-/// the result is bit-identical for any thread count.
+/// iterations. Every reduction is summed in fixed chunks of [`CHUNK`] rows (serial inside a
+/// chunk, chunks added in order), so the result is bit-identical for any thread count. Each
+/// iteration is two parallel passes: `p = z + beta p` fused into `q = A p` and `p . q`, then
+/// `x += alpha p`, `r -= alpha q`, `z = P^-1 r`, `r . r` and `r . z`.
 pub fn pcg<const D: usize, Op: BlockOperator<D>>(
     op: &mut Op,
     b: &[Vector<D>],
@@ -109,9 +125,12 @@ pub fn pcg<const D: usize, Op: BlockOperator<D>>(
     s: &mut CgScratch<D>,
 ) -> CgOutcome {
     let n = b.len();
-    for v in [&mut s.r, &mut s.z, &mut s.p, &mut s.q] {
+    for v in [&mut s.r, &mut s.z, &mut s.p, &mut s.p_next, &mut s.q] {
         v.resize(n, Vector::<D>::zeros());
     }
+    let nc = n.div_ceil(CHUNK);
+    s.partials.resize(nc, 0.0);
+    s.partials2.resize(nc, 0.0);
     let bnorm = dot(b, b, &mut s.partials).sqrt();
     if bnorm == 0.0 {
         x.par_iter_mut().for_each(|v| *v = Vector::<D>::zeros());
@@ -121,11 +140,32 @@ pub fn pcg<const D: usize, Op: BlockOperator<D>>(
             converged: true,
         };
     }
-    op.apply(x, &mut s.q);
-    s.r.par_iter_mut()
-        .zip(b.par_iter().zip(s.q.par_iter()))
-        .for_each(|(r, (b, q))| *r = b - q);
-    let mut res = dot(&s.r, &s.r, &mut s.partials).sqrt() / bnorm;
+    let op = &*op;
+    // r = b - A x, z = P^-1 r, p = z; r . r and r . z.
+    {
+        let xs = &*x;
+        s.r.par_chunks_mut(CHUNK)
+            .zip(s.z.par_chunks_mut(CHUNK))
+            .zip(s.p.par_chunks_mut(CHUNK))
+            .zip(s.partials.par_iter_mut().zip(s.partials2.par_iter_mut()))
+            .enumerate()
+            .for_each(|(c, (((r, z), p), (rr, rz)))| {
+                let (mut a, mut bb) = (0.0, 0.0);
+                for k in 0..r.len() {
+                    let i = c * CHUNK + k;
+                    let ri = b[i] - op.row(i, |j| xs[j]);
+                    let zi = op.precondition_row(i, &ri);
+                    a += ri.dot(&ri);
+                    bb += ri.dot(&zi);
+                    r[k] = ri;
+                    z[k] = zi;
+                    p[k] = zi;
+                }
+                *rr = a;
+                *rz = bb;
+            });
+    }
+    let mut res = s.partials.iter().sum::<f64>().sqrt() / bnorm;
     if res <= tol {
         return CgOutcome {
             iterations: 0,
@@ -133,36 +173,74 @@ pub fn pcg<const D: usize, Op: BlockOperator<D>>(
             converged: true,
         };
     }
-    op.precondition(&s.r, &mut s.z);
-    s.p.copy_from_slice(&s.z);
-    let mut rz = dot(&s.r, &s.z, &mut s.partials);
+    let mut rz: f64 = s.partials2.iter().sum();
+    let mut beta = 0.0;
+    let mut first = true;
     let mut it = 0;
     while it < max_it {
         it += 1;
-        op.apply(&s.p, &mut s.q);
-        let pq = dot(&s.p, &s.q, &mut s.partials);
+        // p = z + beta p (after the first iteration), q = A p, p . q.
+        {
+            let (z, p_old) = (&s.z, &s.p);
+            let pj = |j: usize| z[j] + p_old[j] * beta;
+            s.q.par_chunks_mut(CHUNK)
+                .zip(s.p_next.par_chunks_mut(CHUNK))
+                .zip(s.partials.par_iter_mut())
+                .enumerate()
+                .for_each(|(c, ((q, pn), pq))| {
+                    let mut acc = 0.0;
+                    for k in 0..q.len() {
+                        let i = c * CHUNK + k;
+                        let (pi, qi) = if first {
+                            (p_old[i], op.row(i, |j| p_old[j]))
+                        } else {
+                            (pj(i), op.row(i, pj))
+                        };
+                        acc += pi.dot(&qi);
+                        q[k] = qi;
+                        pn[k] = pi;
+                    }
+                    *pq = acc;
+                });
+        }
+        std::mem::swap(&mut s.p, &mut s.p_next);
+        first = false;
+        let pq: f64 = s.partials.iter().sum();
         if pq.is_nan() || pq <= 0.0 {
             // Not positive definite (or breakdown): stop, the caller sees the residual.
             break;
         }
         let alpha = rz / pq;
-        x.par_iter_mut()
-            .zip(s.p.par_iter())
-            .for_each(|(x, p)| *x += p * alpha);
-        s.r.par_iter_mut()
-            .zip(s.q.par_iter())
-            .for_each(|(r, q)| *r -= q * alpha);
-        res = dot(&s.r, &s.r, &mut s.partials).sqrt() / bnorm;
+        // x += alpha p, r -= alpha q, z = P^-1 r; r . r and r . z.
+        {
+            let (p, q) = (&s.p, &s.q);
+            x.par_chunks_mut(CHUNK)
+                .zip(s.r.par_chunks_mut(CHUNK))
+                .zip(s.z.par_chunks_mut(CHUNK))
+                .zip(s.partials.par_iter_mut().zip(s.partials2.par_iter_mut()))
+                .enumerate()
+                .for_each(|(c, (((xc, r), z), (rr, rzp)))| {
+                    let (mut a, mut bb) = (0.0, 0.0);
+                    for k in 0..r.len() {
+                        let i = c * CHUNK + k;
+                        xc[k] += p[i] * alpha;
+                        r[k] -= q[i] * alpha;
+                        a += r[k].dot(&r[k]);
+                        let zi = op.precondition_row(i, &r[k]);
+                        bb += r[k].dot(&zi);
+                        z[k] = zi;
+                    }
+                    *rr = a;
+                    *rzp = bb;
+                });
+        }
+        res = s.partials.iter().sum::<f64>().sqrt() / bnorm;
         if res <= tol {
             break;
         }
-        op.precondition(&s.r, &mut s.z);
-        let rz_new = dot(&s.r, &s.z, &mut s.partials);
-        let beta = rz_new / rz;
+        let rz_new: f64 = s.partials2.iter().sum();
+        beta = rz_new / rz;
         rz = rz_new;
-        s.p.par_iter_mut()
-            .zip(s.z.par_iter())
-            .for_each(|(p, z)| *p = z + *p * beta);
     }
     CgOutcome {
         iterations: it,
@@ -185,23 +263,19 @@ mod tests {
     }
 
     impl BlockOperator<2> for Chain {
-        fn apply(&mut self, x: &[Vector<2>], out: &mut [Vector<2>]) {
-            let n = x.len();
-            for i in 0..n {
-                let mut o = self.diag[i] * x[i];
-                if i > 0 {
-                    o -= x[i - 1] * self.k;
-                }
-                if i + 1 < n {
-                    o -= x[i + 1] * self.k;
-                }
-                out[i] = o;
+        fn row(&self, i: usize, x: impl Fn(usize) -> Vector<2>) -> Vector<2> {
+            let n = self.diag.len();
+            let mut o = self.diag[i] * x(i);
+            if i > 0 {
+                o -= x(i - 1) * self.k;
             }
+            if i + 1 < n {
+                o -= x(i + 1) * self.k;
+            }
+            o
         }
-        fn precondition(&self, r: &[Vector<2>], z: &mut [Vector<2>]) {
-            for i in 0..r.len() {
-                z[i] = self.diag[i].try_inverse().expect("SPD block") * r[i];
-            }
+        fn precondition_row(&self, i: usize, r: &Vector<2>) -> Vector<2> {
+            self.diag[i].try_inverse().expect("SPD block") * r
         }
     }
 

@@ -199,20 +199,22 @@ impl<const D: usize> Simulation<D> {
             .implicit
             .take()
             .unwrap_or_else(|| Box::new(ImplicitSolver::new()));
-        let out = self.implicit_viscosity_with(&mut sv, dt, 0.5);
+        let out = self.implicit_viscosity_with(&mut sv, dt, 0.5, false);
         self.implicit = Some(sv);
         out
     }
 
     /// The viscous solve on the current velocity `v*`; `fix` is the fraction of the step over
     /// which the positions and densities were integrated with `v*` and must be corrected for
-    /// the viscous change (1/2 after the explicit trapezoidal part, 1 after the implicit
-    /// pressure's backward Euler part).
+    /// the viscous change (1/2 after the explicit trapezoidal part, `theta` after the implicit
+    /// pressure's theta rule); `start_from_v_n`: the first Picard iterate is `v^n` (after the
+    /// implicit pressure) instead of `v*`.
     pub(crate) fn implicit_viscosity_with(
         &mut self,
         sv: &mut ImplicitSolver<D>,
         dt: f64,
         fix: f64,
+        start_from_v_n: bool,
     ) -> Result<(), Divergence> {
         let n = self.n_fluid();
         self.pair_geometry(sv);
@@ -276,7 +278,7 @@ impl<const D: usize> Simulation<D> {
         // Backward Euler on the viscous force with Picard passes on the viscosity.
         let cfg = &s.case.sph.implicit;
         sv.v_iter.clear();
-        if fix == 1.0 && self.start.v.len() == n {
+        if start_from_v_n && self.start.v.len() == n {
             // After the implicit pressure `v*` carries the whole inviscid kick of the step
             // (in creeping flow the viscous force takes it back): `v^n` is the closer first
             // iterate, for the shear rate of the first Picard pass and for CG.
@@ -509,11 +511,11 @@ impl<const D: usize> Simulation<D> {
             },
         );
         let mut out = vec![Vector::<D>::zeros(); n];
-        let mut op = ViscousMatrix {
+        let op = ViscousMatrix {
             nl: &self.nl_ff,
             sys: &sv.sys,
         };
-        cg::BlockOperator::apply(&mut op, v, &mut out);
+        cg::BlockOperator::apply(&op, v, &mut out);
         // A v - M v - (known wall terms, here rhs with v* = 0) = K v; a = -K v / m.
         (0..n)
             .map(|i| -(out[i] - v[i] * s.fluid.mass[i] - sv.sys.rhs[i]) / s.fluid.mass[i])

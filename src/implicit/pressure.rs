@@ -1,12 +1,15 @@
 //! Implicit pressure (`[sph.implicit] pressure = "implicit"`, docs/equations.md section 13):
-//! the weakly compressible pressure of Eqs. 9-11 integrated by backward Euler, so that the time
-//! step no longer follows the sound speed (Eq. 25's `h / c`) but the flow velocity.
+//! the weakly compressible pressure of Eqs. 9-11 integrated by the theta rule (backward Euler
+//! at `theta = 1`, the default; trapezoidal at 1/2), so that the time step no longer follows
+//! the sound speed (Eq. 25's `h / c`) but the flow velocity.
 //!
 //! With the velocity `v_adv = v^n + dt a_other` (gravity and the wall repulsion), the pressure
-//! at the end of the step solves, per fluid particle `i`,
+//! acting over the step, `p^theta = theta p^{n+1} + (1 - theta) p^n`, solves, per fluid
+//! particle `i`,
 //!
 //! ```text
-//! p_i = p(rho_i^n) + c_i^2 dt C_i(v_adv + dt G(p))          (Eq. 11 linearised, Eq. 9)
+//! p_i^theta = p(rho_i^n) + theta c_i^2 dt [theta C_i(v_adv + dt G(p^theta))
+//!             + (1 - theta) C_i(v^n)]                        (Eq. 11 linearised, Eq. 9)
 //! ```
 //!
 //! where `G(p)` is the pressure part of Eq. 10 (the symmetric SPH gradient with the Adami
@@ -75,6 +78,8 @@ pub struct PressureSolver<const D: usize> {
     /// Density change over the step, `dt C(u) + dt drho_explicit`, of the last affine
     /// evaluation (kg/m^3).
     pub drho_step: Vec<f64>,
+    /// Explicit part of the density rate, `drho_explicit + (1 - theta) C(v^n)` (kg/m^3/s).
+    extra: Vec<f64>,
     /// Jacobi preconditioner: the diagonal of the operator.
     diag: Vec<f64>,
     /// The solution (Pa).
@@ -104,6 +109,10 @@ pub struct PressureInputs<'a, const D: usize> {
     pub wall_p: &'a [(f64, f64)],
     /// Explicit density rate added to the equation (density diffusion), kg/m^3/s.
     pub drho_explicit: &'a [f64],
+    /// The velocity at the start of the step (m/s), for the `(1 - theta)` part of Eq. 9.
+    pub v_n: &'a [Vector<D>],
+    /// Weight of the end-of-step state (1 = backward Euler, 1/2 = trapezoidal).
+    pub theta: f64,
     pub dt: f64,
 }
 
@@ -213,6 +222,38 @@ impl<const D: usize> PressureSolver<D> {
             .par_iter_mut()
             .zip(fluid.rho.par_iter())
             .for_each(|(p, &r)| *p = ctx.eos.pressure(r));
+        // The start-of-step part of the continuity rate, `(1 - theta) C(v^n)`, with the
+        // geometry of `eval`.
+        let vol = ctx.dx.powi(D as i32);
+        let (g_ff, g_fw) = (&self.g_ff, &self.g_fw);
+        let w_n = 1.0 - inp.theta;
+        self.extra.resize(n, 0.0);
+        self.extra
+            .par_iter_mut()
+            .with_min_len(MIN_CHUNK)
+            .enumerate()
+            .for_each(|(i, e)| {
+                *e = inp.drho_explicit[i];
+                if w_n == 0.0 {
+                    return;
+                }
+                let (v, ui) = (inp.v_n, inp.v_n[i]);
+                let mut c = 0.0;
+                let base = inp.nl_ff.offset(i);
+                for (k, &j) in inp.nl_ff.of(i).iter().enumerate() {
+                    c += fluid.mass[j as usize] * (ui - v[j as usize]).dot(&g_ff[base + k]);
+                }
+                let wbase = inp.nl_fw.offset(i);
+                for (k, &w) in inp.nl_fw.of(i).iter().enumerate() {
+                    let w = w as usize;
+                    let nrm = walls.normal[w];
+                    c += fluid.rho[i]
+                        * vol
+                        * (ui - walls.v[w]).dot(&nrm)
+                        * nrm.dot(&g_fw[wbase + k].0);
+                }
+                *e += w_n * c;
+            });
         self.diagonal(inp);
     }
 
@@ -225,6 +266,7 @@ impl<const D: usize> PressureSolver<D> {
         let (fluid, walls) = (inp.fluid, inp.walls);
         let vol = inp.ctx.dx.powi(D as i32);
         let dt2 = inp.dt * inp.dt;
+        let theta = inp.theta;
         let (g_ff, g_fw, rho_w) = (&self.g_ff, &self.g_fw, &self.rho_w);
         let (inv_c2, inv_rho2) = (&self.inv_c2, &self.inv_rho2);
         self.diag
@@ -258,7 +300,7 @@ impl<const D: usize> PressureSolver<D> {
                     let n = walls.normal[w as usize];
                     c += fluid.rho[i] * vol * g_ii.dot(&n) * n.dot(&g_fw[wbase + k].0);
                 }
-                *d = inv_c2[i] - dt2 * c;
+                *d = inv_c2[i] / theta - theta * dt2 * c;
             });
     }
 
@@ -313,7 +355,8 @@ impl<const D: usize> PressureSolver<D> {
                 };
             });
         let u = &self.u;
-        let (inv_c2, p_eos) = (&self.inv_c2, &self.p_eos);
+        let (inv_c2, p_eos, extra) = (&self.inv_c2, &self.p_eos, &self.extra);
+        let theta = inp.theta;
         self.drho_step.resize(out.len(), 0.0);
         out.par_iter_mut()
             .zip(self.drho_step.par_iter_mut())
@@ -333,10 +376,10 @@ impl<const D: usize> PressureSolver<D> {
                     let rel = if affine { ui - walls.v[w] } else { ui };
                     c += fluid.rho[i] * vol * rel.dot(&n) * n.dot(&g_fw[wbase + k].0);
                 }
-                let mut e = p[i] * inv_c2[i] - dt * c;
+                let mut e = p[i] * inv_c2[i] / theta - theta * dt * c;
                 if affine {
-                    e -= p_eos[i] * inv_c2[i] + dt * inp.drho_explicit[i];
-                    *dr = dt * (c + inp.drho_explicit[i]);
+                    e -= p_eos[i] * inv_c2[i] / theta + dt * extra[i];
+                    *dr = dt * (theta * c + extra[i]);
                 }
                 *o = e;
             });
@@ -486,10 +529,11 @@ impl<const D: usize> PressureSolver<D> {
 impl<const D: usize> Simulation<D> {
     /// One step with the implicit pressure and the implicit viscosity (docs/equations.md
     /// section 13): the rates at `n` without the pressure force, `v_adv = v^n + dt a`, the
-    /// pressure solve at `x^n`, `v' = v_adv + dt G(p)`, `x = x^n + dt v'`, `rho = rho^n + dt
-    /// C(v')`, then the viscous solve on `v'` with the positions and densities corrected by the
-    /// whole viscous change (backward Euler throughout: `x^{n+1} = x^n + dt v^{n+1}`, `rho^{n+1}
-    /// = rho^n + dt C(v^{n+1})` up to the geometry of the correction).
+    /// pressure solve at `x^n`, `v' = v_adv + dt G(p^theta)`, `x = x^n + dt (theta v' + (1 -
+    /// theta) v^n)`, `rho = rho^n + dt (theta C(v') + (1 - theta) C(v^n))`, then the viscous
+    /// solve on `v'` with the positions and densities corrected by `theta` times the viscous
+    /// change (`x^{n+1} = x^n + dt (theta v^{n+1} + (1 - theta) v^n)`, and the same for
+    /// `rho^{n+1}` up to the geometry of the correction).
     pub(crate) fn step_implicit_pressure(&mut self, t_max_s: f64) -> Result<(), Divergence> {
         let t0 = self.time_s;
         self.begin_step(t0);
@@ -544,6 +588,8 @@ impl<const D: usize> Simulation<D> {
                 nl_wf: &self.nl_wf,
                 wall_p: &self.wall_p,
                 drho_explicit: &sv.drho_explicit,
+                v_n: &self.start.v,
+                theta: cfg.pressure_theta,
                 dt,
             };
             sv.pressure
@@ -567,7 +613,8 @@ impl<const D: usize> Simulation<D> {
             let s = &mut self.setup;
             let (u, dr) = (&sv.pressure.u, &sv.pressure.drho_step);
             let dom = &s.domain;
-            let x0 = &self.start.x;
+            let (x0, v0) = (&self.start.x, &self.start.v);
+            let theta = cfg.pressure_theta;
             s.fluid
                 .x
                 .par_iter_mut()
@@ -576,7 +623,7 @@ impl<const D: usize> Simulation<D> {
                 .enumerate()
                 .for_each(|(i, ((x, v), r))| {
                     *v = u[i];
-                    *x = x0[i] + u[i] * dt;
+                    *x = x0[i] + (u[i] * theta + v0[i] * (1.0 - theta)) * dt;
                     dom.wrap(x);
                     *r += dr[i];
                 });
@@ -585,7 +632,7 @@ impl<const D: usize> Simulation<D> {
         if self.lists_stale() {
             self.rebuild(false);
         }
-        self.implicit_viscosity_with(sv, dt, 1.0)?;
+        self.implicit_viscosity_with(sv, dt, cfg.pressure_theta, true)?;
         // Pressure of the end state (Eq. 11) for the outputs and sigma_n.
         let eos = self.setup.eos;
         let rho = &self.setup.fluid.rho;

@@ -54,28 +54,20 @@ pub struct ViscousMatrix<'a, const D: usize> {
 }
 
 impl<const D: usize> BlockOperator<D> for ViscousMatrix<'_, D> {
-    fn apply(&mut self, x: &[Vector<D>], out: &mut [Vector<D>]) {
+    #[inline]
+    fn row(&self, i: usize, x: impl Fn(usize) -> Vector<D>) -> Vector<D> {
         let sys = self.sys;
-        let nl = self.nl;
-        out.par_iter_mut()
-            .with_min_len(MIN_CHUNK)
-            .enumerate()
-            .for_each(|(i, o)| {
-                let mut acc = sys.diag[i] * x[i];
-                let base = nl.offset(i);
-                for (k, &j) in nl.of(i).iter().enumerate() {
-                    acc -= x[j as usize] * sys.k[base + k];
-                }
-                *o = acc;
-            });
+        let mut acc = sys.diag[i] * x(i);
+        let base = self.nl.offset(i);
+        for (k, &j) in self.nl.of(i).iter().enumerate() {
+            acc -= x(j as usize) * sys.k[base + k];
+        }
+        acc
     }
 
-    fn precondition(&self, r: &[Vector<D>], z: &mut [Vector<D>]) {
-        z.par_iter_mut()
-            .with_min_len(MIN_CHUNK)
-            .zip(r.par_iter())
-            .zip(self.sys.diag_inv.par_iter())
-            .for_each(|((z, r), p)| *z = p * r);
+    #[inline]
+    fn precondition_row(&self, i: usize, r: &Vector<D>) -> Vector<D> {
+        self.sys.diag_inv[i] * r
     }
 }
 
