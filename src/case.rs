@@ -233,6 +233,10 @@ pub struct ImplicitConfig {
     /// docs/equations.md section 13). Default 1.
     #[serde(default = "default_theta")]
     pub pressure_theta: f64,
+    /// Two-level preconditioner of the viscous solve: block Jacobi plus a coarse correction on
+    /// aggregates of edge 2h (`implicit/coarse.rs`; default true).
+    #[serde(default = "default_true")]
+    pub coarse_level: bool,
 }
 
 fn default_theta() -> f64 {
@@ -283,6 +287,7 @@ impl Default for ImplicitConfig {
             pressure_tolerance: default_pressure_tol(),
             acoustic_courant: default_acoustic_courant(),
             pressure_theta: default_theta(),
+            coarse_level: true,
         }
     }
 }

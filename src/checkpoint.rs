@@ -206,8 +206,8 @@ pub fn capture<const D: usize>(
     let (x_ref, wx_ref) = sim.list_reference();
     let l = &sim.last_limits;
     Checkpoint {
-        case_hash: case_hash(&s.case),
-        case_json: serde_json::to_string(&s.case).unwrap_or_default(),
+        case_hash: case_hash(&s.case_as_given),
+        case_json: serde_json::to_string(&s.case_as_given).unwrap_or_default(),
         case_file: case_file.display().to_string(),
         dimension: D as u32,
         sim: SimState {

@@ -36,8 +36,12 @@ pub struct Probe<const D: usize> {
 /// Everything resolved from a case, before particles are bound to a solver.
 #[derive(Clone, Debug)]
 pub struct Setup<const D: usize> {
-    /// The case as read.
+    /// The case as resolved: with an `[lflow]` section, the L-flow fluid block, box and gate
+    /// added to its own blocks and walls (`LflowConfig::expand`).
     pub case: Case,
+    /// The case as read (what checkpoints store and hash: expanding it again must give the
+    /// same particles).
+    pub case_as_given: Case,
     /// dx (m).
     pub dx: f64,
     /// The kernel.
@@ -111,6 +115,7 @@ impl<const D: usize> Setup<D> {
     /// Validates and resolves a case; every problem found is reported.
     pub fn new(case: &Case, file: &Path) -> Result<Self, CaseError> {
         let mut pr = Problems { list: Vec::new() };
+        let case_as_given = case.clone();
         let expanded;
         let mut lflow = None;
         let case = match &case.lflow {
@@ -688,6 +693,7 @@ impl<const D: usize> Setup<D> {
         })?;
         Ok(Self {
             case: case.clone(),
+            case_as_given,
             lflow,
             dx,
             kernel: CubicSpline::new(h),

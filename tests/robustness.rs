@@ -360,10 +360,30 @@ fn the_density_band_is_configurable() {
 /// references, clock and counters, compared exactly).
 #[test]
 fn resume_is_bit_for_bit() {
-    let dir = scratch("resume");
-    let case = write(&dir, "c.toml", &small_dam_break());
+    check_resume("resume", &small_dam_break(), 0.01, 0.03125, 0.0625, 9);
+}
+
+/// The same for the implicit scheme on the coarse L-flow (series 1 VGM, Murata walls, the
+/// rising gate, the implicit pressure by the trapezoidal rule and the two-level viscous
+/// preconditioner, whose aggregates come from the Verlet reference kept in the checkpoint and
+/// whose coarse factor is redone every step): the solver state a checkpoint does not hold
+/// must not change the result.
+#[test]
+fn resume_is_bit_for_bit_implicit() {
+    let text = shipped("lflow/series1_vgm.toml")
+        .replace("dx_m = 0.0032", "dx_m = 0.01")
+        .replace("end_time_s = 10.0", "end_time_s = 0.4");
+    assert!(text.contains("end_time_s = 0.4") && text.contains("pressure_theta"));
+    check_resume("resume-implicit", &text, 0.05, 0.2, 0.4, 9);
+}
+
+fn check_resume(tag: &str, text: &str, every: f64, half_t: f64, end_t: f64, rows: usize) {
+    let dir = scratch(tag);
+    let case = write(&dir, "c.toml", text);
     let full = dir.join("full");
     let half = dir.join("half");
+    let every = every.to_string();
+    let half_s = half_t.to_string();
     let o = run(&[
         &"run",
         &case,
@@ -371,7 +391,7 @@ fn resume_is_bit_for_bit() {
         &full,
         &"--quiet",
         &"--checkpoint-every",
-        &"0.01",
+        &every,
         &"--threads",
         &"2",
     ]);
@@ -383,21 +403,21 @@ fn resume_is_bit_for_bit() {
         &half,
         &"--quiet",
         &"--checkpoint-every",
-        &"0.01",
+        &every,
         &"--end-time",
-        &"0.03125",
+        &half_s,
         &"--threads",
         &"2",
     ]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     let mid = rheosph::checkpoint::read(&half.join("checkpoint/latest.bin")).expect("mid");
-    assert_eq!(mid.sim.time_s, 0.03125);
+    assert!((mid.sim.time_s - half_t).abs() < 1e-9, "{}", mid.sim.time_s);
     let o = run(&[&"run", &"--resume", &half, &"--quiet", &"--threads", &"1"]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     assert_same_outputs(&full, &half);
     let a = rheosph::checkpoint::read(&full.join("checkpoint/latest.bin")).expect("full");
     let b = rheosph::checkpoint::read(&half.join("checkpoint/latest.bin")).expect("half");
-    assert_eq!(a.sim.time_s, 0.0625);
+    assert!((a.sim.time_s - end_t).abs() < 1e-9, "{}", a.sim.time_s);
     assert!(a.sim == b.sim, "final solver states differ");
     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
     assert_eq!(bits(&a.sim.x), bits(&b.sim.x));
@@ -414,7 +434,7 @@ fn resume_is_bit_for_bit() {
         .map(|l| l.split(',').next().unwrap_or("").parse().expect("time"))
         .collect();
     assert!(times.windows(2).all(|w| w[1] > w[0]), "{times:?}");
-    assert_eq!(times.len(), 9);
+    assert_eq!(times.len(), rows);
 }
 
 /// A checkpoint is refused for another case, and a damaged latest checkpoint falls back to

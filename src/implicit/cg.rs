@@ -3,6 +3,7 @@
 //! Stiefel 1952; Saad 2003, Alg. 9.1) over per-particle `D`-vectors, matrix-free: the operator
 //! is given by [`BlockOperator`].
 
+use super::coarse::CoarseSpace;
 use crate::dim::Vector;
 use rayon::prelude::*;
 
@@ -115,7 +116,9 @@ pub struct CgOutcome {
 /// iterations. Every reduction is summed in fixed chunks of [`CHUNK`] rows (serial inside a
 /// chunk, chunks added in order), so the result is bit-identical for any thread count. Each
 /// iteration is two parallel passes: `p = z + beta p` fused into `q = A p` and `p . q`, then
-/// `x += alpha p`, `r -= alpha q`, `z = P^-1 r`, `r . r` and `r . z`.
+/// `x += alpha p`, `r -= alpha q`, `z = P^-1 r`, `r . r` and `r . z`. With a `coarse` level
+/// (enabled) the preconditioner is two-level: `z = P^-1 r + R^T A_c^-1 R r`
+/// ([`CoarseSpace`]), its coarse part computed serially between the passes.
 pub fn pcg<const D: usize, Op: BlockOperator<D>>(
     op: &mut Op,
     b: &[Vector<D>],
@@ -123,7 +126,11 @@ pub fn pcg<const D: usize, Op: BlockOperator<D>>(
     tol: f64,
     max_it: usize,
     s: &mut CgScratch<D>,
+    mut coarse: Option<&mut CoarseSpace<D>>,
 ) -> CgOutcome {
+    if coarse.as_ref().is_some_and(|c| !c.enabled) {
+        coarse = None;
+    }
     let n = b.len();
     for v in [&mut s.r, &mut s.z, &mut s.p, &mut s.p_next, &mut s.q] {
         v.resize(n, Vector::<D>::zeros());
@@ -174,6 +181,10 @@ pub fn pcg<const D: usize, Op: BlockOperator<D>>(
         };
     }
     let mut rz: f64 = s.partials2.iter().sum();
+    if let Some(c) = coarse.as_deref_mut() {
+        rz += c.correct(&s.r);
+        prolong(c, &s.z, 0.0, &mut s.p);
+    }
     let mut beta = 0.0;
     let mut first = true;
     let mut it = 0;
@@ -238,15 +249,35 @@ pub fn pcg<const D: usize, Op: BlockOperator<D>>(
         if res <= tol {
             break;
         }
-        let rz_new: f64 = s.partials2.iter().sum();
+        let mut rz_new: f64 = s.partials2.iter().sum();
+        if let Some(c) = coarse.as_deref_mut() {
+            rz_new += c.correct(&s.r);
+        }
         beta = rz_new / rz;
         rz = rz_new;
+        if let Some(c) = coarse.as_deref() {
+            // Two-level: p = (z + R^T e_c) + beta p in a pass of its own, so that the
+            // matrix-vector pass stays a plain gather.
+            prolong(c, &s.z, beta, &mut s.p);
+            first = true;
+        }
     }
     CgOutcome {
         iterations: it,
         residual: res,
         converged: res <= tol,
     }
+}
+
+/// `p = (z + R^T e_c) + beta p` (the two-level preconditioned residual into the search
+/// direction).
+fn prolong<const D: usize>(c: &CoarseSpace<D>, z: &[Vector<D>], beta: f64, p: &mut [Vector<D>]) {
+    p.par_chunks_mut(CHUNK).enumerate().for_each(|(k, pc)| {
+        for (m, pi) in pc.iter_mut().enumerate() {
+            let i = k * CHUNK + m;
+            *pi = (z[i] + c.ec[c.agg[i] as usize]) + *pi * beta;
+        }
+    });
 }
 
 #[cfg(test)]
@@ -304,7 +335,7 @@ mod tests {
         op.apply(&x_true, &mut b);
         let mut x = vec![Vector::<2>::zeros(); n];
         let mut s = CgScratch::default();
-        let out = pcg(&mut op, &b, &mut x, 1e-12, 500, &mut s);
+        let out = pcg(&mut op, &b, &mut x, 1e-12, 500, &mut s, None);
         assert!(out.converged, "{out:?}");
         assert!(out.iterations > 1 && out.iterations < 200, "{out:?}");
         let mut p = Vec::new();
@@ -313,7 +344,7 @@ mod tests {
         assert!(rel < 1e-9, "relative error {rel:e}");
         // An iteration cap below what is needed is reported as not converged.
         let mut x = vec![Vector::<2>::zeros(); n];
-        let out = pcg(&mut op, &b, &mut x, 1e-12, 2, &mut s);
+        let out = pcg(&mut op, &b, &mut x, 1e-12, 2, &mut s, None);
         assert!(!out.converged && out.iterations == 2 && out.residual > 1e-12);
     }
 

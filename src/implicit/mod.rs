@@ -22,6 +22,7 @@
 //! 5. the rheology state update (Eq. 26) with the final gamma_dot and dt.
 
 pub mod cg;
+pub mod coarse;
 pub mod pressure;
 pub mod viscosity;
 
@@ -38,6 +39,12 @@ use rayon::prelude::*;
 use viscosity::{assemble, rheology_pass, AssembleInputs, ViscousMatrix, ViscousSystem, NO_WALL};
 
 const MIN_CHUNK: usize = 64;
+
+/// Edge of the coarse level's aggregates over h (about 15 particles in 2D at h = 1.3 dx). On
+/// the paper's L-flow (first 3 s, 2 threads) 2h gave 7.3 CG iterations per step and 70.3 s,
+/// 3h 8.3 and 65.8 s (the coarse factor is a quarter the work), 4h 9.1 iterations; block
+/// Jacobi alone 17.5 and 68.7 s.
+const COARSE_EDGE_OVER_H: f64 = 3.0;
 
 /// Kernel geometry of every pair of one neighbour list, aligned with the list (zeros for pairs
 /// beyond the support).
@@ -142,6 +149,9 @@ pub struct ImplicitSolver<const D: usize> {
     murata: Vec<u32>,
     sys: ViscousSystem<D>,
     cg: CgScratch<D>,
+    /// Coarse level of the viscous preconditioner.
+    coarse: coarse::CoarseSpace<D>,
+    coarse_seen: u64,
     partials: Vec<f64>,
     /// Continuity-rate change of the viscous velocity change, per particle (1/s kg/m^3).
     drho_fix: Vec<f64>,
@@ -163,6 +173,7 @@ impl<const D: usize> ImplicitSolver<D> {
     pub fn new() -> Self {
         Self {
             lists_seen: u64::MAX,
+            coarse_seen: u64::MAX,
             ..Default::default()
         }
     }
@@ -296,6 +307,18 @@ impl<const D: usize> Simulation<D> {
             ..Default::default()
         };
         let ctx = force_context(s, dt);
+        // Two-level preconditioner (implicit/coarse.rs): aggregates of edge 3h, rebuilt with
+        // the neighbour lists from the positions they were built at (the Verlet reference,
+        // which checkpoints keep: a resumed run builds the same aggregates).
+        let use_coarse = cfg.coarse_level;
+        if use_coarse && sv.coarse_seen != self.rebuilds {
+            sv.coarse.build(
+                self.list_reference().0,
+                &self.nl_ff,
+                COARSE_EDGE_OVER_H * s.kernel.smoothing_length(),
+            );
+            sv.coarse_seen = self.rebuilds;
+        }
         let mut pass = 0usize;
         let mut have_prev = false;
         loop {
@@ -342,6 +365,14 @@ impl<const D: usize> Simulation<D> {
                 },
             );
             sv.v_new.copy_from_slice(&sv.v_iter);
+            // The coarse matrix is factored at the first Picard pass of each step: a
+            // preconditioner need not follow the viscosity exactly (refactoring at every pass
+            // changed the CG iterations of the paper's L-flow by none), and once per step keeps
+            // the run a function of its state (a resumed run gives the same bits).
+            if use_coarse && pass == 0 {
+                let diag = &sv.sys.diag;
+                sv.coarse.factor(|i| diag[i].trace() / D as f64, &sv.sys.k);
+            }
             let mut op = ViscousMatrix {
                 nl: &self.nl_ff,
                 sys: &sv.sys,
@@ -353,6 +384,11 @@ impl<const D: usize> Simulation<D> {
                 cg_tolerance,
                 cfg.max_iterations,
                 &mut sv.cg,
+                if use_coarse {
+                    Some(&mut sv.coarse)
+                } else {
+                    None
+                },
             );
             stats.viscosity_iterations += out.iterations as u64;
             stats.viscosity_residual = out.residual;
