@@ -588,6 +588,12 @@ impl<const D: usize> Simulation<D> {
         }
     }
 
+    /// Kernel factors of the fluid-fluid pairs of the last force evaluation (aligned with the
+    /// fluid-fluid lists).
+    pub(crate) fn force_pairs(&self) -> &[crate::physics::PairTerms] {
+        &self.scratch.pair
+    }
+
     /// Iterations and residuals of the last step's solves (zeros for the explicit scheme).
     pub fn solve_stats(&self) -> SolveStats {
         self.implicit.as_ref().map(|s| s.stats).unwrap_or_default()

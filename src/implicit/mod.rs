@@ -36,7 +36,9 @@ use crate::walls::slip::murata_acceleration;
 use crate::walls::WallCondition;
 use cg::{dist2, dot, pcg, CgScratch};
 use rayon::prelude::*;
-use viscosity::{assemble, rheology_pass, AssembleInputs, ViscousMatrix, ViscousSystem, NO_WALL};
+use viscosity::{
+    assemble, rheology_pass, AssembleInputs, StoredGradients, ViscousMatrix, ViscousSystem, NO_WALL,
+};
 
 const MIN_CHUNK: usize = 64;
 
@@ -86,7 +88,9 @@ impl PairGeometry {
         xn: &[Vector<D>],
         walls: Option<&Walls<D>>,
         half_dx: f64,
+        g: &mut Vec<Vector<D>>,
     ) {
+        g.resize(self.owner.len(), Vector::<D>::zeros());
         let rc2 = kernel.support_radius().powi(2);
         let h = kernel.smoothing_length();
         let eta2 = 0.01 * h * h;
@@ -96,8 +100,9 @@ impl PairGeometry {
             .with_min_len(4 * MIN_CHUNK)
             .zip(self.f.par_iter_mut())
             .zip(self.d_i.par_iter_mut())
+            .zip(g.par_iter_mut())
             .enumerate()
-            .for_each(|(p, ((inside, f), di))| {
+            .for_each(|(p, (((inside, f), di), gp))| {
                 let i = owner[p] as usize;
                 let j = other[p] as usize;
                 let r = domain.displacement(&xq[i], &xn[j]);
@@ -106,9 +111,11 @@ impl PairGeometry {
                     *inside = 0.0;
                     *f = 0.0;
                     *di = half_dx;
+                    *gp = Vector::<D>::zeros();
                     return;
                 }
                 let gw = r * kernel.grad_factor(r2.sqrt());
+                *gp = gw;
                 *inside = 1.0;
                 *f = r.dot(&gw) / (r2 + eta2);
                 *di = match walls {
@@ -149,6 +156,12 @@ pub struct ImplicitSolver<const D: usize> {
     murata: Vec<u32>,
     sys: ViscousSystem<D>,
     cg: CgScratch<D>,
+    /// Kernel gradients `grad_i W` of the fluid-fluid and fluid-wall pairs at the positions of
+    /// the viscous solve, and the particle volumes `m / rho` (for the Picard passes' shear
+    /// rates).
+    g_ff: Vec<Vector<D>>,
+    g_fw: Vec<Vector<D>>,
+    vol: Vec<f64>,
     /// Coarse level of the viscous preconditioner.
     coarse: coarse::CoarseSpace<D>,
     coarse_seen: u64,
@@ -193,8 +206,15 @@ impl<const D: usize> Simulation<D> {
         }
         let s = &self.setup;
         let half_dx = 0.5 * s.dx;
-        sv.ff
-            .compute(&s.kernel, &s.domain, &s.fluid.x, &s.fluid.x, None, half_dx);
+        sv.ff.compute(
+            &s.kernel,
+            &s.domain,
+            &s.fluid.x,
+            &s.fluid.x,
+            None,
+            half_dx,
+            &mut sv.g_ff,
+        );
         sv.fw.compute(
             &s.kernel,
             &s.domain,
@@ -202,7 +222,14 @@ impl<const D: usize> Simulation<D> {
             &s.walls.x,
             Some(&s.walls),
             half_dx,
+            &mut sv.g_fw,
         );
+        let f = &s.fluid;
+        sv.vol.resize(f.len(), 0.0);
+        sv.vol
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(j, v)| *v = f.mass[j] / f.rho[j]);
     }
 
     pub(crate) fn implicit_viscosity(&mut self, dt: f64) -> Result<(), Divergence> {
@@ -333,6 +360,12 @@ impl<const D: usize> Simulation<D> {
                 &mut sv.gamma_dot,
                 &mut sv.eta,
                 &mut sv.tau,
+                Some(StoredGradients {
+                    g_ff: &sv.g_ff,
+                    g_fw: &sv.g_fw,
+                    d_i: &sv.fw.d_i,
+                    vol: &sv.vol,
+                }),
             );
             // A Newtonian viscosity does not depend on the velocity: one solve is exact.
             let newtonian = matches!(s.rheology, crate::rheology::Rheology::Newtonian(_));
@@ -434,6 +467,12 @@ impl<const D: usize> Simulation<D> {
                     &mut sv.gamma_dot,
                     &mut sv.eta,
                     &mut sv.tau,
+                    Some(StoredGradients {
+                        g_ff: &sv.g_ff,
+                        g_fw: &sv.g_fw,
+                        d_i: &sv.fw.d_i,
+                        vol: &sv.vol,
+                    }),
                 );
                 break;
             }
@@ -526,6 +565,7 @@ impl<const D: usize> Simulation<D> {
             &mut gd,
             &mut eta,
             &mut tau,
+            None,
         );
         let zeros = vec![Vector::<D>::zeros(); n];
         let no_murata = vec![NO_WALL; n];

@@ -113,6 +113,9 @@ pub struct PressureInputs<'a, const D: usize> {
     pub v_n: &'a [Vector<D>],
     /// Weight of the end-of-step state (1 = backward Euler, 1/2 = trapezoidal).
     pub theta: f64,
+    /// Kernel factors of the fluid-fluid pairs at `x^n` from the step's force evaluation
+    /// (aligned with `nl_ff`): the gradients are `r_ij grad_factor`, no kernel evaluated again.
+    pub pair: &'a [crate::physics::PairTerms],
     pub dt: f64,
 }
 
@@ -158,8 +161,10 @@ impl<const D: usize> PressureSolver<D> {
             &mut self.g_ff,
             MIN_CHUNK,
             &|i, c, g| {
-                for (gk, &j) in g.iter_mut().zip(inp.nl_ff.of(i)) {
-                    *gk = grad(&fluid.x[i], &fluid.x[j as usize]);
+                let base = inp.nl_ff.offset(i);
+                for (k, (gk, &j)) in g.iter_mut().zip(inp.nl_ff.of(i)).enumerate() {
+                    let r = ctx.domain.displacement(&fluid.x[i], &fluid.x[j as usize]);
+                    *gk = r * inp.pair[base + k].grad_factor;
                 }
                 let ci = ctx.eos.sound_speed(fluid.rho[i]);
                 *c = 1.0 / (ci * ci);
@@ -590,6 +595,7 @@ impl<const D: usize> Simulation<D> {
                 drho_explicit: &sv.drho_explicit,
                 v_n: &self.start.v,
                 theta: cfg.pressure_theta,
+                pair: self.force_pairs(),
                 dt,
             };
             sv.pressure

@@ -190,7 +190,11 @@ pub fn rheology_pass<const D: usize>(
     gamma_dot: &mut [f64],
     eta: &mut [f64],
     tau: &mut [Tensor<D>],
+    stored: Option<StoredGradients<'_, D>>,
 ) {
+    // The stored gradients serve only the plain gradient (the corrected one needs the
+    // moment M as well).
+    let stored = stored.filter(|_| !ctx.gradient_correction);
     gamma_dot
         .par_iter_mut()
         .with_min_len(MIN_CHUNK)
@@ -198,7 +202,10 @@ pub fn rheology_pass<const D: usize>(
         .zip(tau.par_iter_mut())
         .enumerate()
         .for_each(|(i, ((g, e), t))| {
-            let (l, _, _) = velocity_gradient(ctx, i, fluid, v, walls, nl_ff, nl_fw);
+            let l = match &stored {
+                Some(sg) => stored_velocity_gradient(ctx, sg, i, fluid, v, walls, nl_ff, nl_fw),
+                None => velocity_gradient(ctx, i, fluid, v, walls, nl_ff, nl_fw).0,
+            };
             let dev = deviator(&sym(&l));
             let gd = shear_rate_invariant(&dev);
             let resp = ctx.rheology.response(gd, sigma_n[i], &fluid.state[i]);
@@ -206,4 +213,52 @@ pub fn rheology_pass<const D: usize>(
             *e = resp.viscosity_pa_s;
             *t = dev * (2.0 * resp.viscosity_pa_s);
         });
+}
+
+/// Kernel gradients stored per pair at the positions of the viscous solve
+/// (`PairGeometry::compute`), zeros beyond the support, and the particle volumes `m / rho`.
+pub struct StoredGradients<'a, const D: usize> {
+    /// `grad_i W_ij` per fluid-fluid list entry.
+    pub g_ff: &'a [Vector<D>],
+    /// `grad_i W_iw` per fluid-wall list entry.
+    pub g_fw: &'a [Vector<D>],
+    /// Distance to the wall surface per fluid-wall entry (as in `physics::add_wall_strain`).
+    pub d_i: &'a [f64],
+    /// `m_j / rho_j` per fluid particle.
+    pub vol: &'a [f64],
+}
+
+/// [`velocity_gradient`]'s `L_i` (plain, without the kernel correction) from stored kernel
+/// gradients: the same sums in the same order, without evaluating the kernel again.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn stored_velocity_gradient<const D: usize>(
+    ctx: &ForceContext<'_, D>,
+    sg: &StoredGradients<'_, D>,
+    i: usize,
+    _fluid: &Fluid<D>,
+    v: &[Vector<D>],
+    walls: &Walls<D>,
+    nl_ff: &NeighbourList,
+    nl_fw: &NeighbourList,
+) -> Tensor<D> {
+    let vi = v[i];
+    let mut l = Tensor::<D>::zeros();
+    let base = nl_ff.offset(i);
+    for (k, &j) in nl_ff.of(i).iter().enumerate() {
+        let j = j as usize;
+        let vij = vi - v[j];
+        l -= (vij * sg.vol[j]) * sg.g_ff[base + k].transpose();
+    }
+    let wall_volume = ctx.dx.powi(D as i32);
+    let wbase = nl_fw.offset(i);
+    for (k, &w) in nl_fw.of(i).iter().enumerate() {
+        let w = w as usize;
+        let gw = sg.g_fw[wbase + k];
+        let n = walls.normal[w];
+        let cond = ctx.wall_conditions[walls.wall[w] as usize];
+        let ghost = cond.ghost_velocity(&vi, &walls.v[w], &n, walls.depth[w], sg.d_i[wbase + k]);
+        l -= ((vi - ghost) * wall_volume) * gw.transpose();
+    }
+    l
 }
