@@ -79,7 +79,9 @@ impl PairGeometry {
     }
 
     /// Fills the geometry for queries at `xq` and neighbours at `xn` (`walls`: the neighbours
-    /// are wall particles, whose normal and depth give `d_i`).
+    /// are wall particles, whose normal and depth give `d_i`), and the kernel gradients of the
+    /// pairs into `g`.
+    #[allow(clippy::too_many_arguments)]
     fn compute<const D: usize>(
         &mut self,
         kernel: &CubicSpline<D>,
