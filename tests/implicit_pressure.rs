@@ -35,7 +35,10 @@ fn last(dir: &Path, column: &str) -> f64 {
 /// the square lattice rearranges at 0.85 s (kinetic energy 8e-4 J/m, 3.8 % at 1 s), as the
 /// explicit lattice does at 0.75 s without the artificial viscosity.
 /// The same with density diffusion (`delta = 0.1`, its rate an explicit source in the pressure
-/// equation): measured 0.8 % and 1.1 %.
+/// equation): measured 0.8 % and 1.1 %. And with the theta rule at `pressure_theta = 0.55`
+/// (docs/equations.md section 13): the pressure within the same 3 %, and the settling
+/// oscillation, which the rule damps only weakly, does not grow (largest kinetic energy over
+/// 0.5-1 s at most that over 0-0.5 s; at theta 0.5 it grew from 9e-6 to 1.4e-5 J/m).
 #[test]
 fn implicit_pressure_hydrostatic_2d_coarse() {
     for (delta, theta) in [(0.0, 1.0), (0.1, 1.0), (0.0, 0.55)] {
