@@ -188,13 +188,14 @@ fn vgm_gate_release_implicit_matches_explicit() {
     }
 }
 
-/// Issue 5 at full length: the pair of runs to 5 s (the mortar flows about 0.2 m along the
-/// channel), the implicit scheme with the implicit pressure at `c dt / h <= 0.5` (the default
-/// `acoustic_courant`); its front (`front_m`) within 3 % of the explicit front at every output
-/// time. Measured over 0-3 s: 0.26 % (flow distance within 1.6 % once past 0.02 m); with
-/// `c dt / h <= 1` 2.2 %, with the step set by the flow speed 4.3 % (and 32 % at 8 s). With
-/// `sph.wall_pressure_projection` on in both runs: 0.7 %, 3.0 % and 6.5 %. The explicit run
-/// takes about 12 minutes:
+/// Issue 5 at full length: the pair of runs to 5 s (the mortar flows about 0.27 m along the
+/// channel), the implicit scheme as the L-flow cases ship it (implicit pressure by the
+/// trapezoidal rule at `c dt / h <= 1`, two-level viscous CG) against the explicit scheme; its
+/// front (`front_m`) within 3 % (the issue's tolerance) of the explicit front at every output
+/// time. Measured: 0.23 %, flow distance at 5 s 0.2659 m in both (0.21 % with block-Jacobi CG).
+/// Backward Euler (session 4) over 0-3 s: 0.26 % at `c dt / h <= 0.5`, 2.2 % at 1, 4.3 % with
+/// the step set by the flow speed (and 32 % at 8 s). The explicit run takes about 4-5 minutes
+/// on 1 thread:
 /// `cargo test --release --test lflow -- --ignored full_`.
 #[test]
 #[ignore]
