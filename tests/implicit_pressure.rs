@@ -228,33 +228,27 @@ fn implicit_pressure_is_thread_count_independent() {
 /// pressure tolerance or a theta out of range names its key.
 #[test]
 fn implicit_pressure_case_errors_name_the_key() {
+    fn refused(case: &Case) -> String {
+        build::<2>(case, Path::new("c.toml"))
+            .err()
+            .expect("refused")
+            .to_string()
+    }
     let mut case = implicit_pressure(collapse());
     case.sph.xsph_epsilon = 0.5;
-    let e = build::<2>(&case, Path::new("c.toml"))
-        .err()
-        .expect("refused")
-        .to_string();
+    let e = refused(&case);
     assert!(e.contains("sph.xsph_epsilon"), "{e}");
     let mut case = implicit_pressure(collapse());
     case.sph.implicit.acoustic_courant = 0.0;
-    let e = build::<2>(&case, Path::new("c.toml"))
-        .err()
-        .expect("refused")
-        .to_string();
+    let e = refused(&case);
     assert!(e.contains("sph.implicit.acoustic_courant"), "{e}");
     let mut case = implicit_pressure(collapse());
     case.sph.implicit.pressure_tolerance = 0.5;
-    let e = build::<2>(&case, Path::new("c.toml"))
-        .err()
-        .expect("refused")
-        .to_string();
+    let e = refused(&case);
     assert!(e.contains("sph.implicit.pressure_tolerance"), "{e}");
     let mut case = implicit_pressure(collapse());
     case.sph.implicit.pressure_theta = 0.4;
-    let e = build::<2>(&case, Path::new("c.toml"))
-        .err()
-        .expect("refused")
-        .to_string();
+    let e = refused(&case);
     assert!(
         e.contains("sph.implicit.pressure_theta") && e.contains("0.4") && e.contains("[0.5, 1]"),
         "{e}"

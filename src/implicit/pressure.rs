@@ -119,6 +119,39 @@ pub struct PressureInputs<'a, const D: usize> {
     pub dt: f64,
 }
 
+/// The continuity rate of Eq. 9 of fluid particle `i` for the velocity field `u` with the
+/// stored kernel gradients: `sum_j m_j (u_i - u_j) . g_ij + sum_w rho_i V (u_i - [v_w]) . n_w
+/// (n_w . g_iw)`, the wall velocities in only when `with_wall_velocity` (the affine part).
+fn continuity_rate<const D: usize>(
+    inp: &PressureInputs<'_, D>,
+    g_ff: &[Vector<D>],
+    g_fw: &[(Vector<D>, Vector<D>)],
+    i: usize,
+    u: &[Vector<D>],
+    with_wall_velocity: bool,
+) -> f64 {
+    let (fluid, walls) = (inp.fluid, inp.walls);
+    let vol = inp.ctx.dx.powi(D as i32);
+    let ui = u[i];
+    let mut c = 0.0;
+    let base = inp.nl_ff.offset(i);
+    for (k, &j) in inp.nl_ff.of(i).iter().enumerate() {
+        c += fluid.mass[j as usize] * (ui - u[j as usize]).dot(&g_ff[base + k]);
+    }
+    let wbase = inp.nl_fw.offset(i);
+    for (k, &w) in inp.nl_fw.of(i).iter().enumerate() {
+        let w = w as usize;
+        let n = walls.normal[w];
+        let rel = if with_wall_velocity {
+            ui - walls.v[w]
+        } else {
+            ui
+        };
+        c += fluid.rho[i] * vol * rel.dot(&n) * n.dot(&g_fw[wbase + k].0);
+    }
+    c
+}
+
 impl<const D: usize> PressureSolver<D> {
     /// Freezes the geometry and coefficients at the current state (`x^n`, `rho^n`). The
     /// velocity before the pressure force must be in `v_adv`.
@@ -229,7 +262,6 @@ impl<const D: usize> PressureSolver<D> {
             .for_each(|(p, &r)| *p = ctx.eos.pressure(r));
         // The start-of-step part of the continuity rate, `(1 - theta) C(v^n)`, with the
         // geometry of `eval`.
-        let vol = ctx.dx.powi(D as i32);
         let (g_ff, g_fw) = (&self.g_ff, &self.g_fw);
         let w_n = 1.0 - inp.theta;
         self.extra.resize(n, 0.0);
@@ -242,21 +274,7 @@ impl<const D: usize> PressureSolver<D> {
                 if w_n == 0.0 {
                     return;
                 }
-                let (v, ui) = (inp.v_n, inp.v_n[i]);
-                let mut c = 0.0;
-                let base = inp.nl_ff.offset(i);
-                for (k, &j) in inp.nl_ff.of(i).iter().enumerate() {
-                    c += fluid.mass[j as usize] * (ui - v[j as usize]).dot(&g_ff[base + k]);
-                }
-                let wbase = inp.nl_fw.offset(i);
-                for (k, &w) in inp.nl_fw.of(i).iter().enumerate() {
-                    let w = w as usize;
-                    let nrm = walls.normal[w];
-                    c += fluid.rho[i]
-                        * vol
-                        * (ui - walls.v[w]).dot(&nrm)
-                        * nrm.dot(&g_fw[wbase + k].0);
-                }
+                let c = continuity_rate(inp, g_ff, g_fw, i, inp.v_n, true);
                 *e += w_n * c;
             });
         self.diagonal(inp);
@@ -309,12 +327,13 @@ impl<const D: usize> PressureSolver<D> {
             });
     }
 
-    /// The density equation at pressure `p`: `out_i = p_i/c_i^2 - dt C_i(u) [- p(rho_i)/c_i^2 -
-    /// dt drho_explicit_i]` with `u = [v_adv +] dt G(p)`; the bracketed (affine) parts only when
+    /// The density equation at pressure `p`: `out_i = p_i/(theta c_i^2) - theta dt C_i(u)
+    /// [- p(rho_i)/(theta c_i^2) - dt extra_i]` with `u = [v_adv +] dt G(p)` and `extra` the
+    /// explicit density rate of `prepare`; the bracketed (affine) parts only when
     /// `affine` is true. `affine = false` is the linear operator `A p`; `affine = true` at `p =
     /// 0` is `-b`. Leaves `G(p)` in `self.a` and `u` in `self.u`.
     fn eval(&mut self, inp: &PressureInputs<'_, D>, p: &[f64], affine: bool, out: &mut [f64]) {
-        let (ctx, fluid, walls) = (inp.ctx, inp.fluid, inp.walls);
+        let (ctx, fluid) = (inp.ctx, inp.fluid);
         let vol = ctx.dx.powi(D as i32);
         let dt = inp.dt;
         let (s_wf, h_w) = (&self.s_wf, &self.h_w);
@@ -368,19 +387,7 @@ impl<const D: usize> PressureSolver<D> {
             .with_min_len(MIN_CHUNK)
             .enumerate()
             .for_each(|(i, (o, dr))| {
-                let ui = u[i];
-                let mut c = 0.0;
-                let base = inp.nl_ff.offset(i);
-                for (k, &j) in inp.nl_ff.of(i).iter().enumerate() {
-                    c += fluid.mass[j as usize] * (ui - u[j as usize]).dot(&g_ff[base + k]);
-                }
-                let wbase = inp.nl_fw.offset(i);
-                for (k, &w) in inp.nl_fw.of(i).iter().enumerate() {
-                    let w = w as usize;
-                    let n = walls.normal[w];
-                    let rel = if affine { ui - walls.v[w] } else { ui };
-                    c += fluid.rho[i] * vol * rel.dot(&n) * n.dot(&g_fw[wbase + k].0);
-                }
+                let c = continuity_rate(inp, g_ff, g_fw, i, u, affine);
                 let mut e = p[i] * inv_c2[i] / theta - theta * dt * c;
                 if affine {
                     e -= p_eos[i] * inv_c2[i] / theta + dt * extra[i];

@@ -203,7 +203,7 @@ pub fn rheology_pass<const D: usize>(
         .enumerate()
         .for_each(|(i, ((g, e), t))| {
             let l = match &stored {
-                Some(sg) => stored_velocity_gradient(ctx, sg, i, fluid, v, walls, nl_ff, nl_fw),
+                Some(sg) => stored_velocity_gradient(ctx, sg, i, v, walls, nl_ff, nl_fw),
                 None => velocity_gradient(ctx, i, fluid, v, walls, nl_ff, nl_fw).0,
             };
             let dev = deviator(&sym(&l));
@@ -230,13 +230,11 @@ pub struct StoredGradients<'a, const D: usize> {
 
 /// [`velocity_gradient`]'s `L_i` (plain, without the kernel correction) from stored kernel
 /// gradients: the same sums in the same order, without evaluating the kernel again.
-#[allow(clippy::too_many_arguments)]
 #[inline]
 fn stored_velocity_gradient<const D: usize>(
     ctx: &ForceContext<'_, D>,
     sg: &StoredGradients<'_, D>,
     i: usize,
-    _fluid: &Fluid<D>,
     v: &[Vector<D>],
     walls: &Walls<D>,
     nl_ff: &NeighbourList,
