@@ -321,6 +321,8 @@ pub fn apply<const D: usize>(ck: &Checkpoint, sim: &mut Simulation<D>) -> Result
             p_over_rho2: c[6],
             inv_rho: c[7],
             tau: Tensor::<D>::from_column_slice(&c[DERIVED_SCALARS..]),
+            // Recomputed by the first pass of every evaluation before it is read.
+            t_hat: Tensor::<D>::zeros(),
         })
         .collect();
     sim.rebuild_lists_from(x_ref, wx_ref)?;

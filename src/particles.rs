@@ -102,6 +102,9 @@ pub struct Derived<const D: usize> {
     pub p_over_rho2: f64,
     /// 1 / rho (m^3/kg).
     pub inv_rho: f64,
+    /// The transposed-gradient stress `eta (L^T - (2/D) tr(L) I)` (Pa) of the
+    /// `laplacian-transpose` viscous operator (`physics::transpose_stress`); zero otherwise.
+    pub t_hat: Tensor<D>,
 }
 
 impl<const D: usize> Default for Derived<D> {
@@ -117,6 +120,7 @@ impl<const D: usize> Default for Derived<D> {
             mu_max: 0.0,
             p_over_rho2: 0.0,
             inv_rho: 0.0,
+            t_hat: Tensor::<D>::zeros(),
         }
     }
 }

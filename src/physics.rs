@@ -86,6 +86,26 @@ pub enum ViscousOperator {
     /// Two nested first derivatives: a zig-zag velocity mode has zero strain rate and is not
     /// damped, so in start-up Poiseuille flow the profile decouples row by row.
     Stress,
+    /// The Laplacian plus the divergence of the transposed-gradient stress
+    /// `T = eta (L^T - (2/D) tr(L) I)` ([`transpose_stress`]), so that the two together
+    /// discretise `div(2 eta dev D)` and not `div(eta grad v)` alone:
+    /// `a_i += 1/rho_i [sum_j V_j (T_i + T_j) . grad_i W_ij + sum_w V_w B_iw T_i . grad_i W_iw]`
+    /// (`B_iw` the wall's ghost-velocity map). Inside the fluid with a uniform viscosity the
+    /// extra term vanishes (it is `(1 - 2/D) eta grad(div v)`); at a free surface it supplies
+    /// the part `eta (grad v)^T . n` of the viscous traction that the Laplacian lacks, which
+    /// halves the resistance of a sheet to stretching (docs/equations.md, "Viscous
+    /// operator"). Zig-zag modes have `L = 0` and are damped by the Laplacian part. It is the
+    /// gradient of the energy `1/2 sum_i V_i eta_i [tr(L_i L_i) - (2/D) tr(L_i)^2]`, so the
+    /// implicit operator stays symmetric.
+    LaplacianTranspose,
+}
+
+/// The transposed-gradient stress `eta (L^T - (2/D) tr(L) I)` (Pa) of
+/// [`ViscousOperator::LaplacianTranspose`]: with the Laplacian's `eta L` it makes up the
+/// deviatoric stress `2 eta dev(sym L)` of Eq. 3 for `L` the velocity gradient.
+#[inline]
+pub fn transpose_stress<const D: usize>(eta: f64, l: &Tensor<D>) -> Tensor<D> {
+    (l.transpose() - Tensor::<D>::identity() * (2.0 / D as f64 * l.trace())) * eta
 }
 
 /// The pairwise Laplacian weight of the Morris viscous term between fluid particles,
@@ -274,6 +294,7 @@ fn strain_and_stress_as<const D: usize, const PERIODIC: bool>(
     let diffusion = 2.0 * ctx.density_diffusion * h * ctx.eos.c0_m_s;
     // Either option off: no per-pair work for it (the moment M, the diffusion sum).
     let (diffuse, correct) = (ctx.density_diffusion > 0.0, ctx.gradient_correction);
+    let transpose_term = ctx.viscous == ViscousOperator::LaplacianTranspose && ctx.viscous_explicit;
     let body =
         |i: usize, o: &mut Derived<D>, mn: &mut MomentumNeighbour<D>, pt: &mut [PairTerms]| {
             let xi = fluid.x[i];
@@ -328,6 +349,7 @@ fn strain_and_stress_as<const D: usize, const PERIODIC: bool>(
                 &mut m,
                 &mut drho,
             );
+            let l_plain = l;
             let l = corrected_gradient(ctx.gradient_correction, l, &m);
             let drho_diffusion = diffusion * diff;
             drho += drho_diffusion;
@@ -349,6 +371,11 @@ fn strain_and_stress_as<const D: usize, const PERIODIC: bool>(
                 drho,
                 drho_diffusion,
                 mu_max: h * vr_max,
+                t_hat: if transpose_term {
+                    transpose_stress(resp.viscosity_pa_s, &l_plain)
+                } else {
+                    Tensor::<D>::zeros()
+                },
             };
             *mn = MomentumNeighbour {
                 x: xi,
@@ -710,10 +737,12 @@ fn momentum_as<const D: usize, const PERIODIC: bool>(
                     pi_ij
                 };
                 match ctx.viscous {
-                    ViscousOperator::Laplacian if !ctx.viscous_explicit => {
+                    ViscousOperator::Laplacian | ViscousOperator::LaplacianTranspose
+                        if !ctx.viscous_explicit =>
+                    {
                         a -= gw * (scalar * mj);
                     }
-                    ViscousOperator::Laplacian => {
+                    ViscousOperator::Laplacian | ViscousOperator::LaplacianTranspose => {
                         // r . grad W = r^2 (dW/dr)/r.
                         let k = (ni.viscosity + nj.viscosity)
                             * inv_rho_i
@@ -722,6 +751,11 @@ fn momentum_as<const D: usize, const PERIODIC: bool>(
                             * t.grad_factor
                             * t.inv_r2_eta2;
                         a += (vij * k - gw * scalar) * mj;
+                        if ctx.viscous == ViscousOperator::LaplacianTranspose {
+                            // 1/rho_i V_j (T_i + T_j) . grad W, with V_j = m_j / rho_j.
+                            a += ((di.t_hat + derived[j].t_hat) * gw)
+                                * (inv_rho_i * mj * nj.inv_rho);
+                        }
                     }
                     ViscousOperator::Stress => {
                         let dj = &derived[j];
@@ -750,14 +784,20 @@ fn momentum_as<const D: usize, const PERIODIC: bool>(
                 // Viscous coupling: the Laplacian form against the wall particle's ghost
                 // velocity, or (stress route) the fluid particle's extra stress mirrored onto it.
                 match ctx.viscous {
-                    ViscousOperator::Laplacian if !ctx.viscous_explicit => {}
-                    ViscousOperator::Laplacian => {
+                    ViscousOperator::Laplacian | ViscousOperator::LaplacianTranspose
+                        if !ctx.viscous_explicit => {}
+                    ViscousOperator::Laplacian | ViscousOperator::LaplacianTranspose => {
                         let n = walls.normal[w];
                         let d_i = (r.dot(&n) - walls.depth[w]).max(half_dx);
                         let cond = ctx.wall_conditions[walls.wall[w] as usize];
                         let ghost = cond.ghost_velocity(&vi, &walls.v[w], &n, walls.depth[w], d_i);
                         let k = wall_laplacian_weight(di.viscosity, rho_i, r.dot(&gw), r2 + eta2);
                         a += (vi - ghost) * (k * wall_mass_factor);
+                        if ctx.viscous == ViscousOperator::LaplacianTranspose {
+                            // 1/rho_i V_w B_iw T_i . grad W (the adjoint of the wall part of L).
+                            let b = cond.ghost_coupling(&n, walls.depth[w], d_i);
+                            a += (b * (di.t_hat * gw)) * (inv_rho_i * wall_mass_factor);
+                        }
                     }
                     ViscousOperator::Stress => a += (tau_i * gw) * (2.0 * rho_i * wall_mass_factor),
                 }

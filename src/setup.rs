@@ -202,11 +202,11 @@ impl<const D: usize> Setup<D> {
         }
         let imp = &sph.implicit;
         if sph.scheme == crate::case::Scheme::Implicit
-            && sph.viscous_operator != crate::physics::ViscousOperator::Laplacian
+            && sph.viscous_operator == crate::physics::ViscousOperator::Stress
         {
             pr.push(
                 "sph.viscous_operator",
-                "= \"stress\": the implicit scheme needs \"laplacian\"",
+                "= \"stress\": the implicit scheme needs \"laplacian\" or \"laplacian-transpose\"",
             );
         }
         pr.range(

@@ -79,6 +79,17 @@ pub trait BlockOperator<const D: usize>: Sync {
     /// Row `i` of `P^-1 r` (P: the block diagonal of A).
     fn precondition_row(&self, i: usize, r: &Vector<D>) -> Vector<D>;
 
+    /// Whether [`row`](Self::row) needs [`prepare`](Self::prepare) on its argument first (an
+    /// operator that is a product of two gather passes). Then [`pcg`] materialises each
+    /// search direction before the matrix-vector pass.
+    fn needs_prepare(&self) -> bool {
+        false
+    }
+
+    /// Per-particle intermediate data of `A x` for the rows to come (only called when
+    /// [`needs_prepare`](Self::needs_prepare)).
+    fn prepare(&mut self, _x: &[Vector<D>]) {}
+
     /// `out = A x`.
     fn apply(&self, x: &[Vector<D>], out: &mut [Vector<D>]) {
         out.par_chunks_mut(CHUNK).enumerate().for_each(|(c, o)| {
@@ -147,9 +158,13 @@ pub fn pcg<const D: usize, Op: BlockOperator<D>>(
             converged: true,
         };
     }
-    let op = &*op;
+    let two_pass = op.needs_prepare();
+    if two_pass {
+        op.prepare(x);
+    }
     // r = b - A x, z = P^-1 r, p = z; r . r and r . z.
     {
+        let op = &*op;
         let xs = &*x;
         s.r.par_chunks_mut(CHUNK)
             .zip(s.z.par_chunks_mut(CHUNK))
@@ -190,6 +205,20 @@ pub fn pcg<const D: usize, Op: BlockOperator<D>>(
     let mut it = 0;
     while it < max_it {
         it += 1;
+        if two_pass {
+            if !first {
+                // p = z + beta p in a pass of its own: the operator needs all of p first.
+                let z = &s.z;
+                s.p.par_chunks_mut(CHUNK).enumerate().for_each(|(c, pc)| {
+                    for (k, pi) in pc.iter_mut().enumerate() {
+                        *pi = z[c * CHUNK + k] + *pi * beta;
+                    }
+                });
+                first = true;
+            }
+            op.prepare(&s.p);
+        }
+        let op = &*op;
         // p = z + beta p (after the first iteration), q = A p, p . q.
         {
             let (z, p_old) = (&s.z, &s.p);

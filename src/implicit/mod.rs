@@ -37,7 +37,8 @@ use crate::walls::WallCondition;
 use cg::{dist2, dot, pcg, CgScratch};
 use rayon::prelude::*;
 use viscosity::{
-    assemble, rheology_pass, AssembleInputs, StoredGradients, ViscousMatrix, ViscousSystem, NO_WALL,
+    assemble, rheology_pass, transpose_term, AssembleInputs, StoredGradients, ViscousMatrix,
+    ViscousSystem, NO_WALL,
 };
 
 const MIN_CHUNK: usize = 64;
@@ -170,6 +171,8 @@ pub struct ImplicitSolver<const D: usize> {
     partials: Vec<f64>,
     /// Continuity-rate change of the viscous velocity change, per particle (1/s kg/m^3).
     drho_fix: Vec<f64>,
+    /// The transposed-gradient stresses of the CG argument (`laplacian-transpose`).
+    t_hat: Vec<Tensor<D>>,
     /// Anderson acceleration: the last residual `f = g - x`, the last solve output `g`, and
     /// scratch.
     f_prev: Vec<Vector<D>>,
@@ -348,6 +351,8 @@ impl<const D: usize> Simulation<D> {
             );
             sv.coarse_seen = self.rebuilds;
         }
+        let transpose =
+            s.case.sph.viscous_operator == crate::physics::ViscousOperator::LaplacianTranspose;
         let mut pass = 0usize;
         let mut have_prev = false;
         loop {
@@ -382,23 +387,28 @@ impl<const D: usize> Simulation<D> {
             if pass >= cfg.picard_iterations || (newtonian && pass == 1) {
                 break;
             }
-            assemble(
-                &mut sv.sys,
-                &AssembleInputs {
-                    fluid: &s.fluid,
-                    walls: &s.walls,
-                    conditions: &s.wall_conditions,
-                    nl_ff: &self.nl_ff,
-                    nl_fw: &self.nl_fw,
-                    ff: &sv.ff,
-                    fw: &sv.fw,
-                    eta: &sv.eta,
-                    murata: &sv.murata,
-                    v_star: &sv.v_star,
-                    dt,
-                    dx: s.dx,
-                },
-            );
+            let stored = StoredGradients {
+                g_ff: &sv.g_ff,
+                g_fw: &sv.g_fw,
+                d_i: &sv.fw.d_i,
+                vol: &sv.vol,
+            };
+            let inputs = AssembleInputs {
+                fluid: &s.fluid,
+                walls: &s.walls,
+                conditions: &s.wall_conditions,
+                nl_ff: &self.nl_ff,
+                nl_fw: &self.nl_fw,
+                ff: &sv.ff,
+                fw: &sv.fw,
+                eta: &sv.eta,
+                murata: &sv.murata,
+                v_star: &sv.v_star,
+                dt,
+                dx: s.dx,
+                transpose: transpose.then_some(stored),
+            };
+            assemble(&mut sv.sys, &inputs);
             sv.v_new.copy_from_slice(&sv.v_iter);
             // The coarse matrix is factored at the first Picard pass of each step: a
             // preconditioner need not follow the viscosity exactly (refactoring at every pass
@@ -411,6 +421,14 @@ impl<const D: usize> Simulation<D> {
             let mut op = ViscousMatrix {
                 nl: &self.nl_ff,
                 sys: &sv.sys,
+                transpose: if transpose {
+                    Some((
+                        transpose_term(&inputs, &stored, &sv.sys.wall_b),
+                        &mut sv.t_hat,
+                    ))
+                } else {
+                    None
+                },
             };
             let out = pcg(
                 &mut op,
@@ -571,28 +589,44 @@ impl<const D: usize> Simulation<D> {
         );
         let zeros = vec![Vector::<D>::zeros(); n];
         let no_murata = vec![NO_WALL; n];
-        assemble(
-            &mut sv.sys,
-            &AssembleInputs {
-                fluid: &s.fluid,
-                walls: &s.walls,
-                conditions: &s.wall_conditions,
-                nl_ff: &self.nl_ff,
-                nl_fw: &self.nl_fw,
-                ff: &sv.ff,
-                fw: &sv.fw,
-                eta: &eta,
-                murata: &no_murata,
-                v_star: &zeros,
-                dt: 1.0,
-                dx: s.dx,
-            },
-        );
+        let transpose =
+            s.case.sph.viscous_operator == crate::physics::ViscousOperator::LaplacianTranspose;
+        let stored = StoredGradients {
+            g_ff: &sv.g_ff,
+            g_fw: &sv.g_fw,
+            d_i: &sv.fw.d_i,
+            vol: &sv.vol,
+        };
+        let inputs = AssembleInputs {
+            fluid: &s.fluid,
+            walls: &s.walls,
+            conditions: &s.wall_conditions,
+            nl_ff: &self.nl_ff,
+            nl_fw: &self.nl_fw,
+            ff: &sv.ff,
+            fw: &sv.fw,
+            eta: &eta,
+            murata: &no_murata,
+            v_star: &zeros,
+            dt: 1.0,
+            dx: s.dx,
+            transpose: transpose.then_some(stored),
+        };
+        assemble(&mut sv.sys, &inputs);
         let mut out = vec![Vector::<D>::zeros(); n];
-        let op = ViscousMatrix {
+        let mut op = ViscousMatrix {
             nl: &self.nl_ff,
             sys: &sv.sys,
+            transpose: if transpose {
+                Some((
+                    transpose_term(&inputs, &stored, &sv.sys.wall_b),
+                    &mut sv.t_hat,
+                ))
+            } else {
+                None
+            },
         };
+        cg::BlockOperator::prepare(&mut op, v);
         cg::BlockOperator::apply(&op, v, &mut out);
         // A v - M v - (known wall terms, here rhs with v* = 0) = K v; a = -K v / m.
         (0..n)

@@ -22,7 +22,9 @@ use super::PairGeometry;
 use crate::dim::{deviator, shear_rate_invariant, sym, Tensor, Vector};
 use crate::neighbours::NeighbourList;
 use crate::particles::{Fluid, Walls};
-use crate::physics::{laplacian_weight, velocity_gradient, wall_laplacian_weight, ForceContext};
+use crate::physics::{
+    laplacian_weight, transpose_stress, velocity_gradient, wall_laplacian_weight, ForceContext,
+};
 use crate::walls::WallCondition;
 use rayon::prelude::*;
 
@@ -43,6 +45,11 @@ pub struct ViscousSystem<const D: usize> {
     pub diag_inv: Vec<Tensor<D>>,
     /// Right-hand side `m_i v*_i` plus the known wall terms.
     pub rhs: Vec<Vector<D>>,
+    /// `V_w B_iw` per fluid-wall entry for the transposed-gradient term (empty without it).
+    pub wall_b: Vec<Tensor<D>>,
+    /// Scratch: the wall-velocity stresses of the right-hand side, then the stresses of the
+    /// operator's argument.
+    pub t_hat: Vec<Tensor<D>>,
 }
 
 /// The matrix-free operator of [`ViscousSystem`] over the fluid neighbour lists.
@@ -51,6 +58,9 @@ pub struct ViscousMatrix<'a, const D: usize> {
     pub nl: &'a NeighbourList,
     /// The system.
     pub sys: &'a ViscousSystem<D>,
+    /// The transposed-gradient term (`viscous_operator = "laplacian-transpose"`) and the
+    /// per-particle stresses `T_j` of the current argument (filled by `prepare`).
+    pub transpose: Option<(TransposeTerm<'a, D>, &'a mut Vec<Tensor<D>>)>,
 }
 
 impl<const D: usize> BlockOperator<D> for ViscousMatrix<'_, D> {
@@ -62,12 +72,109 @@ impl<const D: usize> BlockOperator<D> for ViscousMatrix<'_, D> {
         for (k, &j) in self.nl.of(i).iter().enumerate() {
             acc -= x(j as usize) * sys.k[base + k];
         }
+        if let Some((tt, t)) = &self.transpose {
+            acc += tt.row(i, t);
+        }
         acc
     }
 
     #[inline]
     fn precondition_row(&self, i: usize, r: &Vector<D>) -> Vector<D> {
         self.sys.diag_inv[i] * r
+    }
+
+    fn needs_prepare(&self) -> bool {
+        self.transpose.is_some()
+    }
+
+    fn prepare(&mut self, x: &[Vector<D>]) {
+        if let Some((tt, t)) = &mut self.transpose {
+            tt.stresses(|i| tt.gradient(i, x), t);
+        }
+    }
+}
+
+/// The transposed-gradient term of `ViscousOperator::LaplacianTranspose` in the implicit
+/// operator: `-dt m_i a_T(x)_i` with `a_T` the acceleration of `physics::momentum`,
+/// `a_T,i = 1/rho_i [sum_j V_j (T_i + T_j) . grad_i W_ij + sum_w V_w B_iw T_i . grad_i W_iw]`,
+/// `T_i = eta_i (G_i^T - (2/D) tr(G_i) I)` and `G_i(x) = -sum_j V_j (x_i - x_j) (x) grad_i W_ij
+/// - sum_w V_w B_iw x_i (x) grad_i W_iw` (the wall velocities go to the right-hand side). It
+/// is the Hessian of `dt/2 sum_i V_i eta_i [tr(G_i G_i) - (2/D) tr(G_i)^2]`, so symmetric; with
+/// the Laplacian part it is `dt sum_i V_i 2 eta_i |dev sym G_i|^2` for smooth fields.
+pub struct TransposeTerm<'a, const D: usize> {
+    /// Fluid-fluid lists.
+    pub nl_ff: &'a NeighbourList,
+    /// Fluid-wall lists.
+    pub nl_fw: &'a NeighbourList,
+    /// `grad_i W_ij` per fluid-fluid entry.
+    pub g_ff: &'a [Vector<D>],
+    /// `grad_i W_iw` per fluid-wall entry.
+    pub g_fw: &'a [Vector<D>],
+    /// `V_w B_iw` per fluid-wall entry (zero beyond the support).
+    pub wall_b: &'a [Tensor<D>],
+    /// `m_j / rho_j` per fluid particle.
+    pub vol: &'a [f64],
+    /// Apparent viscosity per particle (Pa s).
+    pub eta: &'a [f64],
+    /// Time step (s).
+    pub dt: f64,
+}
+
+impl<const D: usize> TransposeTerm<'_, D> {
+    /// `G_i(x)`, the homogeneous velocity gradient (walls at rest).
+    #[inline]
+    pub fn gradient(&self, i: usize, x: &[Vector<D>]) -> Tensor<D> {
+        let xi = x[i];
+        let mut l = Tensor::<D>::zeros();
+        let base = self.nl_ff.offset(i);
+        for (k, &j) in self.nl_ff.of(i).iter().enumerate() {
+            let j = j as usize;
+            l -= ((xi - x[j]) * self.vol[j]) * self.g_ff[base + k].transpose();
+        }
+        let wbase = self.nl_fw.offset(i);
+        for q in wbase..wbase + self.nl_fw.of(i).len() {
+            l -= (self.wall_b[q] * xi) * self.g_fw[q].transpose();
+        }
+        l
+    }
+
+    /// The wall-velocity part of the gradient, `+sum_w V_w B_iw v_w (x) grad_i W_iw`.
+    #[inline]
+    fn wall_gradient(&self, i: usize, walls: &Walls<D>) -> Tensor<D> {
+        let mut l = Tensor::<D>::zeros();
+        let wbase = self.nl_fw.offset(i);
+        for (k, &w) in self.nl_fw.of(i).iter().enumerate() {
+            let q = wbase + k;
+            l += (self.wall_b[q] * walls.v[w as usize]) * self.g_fw[q].transpose();
+        }
+        l
+    }
+
+    /// `out_i = eta_i (G_i^T - (2/D) tr(G_i) I)` for the gradients `grad(i)`.
+    pub fn stresses(&self, grad: impl Fn(usize) -> Tensor<D> + Sync, out: &mut Vec<Tensor<D>>) {
+        out.resize(self.vol.len(), Tensor::<D>::zeros());
+        out.par_iter_mut()
+            .with_min_len(MIN_CHUNK)
+            .enumerate()
+            .for_each(|(i, o)| *o = transpose_stress(self.eta[i], &grad(i)));
+    }
+
+    /// Row `i` of the term for the stresses `t`: `-dt V_i [sum_j V_j (T_i + T_j) . grad_i W_ij
+    /// + sum_w V_w B_iw T_i . grad_i W_iw]`.
+    #[inline]
+    pub fn row(&self, i: usize, t: &[Tensor<D>]) -> Vector<D> {
+        let ti = t[i];
+        let mut a = Vector::<D>::zeros();
+        let base = self.nl_ff.offset(i);
+        for (k, &j) in self.nl_ff.of(i).iter().enumerate() {
+            let j = j as usize;
+            a += ((ti + t[j]) * self.g_ff[base + k]) * self.vol[j];
+        }
+        let wbase = self.nl_fw.offset(i);
+        for q in wbase..wbase + self.nl_fw.of(i).len() {
+            a += self.wall_b[q] * (ti * self.g_fw[q]);
+        }
+        a * (-self.dt * self.vol[i])
     }
 }
 
@@ -97,6 +204,9 @@ pub struct AssembleInputs<'a, const D: usize> {
     pub dt: f64,
     /// Particle spacing (m).
     pub dx: f64,
+    /// The transposed-gradient term (`laplacian-transpose`): the stored kernel gradients and
+    /// volumes it needs.
+    pub transpose: Option<StoredGradients<'a, D>>,
 }
 
 /// Fills `sys` for the viscosities `inp.eta`.
@@ -172,6 +282,51 @@ pub fn assemble<const D: usize>(sys: &mut ViscousSystem<D>, inp: &AssembleInputs
                 .unwrap_or_else(|| Tensor::<D>::from_diagonal(&diag.diagonal().map(|x| 1.0 / x)));
             *b = rhs;
         });
+    if let Some(sg) = &inp.transpose {
+        let fw = inp.fw;
+        sys.wall_b.resize(fw.owner.len(), Tensor::<D>::zeros());
+        sys.wall_b
+            .par_iter_mut()
+            .with_min_len(4 * MIN_CHUNK)
+            .enumerate()
+            .for_each(|(q, b)| {
+                let w = fw.other[q] as usize;
+                let cond = inp.conditions[walls.wall[w] as usize];
+                *b = cond.ghost_coupling(&walls.normal[w], walls.depth[w], fw.d_i[q])
+                    * (wall_volume * fw.inside[q]);
+            });
+        // The moving walls' part of the gradient is known: its term goes to the right-hand
+        // side, `rhs_i -= row_i(T(G^w))`.
+        if walls.v.iter().any(|v| *v != Vector::<D>::zeros()) {
+            let mut t = std::mem::take(&mut sys.t_hat);
+            let tt = transpose_term(inp, sg, &sys.wall_b);
+            tt.stresses(|i| tt.wall_gradient(i, walls), &mut t);
+            sys.rhs
+                .par_iter_mut()
+                .with_min_len(MIN_CHUNK)
+                .enumerate()
+                .for_each(|(i, b)| *b -= tt.row(i, &t));
+            sys.t_hat = t;
+        }
+    }
+}
+
+/// The [`TransposeTerm`] of an assembled system.
+pub fn transpose_term<'a, const D: usize>(
+    inp: &AssembleInputs<'a, D>,
+    sg: &StoredGradients<'a, D>,
+    wall_b: &'a [Tensor<D>],
+) -> TransposeTerm<'a, D> {
+    TransposeTerm {
+        nl_ff: inp.nl_ff,
+        nl_fw: inp.nl_fw,
+        g_ff: sg.g_ff,
+        g_fw: sg.g_fw,
+        wall_b,
+        vol: sg.vol,
+        eta: inp.eta,
+        dt: inp.dt,
+    }
 }
 
 /// Strain rate, apparent viscosity and extra stress of every particle for the velocity field
@@ -217,6 +372,7 @@ pub fn rheology_pass<const D: usize>(
 
 /// Kernel gradients stored per pair at the positions of the viscous solve
 /// (`PairGeometry::compute`), zeros beyond the support, and the particle volumes `m / rho`.
+#[derive(Clone, Copy)]
 pub struct StoredGradients<'a, const D: usize> {
     /// `grad_i W_ij` per fluid-fluid list entry.
     pub g_ff: &'a [Vector<D>],
