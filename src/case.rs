@@ -163,7 +163,9 @@ pub struct SphConfig {
     /// Rows of wall particles (default: ceil(2 h / dx)).
     #[serde(default)]
     pub wall_layers: Option<usize>,
-    /// Viscous operator: "laplacian" (default) or "stress" (the stress route of Eq. 10).
+    /// Viscous operator: "laplacian-transpose" (default: the Laplacian plus the transposed-
+    /// gradient term, `div(2 eta dev D)`), "laplacian" (the Laplacian alone) or "stress" (the
+    /// stress route of Eq. 10).
     #[serde(default)]
     pub viscous_operator: crate::physics::ViscousOperator,
     /// How sigma_n is found per particle for pressure-dependent rheology: "overburden"

@@ -79,8 +79,8 @@ pub enum ViscousOperator {
     /// Pairwise Laplacian with the particles' apparent viscosities (Morris et al. 1997 for
     /// Newtonian fluids; Shao & Lo 2003 and Zhu et al. 2010, refs. [18] and [30] of the paper,
     /// for non-Newtonian ones): `sum_j m_j (eta_i + eta_j)/(rho_i rho_j) (r.grad W)/(r^2 + 0.01 h^2) v_ij`.
-    /// No zero-energy modes; the default.
-    #[default]
+    /// No zero-energy modes, but at a free surface its traction lacks `eta (grad v)^T . n`:
+    /// a stretching sheet resists half as much as it should.
     Laplacian,
     /// The stress route of Eq. 10 (Bui et al. 2008): `sum_j m_j (tau_i/rho_i^2 + tau_j/rho_j^2) . grad W`.
     /// Two nested first derivatives: a zig-zag velocity mode has zero strain rate and is not
@@ -96,7 +96,8 @@ pub enum ViscousOperator {
     /// halves the resistance of a sheet to stretching (docs/equations.md, "Viscous
     /// operator"). Zig-zag modes have `L = 0` and are damped by the Laplacian part. It is the
     /// gradient of the energy `1/2 sum_i V_i eta_i [tr(L_i L_i) - (2/D) tr(L_i)^2]`, so the
-    /// implicit operator stays symmetric.
+    /// implicit operator stays symmetric. The default.
+    #[default]
     LaplacianTranspose,
 }
 

@@ -14,6 +14,9 @@
 //! - [`couette_vgm`]: simple shear of a VGM material at a constant rate: the shear stress follows
 //!   Eq. 17 with the contact angle decaying with the accumulated strain (Eq. 26 as read in
 //!   validation.md).
+//! - [`viscous_sheet`]: a Newtonian sheet spreading on a free-slip floor stretches at
+//!   `rho g h / (8 mu)` (plane-strain extension, Trouton viscosity `4 mu`), the check of the
+//!   viscous traction at a free surface.
 
 use crate::case::Case;
 use crate::kernel::Kernel;
@@ -482,4 +485,75 @@ pub fn couette_vgm(case: &Case) -> Result<CouetteVgm, String> {
         tau_inf_pa: vgm.yield_stress(sigma_n, 0.0),
         max_rel_error: max_rel,
     })
+}
+
+/// Stretching rate (1/s) of a thin Newtonian sheet of thickness `h_m` on a free-slip floor, in
+/// plane strain: with no basal traction the depth-integrated longitudinal stress vanishes,
+/// `int_0^h (-rho g (h - y) + 4 mu eps) dy = 0`, so `eps = rho g h / (8 mu)` (the sheet thins as
+/// `dh/dt = -eps h`; the planar Trouton viscosity is `4 mu`). Derived here; the ice-shelf
+/// spreading rate of glaciology (Weertman 1957) is the same balance.
+pub fn sheet_stretch_rate_exact(rho_g: f64, h_m: f64, mu_pa_s: f64) -> f64 {
+    rho_g * h_m / (8.0 * mu_pa_s)
+}
+
+/// One output of [`viscous_sheet`].
+#[derive(Clone, Copy, Debug)]
+pub struct SheetSample {
+    /// Time (s).
+    pub time_s: f64,
+    /// Front: the largest particle x (m).
+    pub front_m: f64,
+    /// Mean thickness over `0 <= x <= front/2`: particle volume over that length (m).
+    pub thickness_m: f64,
+    /// Measured stretching rate: the least-squares slope of `v_x` against `x` there (1/s).
+    pub stretch_rate_s: f64,
+    /// [`sheet_stretch_rate_exact`] at the measured thickness (1/s).
+    pub exact_s: f64,
+}
+
+/// Runs a Newtonian sheet released against a free-slip back wall at x = 0 on a free-slip floor
+/// and measures, at every output time after the start, its stretching rate in the inner half
+/// (away from the rounded front) against [`sheet_stretch_rate_exact`].
+pub fn viscous_sheet(case: &Case) -> Result<Vec<SheetSample>, String> {
+    let mut sim = sim2(case)?;
+    let mu = match &sim.setup.rheology {
+        Rheology::Newtonian(m) => m.mu_pa_s,
+        _ => return Err("the viscous sheet needs a newtonian material".into()),
+    };
+    let rho_g = sim.setup.eos.rho0_kg_m3 * sim.setup.gravity.norm();
+    let mut out = Vec::new();
+    let mut k = 1;
+    loop {
+        let t = (k as f64 * case.output_interval_s).min(case.end_time_s);
+        advance(&mut sim, t)?;
+        let f = &sim.setup.fluid;
+        let front = f.x.iter().map(|x| x[0]).fold(f64::NEG_INFINITY, f64::max);
+        let half = 0.5 * front;
+        let (mut n, mut sx, mut sv, mut sxx, mut sxv, mut vol) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        for i in 0..f.len() {
+            let (x, v) = (f.x[i][0], f.v[i][0]);
+            if x <= half {
+                n += 1.0;
+                sx += x;
+                sv += v;
+                sxx += x * x;
+                sxv += x * v;
+                vol += f.mass[i] / f.rho[i];
+            }
+        }
+        let slope = (n * sxv - sx * sv) / (n * sxx - sx * sx);
+        let h = vol / half;
+        out.push(SheetSample {
+            time_s: t,
+            front_m: front,
+            thickness_m: h,
+            stretch_rate_s: slope,
+            exact_s: sheet_stretch_rate_exact(rho_g, h, mu),
+        });
+        if t >= case.end_time_s {
+            break;
+        }
+        k += 1;
+    }
+    Ok(out)
 }

@@ -159,8 +159,11 @@ vtk = false
 /// y = 0 gives zero viscous force at every particle whose kernel support is complete (fluid plus
 /// wall particles): the Morris Laplacian of a linear field vanishes on the lattice by symmetry,
 /// and the no-slip ghost velocity is the exact extrapolation of a linear profile through zero
-/// at the wall (Morris et al. 1997). Tolerance: 1e-9 of the scale mu a / (rho h) = 0.77 m/s^2
-/// (rounding only).
+/// at the wall (Morris et al. 1997). The transposed-gradient term of the default operator
+/// (`laplacian-transpose`) is the divergence of a uniform stress there, zero as well, but it
+/// nests two sums: the neighbours' gradients must be exact too, so "complete support" means
+/// 4h from the free sides (2h for the Laplacian alone). Tolerance: 1e-9 of the scale
+/// mu a / (rho h) = 0.77 m/s^2 (rounding only).
 #[test]
 fn viscous_operator_vanishes_on_linear_shear() {
     let mut sim = sim2(&case_from(SHEAR_BLOCK));
@@ -175,7 +178,8 @@ fn viscous_operator_vanishes_on_linear_shear() {
     let acc = sim.implicit_viscous_acceleration(&v);
     let h = 1.3 * 0.01;
     let scale = 10.0 * a / (1000.0 * h);
-    let reach = 2.0 * h;
+    // Two nested SPH sums (the transposed-gradient term): 4h from the free sides.
+    let reach = 4.0 * h;
     let mut checked = 0;
     for (i, x) in sim.setup.fluid.x.iter().enumerate() {
         // complete support: away from the free sides and the top; next to the wall is fine
