@@ -591,7 +591,7 @@ fn write_report(opts: &LflowOptions, runs: &[LflowRun], wall_s: f64) -> Result<(
             match ok {
                 Some(true) => "yes",
                 Some(false) => "**no**",
-                None => "not decidable (a run missing, or stopped by the end wall)",
+                None => "not decidable (a run missing or stopped by the end wall, or no failed particle moving faster than the stop speed)",
             }
         );
     }

@@ -51,7 +51,10 @@ fn viscous_sheet_stretches_at_the_closed_form_rate() {
     assert!(e < TOLERANCE, "worst {e:.4}: {s:?}");
     // The sheet thins as dh/dt = -eps h: 40 mm to about 33.7 mm over 1 s.
     let last = s.last().expect("sample");
-    assert!(last.thickness_m < 0.035 && last.thickness_m > 0.032, "{last:?}");
+    assert!(
+        last.thickness_m < 0.035 && last.thickness_m > 0.032,
+        "{last:?}"
+    );
 }
 
 /// The explicit scheme with the same operator, over the first 0.2 s (it needs the viscous
@@ -141,6 +144,9 @@ vtk = false
         vav += m[i] * v[i].dot(&av[i]);
         scale += m[i] * (u[i].norm() * av[i].norm() + v[i].norm() * au[i].norm());
     }
-    assert!((uav - vau).abs() < 1e-10 * scale, "{uav} vs {vau} (scale {scale})");
+    assert!(
+        (uav - vau).abs() < 1e-10 * scale,
+        "{uav} vs {vau} (scale {scale})"
+    );
     assert!(vav < 0.0, "energy rate {vav}");
 }
