@@ -107,6 +107,10 @@ pub struct LflowMeasure {
     /// Flow distance at which the front has reached the channel's end wall: the channel
     /// length less 2 dx (m).
     pub end_distance_m: f64,
+    /// Time the gate stops rising, `gate_start_s + gate_travel_m / gate_speed_m_s` (s): the
+    /// flow-stop criterion is armed only from here on, because while the gate rises the
+    /// outflow is throttled by the opening, not arrested by the mortar.
+    pub gate_open_s: f64,
 }
 
 impl LflowConfig {
@@ -184,6 +188,7 @@ impl LflowConfig {
             stop_speed_m_s: self.stop_speed_m_s,
             stop_when_arrested: self.stop_when_arrested,
             end_distance_m: self.channel_length_m - 2.0 * dx,
+            gate_open_s: self.gate_start_s + self.gate_travel_m / self.gate_speed_m_s,
         }
     }
 

@@ -13,6 +13,27 @@ use rayon::prelude::*;
 /// fewer and are ignored.
 pub const FRONT_MIN_NEIGHBOURS: usize = 3;
 
+/// The flow-stop criterion of the L-flow test (Section 4.2; docs/equations.md section 11).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FlowStop {
+    /// The flow counts as stopped below this flow velocity (m/s): 0.015 in the paper.
+    pub stop_speed_m_s: f64,
+    /// The flow has started once the flow distance exceeds this (m): 2 dx.
+    pub started_m: f64,
+    /// The criterion is armed from this time on (s): the later of the flow-velocity window
+    /// and the time the gate stops rising.
+    pub armed_from_s: f64,
+}
+
+impl FlowStop {
+    /// Whether an output at `time_s` with this flow distance and velocity is the flow stop.
+    pub fn is_met(&self, time_s: f64, flow_distance_m: f64, flow_velocity_m_s: f64) -> bool {
+        flow_distance_m > self.started_m
+            && time_s >= self.armed_from_s - 1e-9
+            && flow_velocity_m_s.abs() < self.stop_speed_m_s
+    }
+}
+
 /// Bulk quantities of the fluid.
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct Bulk {
@@ -207,5 +228,27 @@ pub fn failed_means<const D: usize>(sim: &Simulation<D>, speed_m_s: f64) -> (f64
         (f64::NAN, f64::NAN, 0)
     } else {
         (st / n as f64, se / n as f64, n)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::FlowStop;
+
+    /// The criterion of docs/equations.md section 11: started (distance > 2 dx), armed (the
+    /// gate has stopped), and slower than the stop speed, each needed.
+    #[test]
+    fn flow_stop_needs_start_gate_and_slow_front() {
+        let c = FlowStop {
+            stop_speed_m_s: 0.015,
+            started_m: 0.0064,
+            armed_from_s: 2.5,
+        };
+        // Series 1 VGM of session 6: 6.6 mm past the gate at 0.010 m/s, gate still rising.
+        assert!(!c.is_met(2.10, 0.0066, 0.010));
+        assert!(c.is_met(2.50, 0.0066, 0.010));
+        assert!(!c.is_met(3.0, 0.0060, 0.0));
+        assert!(!c.is_met(3.0, 0.30, 0.015));
+        assert!(c.is_met(3.0, 0.30, -0.0149));
     }
 }

@@ -100,34 +100,35 @@ fn lflow_3d_sets_up_and_steps() {
     assert!(sim.time_s > 0.0);
 }
 
-/// Runs series 1 VGM at dx = 10 mm to `end_s` with the explicit scheme (the reference, at its
-/// viscous step limit, about 3.2e-6 s) and with the implicit scheme, its pressure `pressure`
-/// and the acoustic Courant cap `acoustic` (the shipped case's wall pressure for all);
-/// returns the two output folders.
-/// The coarse series 1 VGM L-flow to `end_s` by the implicit scheme with the given pressure
-/// scheme, acoustic Courant number and theta.
+/// The coarse L-flow `name` (dx = 10 mm) to `end_s` by the implicit scheme with the given
+/// pressure scheme, acoustic Courant number (`None`: as shipped) and theta; returns the
+/// output folder.
 fn implicit_run(
+    name: &str,
     end_s: f64,
     tag: &str,
     pressure: PressureScheme,
-    acoustic: f64,
+    acoustic: Option<f64>,
     theta: f64,
 ) -> std::path::PathBuf {
-    let mut implicit = coarse("series1_vgm", end_s);
+    let mut implicit = coarse(name, end_s);
     assert_eq!(implicit.sph.scheme, Scheme::Implicit, "shipped scheme");
     implicit.sph.implicit.pressure = pressure;
-    implicit.sph.implicit.acoustic_courant = acoustic;
+    if let Some(a) = acoustic {
+        implicit.sph.implicit.acoustic_courant = a;
+    }
     implicit.sph.implicit.pressure_theta = theta;
-    let di = out_dir(&format!("lflow-{tag}-implicit"));
+    let di = out_dir(&format!("lflow-{name}-{tag}-implicit"));
     run(&implicit, &di, None);
     di
 }
 
-/// The same case by the explicit scheme (explicit viscosity and pressure).
-fn explicit_run(end_s: f64, tag: &str) -> std::path::PathBuf {
-    let mut explicit = coarse("series1_vgm", end_s);
+/// The same case by the explicit scheme (explicit viscosity and pressure; the reference, at
+/// its viscous step limit, about 3.2e-6 s for series 1).
+fn explicit_run(name: &str, end_s: f64, tag: &str) -> std::path::PathBuf {
+    let mut explicit = coarse(name, end_s);
     explicit.sph.scheme = Scheme::ExplicitWcsph;
-    let de = out_dir(&format!("lflow-{tag}-explicit"));
+    let de = out_dir(&format!("lflow-{name}-{tag}-explicit"));
     run(&explicit, &de, None);
     de
 }
@@ -155,12 +156,12 @@ fn column(dir: &Path, name: &str) -> Vec<(f64, f64)> {
 /// judged on, is compared over 5 s in `full_lflow_implicit_matches_explicit`.
 #[test]
 fn vgm_gate_release_implicit_matches_explicit() {
-    let de = explicit_run(0.5, "gate");
+    let de = explicit_run("series1_vgm", 0.5, "gate");
     for (pressure, acoustic, theta, tag) in [
         (PressureScheme::Explicit, 0.5, 1.0, "gate"),
         (PressureScheme::Implicit, 0.25, 0.5, "gate-ip"),
     ] {
-        let di = implicit_run(0.5, tag, pressure, acoustic, theta);
+        let di = implicit_run("series1_vgm", 0.5, tag, pressure, Some(acoustic), theta);
         let (ke, ki) = (
             column(&de, "kinetic_energy_J"),
             column(&di, "kinetic_energy_J"),
@@ -193,33 +194,50 @@ fn vgm_gate_release_implicit_matches_explicit() {
     }
 }
 
-/// Issue 5 at full length: the pair of runs to 5 s (the mortar flows about 0.27 m along the
-/// channel), the implicit scheme as the L-flow cases ship it (implicit pressure by the
-/// trapezoidal rule at `c dt / h <= 1`, two-level viscous CG) against the explicit scheme; its
-/// front (`front_m`) within 3 % (the issue's tolerance) of the explicit front at every output
-/// time. Measured: 0.23 %, flow distance at 5 s 0.2659 m in both (0.21 % with block-Jacobi CG).
-/// Backward Euler (session 4) over 0-3 s: 0.26 % at `c dt / h <= 0.5`, 2.2 % at 1, 4.3 % with
-/// the step set by the flow speed (and 32 % at 8 s). The explicit run takes about 4-5 minutes
-/// on 1 thread:
+/// Issue 5 at full length: pairs of runs to 5 s, the implicit scheme exactly as the L-flow
+/// cases ship it (implicit pressure by the trapezoidal rule at their `acoustic_courant`,
+/// two-level viscous CG, the `laplacian-transpose` operator) against the explicit scheme, for
+/// series 1 (which creeps on its pre-failure viscosity) and series 2 (which fails and flows);
+/// the front (`front_m`) within 3 % (the issue's tolerance) of the explicit front at every
+/// output time, and the flow distance too once it exceeds 5 dx. Measured (2026-12-14,
+/// `laplacian-transpose`, `c dt / h <= 1`): series 1 front within 0.21 %, flow distance at 5 s
+/// 0.0192 m explicit, 0.0195 m implicit. With the Laplacian operator (session 5): 0.23 %,
+/// 0.2659 m in both. Backward Euler (session 4) over 0-3 s: 0.26 % at `c dt / h <= 0.5`, 2.2 %
+/// at 1, 4.3 % with the step set by the flow speed (and 32 % at 8 s). The explicit runs take
+/// about 6 and 3 minutes on 1 thread:
 /// `cargo test --release --test lflow -- --ignored full_`.
 #[test]
 #[ignore]
 fn full_lflow_implicit_matches_explicit() {
-    let de = explicit_run(5.0, "full");
-    let di = implicit_run(5.0, "full", PressureScheme::Implicit, 1.0, 0.5);
-    let (fe, fi) = (column(&de, "front_m"), column(&di, "front_m"));
-    assert_eq!(fe.len(), fi.len());
-    let worst = fe
-        .iter()
-        .zip(&fi)
-        .map(|(e, i)| (i.1 - e.1).abs() / e.1)
-        .fold(0.0, f64::max);
-    let (de5, di5) = (
-        column(&de, "flow_distance_m").last().expect("row").1,
-        column(&di, "flow_distance_m").last().expect("row").1,
-    );
-    eprintln!(
-        "front within {worst:.4}; flow distance at 5 s: explicit {de5:.4} m, implicit {di5:.4} m"
-    );
-    assert!(worst < 0.03, "front differs by {worst:.4}");
+    for name in ["series1_vgm", "series2_vgm"] {
+        let de = explicit_run(name, 5.0, "full");
+        let di = implicit_run(name, 5.0, "full", PressureScheme::Implicit, None, 0.5);
+        let (fe, fi) = (column(&de, "front_m"), column(&di, "front_m"));
+        assert_eq!(fe.len(), fi.len());
+        let worst = fe
+            .iter()
+            .zip(&fi)
+            .map(|(e, i)| (i.1 - e.1).abs() / e.1)
+            .fold(0.0, f64::max);
+        let (de_d, di_d) = (
+            column(&de, "flow_distance_m"),
+            column(&di, "flow_distance_m"),
+        );
+        let worst_d = de_d
+            .iter()
+            .zip(&di_d)
+            .filter(|(e, _)| e.1 > 0.05)
+            .map(|(e, i)| (i.1 - e.1).abs() / e.1)
+            .fold(0.0, f64::max);
+        let (de5, di5) = (de_d.last().expect("row").1, di_d.last().expect("row").1);
+        eprintln!(
+            "{name}: front within {worst:.4}, flow distance (> 0.05 m) within {worst_d:.4}; \
+             flow distance at 5 s: explicit {de5:.4} m, implicit {di5:.4} m"
+        );
+        assert!(worst < 0.03, "{name}: front differs by {worst:.4}");
+        assert!(
+            worst_d < 0.03,
+            "{name}: flow distance differs by {worst_d:.4}"
+        );
+    }
 }

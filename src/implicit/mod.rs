@@ -422,10 +422,7 @@ impl<const D: usize> Simulation<D> {
                 nl: &self.nl_ff,
                 sys: &sv.sys,
                 transpose: if transpose {
-                    Some((
-                        transpose_term(&inputs, &stored, &sv.sys.wall_b),
-                        &mut sv.t_hat,
-                    ))
+                    Some((transpose_term(&inputs, &stored, &sv.sys), &mut sv.t_hat))
                 } else {
                     None
                 },
@@ -618,10 +615,7 @@ impl<const D: usize> Simulation<D> {
             nl: &self.nl_ff,
             sys: &sv.sys,
             transpose: if transpose {
-                Some((
-                    transpose_term(&inputs, &stored, &sv.sys.wall_b),
-                    &mut sv.t_hat,
-                ))
+                Some((transpose_term(&inputs, &stored, &sv.sys), &mut sv.t_hat))
             } else {
                 None
             },

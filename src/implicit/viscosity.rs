@@ -47,6 +47,10 @@ pub struct ViscousSystem<const D: usize> {
     pub rhs: Vec<Vector<D>>,
     /// `V_w B_iw` per fluid-wall entry for the transposed-gradient term (empty without it).
     pub wall_b: Vec<Tensor<D>>,
+    /// `V_j grad_i W_ij` per fluid-fluid entry for the transposed-gradient term.
+    pub w_ff: Vec<Vector<D>>,
+    /// `sum_j V_j grad_i W_ij` per fluid particle for the transposed-gradient term.
+    pub c_ff: Vec<Vector<D>>,
     /// Scratch: the wall-velocity stresses of the right-hand side, then the stresses of the
     /// operator's argument.
     pub t_hat: Vec<Tensor<D>>,
@@ -69,11 +73,24 @@ impl<const D: usize> BlockOperator<D> for ViscousMatrix<'_, D> {
         let sys = self.sys;
         let mut acc = sys.diag[i] * x(i);
         let base = self.nl.offset(i);
-        for (k, &j) in self.nl.of(i).iter().enumerate() {
-            acc -= x(j as usize) * sys.k[base + k];
-        }
-        if let Some((tt, t)) = &self.transpose {
-            acc += tt.row(i, t);
+        let js = self.nl.of(i);
+        match &self.transpose {
+            None => {
+                for (&j, k) in js.iter().zip(&sys.k[base..]) {
+                    acc -= x(j as usize) * *k;
+                }
+            }
+            Some((tt, t)) => {
+                // The Laplacian and the transposed-gradient sums in one loop over the pairs
+                // (TransposeTerm::row, fused: the same sums in the same order).
+                let mut a = t[i] * tt.c_ff[i];
+                for ((&j, k), w) in js.iter().zip(&sys.k[base..]).zip(&tt.w_ff[base..]) {
+                    let j = j as usize;
+                    acc -= x(j) * *k;
+                    a += t[j] * w;
+                }
+                acc += tt.wall_row(i, t, a);
+            }
         }
         acc
     }
@@ -106,12 +123,14 @@ pub struct TransposeTerm<'a, const D: usize> {
     pub nl_ff: &'a NeighbourList,
     /// Fluid-wall lists.
     pub nl_fw: &'a NeighbourList,
-    /// `grad_i W_ij` per fluid-fluid entry.
-    pub g_ff: &'a [Vector<D>],
     /// `grad_i W_iw` per fluid-wall entry.
     pub g_fw: &'a [Vector<D>],
     /// `V_w B_iw` per fluid-wall entry (zero beyond the support).
     pub wall_b: &'a [Tensor<D>],
+    /// `V_j grad_i W_ij` per fluid-fluid entry.
+    pub w_ff: &'a [Vector<D>],
+    /// `c_i = sum_j V_j grad_i W_ij` per fluid particle.
+    pub c_ff: &'a [Vector<D>],
     /// `m_j / rho_j` per fluid particle.
     pub vol: &'a [f64],
     /// Apparent viscosity per particle (Pa s).
@@ -121,15 +140,16 @@ pub struct TransposeTerm<'a, const D: usize> {
 }
 
 impl<const D: usize> TransposeTerm<'_, D> {
-    /// `G_i(x)`, the homogeneous velocity gradient (walls at rest).
+    /// `G_i(x)`, the homogeneous velocity gradient (walls at rest). The fluid sum is
+    /// evaluated as `sum_j x_j (x) w_ij - x_i (x) c_i` with `w_ij = V_j grad_i W_ij` and
+    /// `c_i = sum_j w_ij`, the same sum with one product per pair.
     #[inline]
     pub fn gradient(&self, i: usize, x: &[Vector<D>]) -> Tensor<D> {
         let xi = x[i];
-        let mut l = Tensor::<D>::zeros();
         let base = self.nl_ff.offset(i);
-        for (k, &j) in self.nl_ff.of(i).iter().enumerate() {
-            let j = j as usize;
-            l -= ((xi - x[j]) * self.vol[j]) * self.g_ff[base + k].transpose();
+        let mut l = -(xi * self.c_ff[i].transpose());
+        for (&j, w) in self.nl_ff.of(i).iter().zip(&self.w_ff[base..]) {
+            l += x[j as usize] * w.transpose();
         }
         let wbase = self.nl_fw.offset(i);
         for q in wbase..wbase + self.nl_fw.of(i).len() {
@@ -163,13 +183,20 @@ impl<const D: usize> TransposeTerm<'_, D> {
     /// + sum_w V_w B_iw T_i . grad_i W_iw]`.
     #[inline]
     pub fn row(&self, i: usize, t: &[Tensor<D>]) -> Vector<D> {
-        let ti = t[i];
-        let mut a = Vector::<D>::zeros();
+        // sum_j (T_i + T_j) w_ij = T_i c_i + sum_j T_j w_ij.
+        let mut a = t[i] * self.c_ff[i];
         let base = self.nl_ff.offset(i);
-        for (k, &j) in self.nl_ff.of(i).iter().enumerate() {
-            let j = j as usize;
-            a += ((ti + t[j]) * self.g_ff[base + k]) * self.vol[j];
+        for (&j, w) in self.nl_ff.of(i).iter().zip(&self.w_ff[base..]) {
+            a += t[j as usize] * w;
         }
+        self.wall_row(i, t, a)
+    }
+
+    /// Row `i` from its fluid sum `a = sum_j (T_i + T_j) V_j grad_i W_ij`: adds the wall
+    /// sum and the factor `-dt V_i`.
+    #[inline]
+    pub fn wall_row(&self, i: usize, t: &[Tensor<D>], mut a: Vector<D>) -> Vector<D> {
+        let ti = t[i];
         let wbase = self.nl_fw.offset(i);
         for q in wbase..wbase + self.nl_fw.of(i).len() {
             a += self.wall_b[q] * (ti * self.g_fw[q]);
@@ -295,18 +322,38 @@ pub fn assemble<const D: usize>(sys: &mut ViscousSystem<D>, inp: &AssembleInputs
                 *b = cond.ghost_coupling(&walls.normal[w], walls.depth[w], fw.d_i[q])
                     * (wall_volume * fw.inside[q]);
             });
+        sys.w_ff.resize(inp.ff.owner.len(), Vector::<D>::zeros());
+        let nl = inp.nl_ff;
+        sys.w_ff
+            .par_iter_mut()
+            .with_min_len(4 * MIN_CHUNK)
+            .enumerate()
+            .for_each(|(p, w)| *w = sg.g_ff[p] * sg.vol[ff.other[p] as usize]);
+        sys.c_ff.resize(n, Vector::<D>::zeros());
+        let w_ff = &sys.w_ff;
+        sys.c_ff
+            .par_iter_mut()
+            .with_min_len(MIN_CHUNK)
+            .enumerate()
+            .for_each(|(i, c)| {
+                let base = nl.offset(i);
+                *c = w_ff[base..base + nl.of(i).len()]
+                    .iter()
+                    .fold(Vector::<D>::zeros(), |a, w| a + w);
+            });
         // The moving walls' part of the gradient is known: its term goes to the right-hand
         // side, `rhs_i -= row_i(T(G^w))`.
         if walls.v.iter().any(|v| *v != Vector::<D>::zeros()) {
             let mut t = std::mem::take(&mut sys.t_hat);
-            let tt = transpose_term(inp, sg, &sys.wall_b);
+            let mut rhs = std::mem::take(&mut sys.rhs);
+            let tt = transpose_term(inp, sg, sys);
             tt.stresses(|i| tt.wall_gradient(i, walls), &mut t);
-            sys.rhs
-                .par_iter_mut()
+            rhs.par_iter_mut()
                 .with_min_len(MIN_CHUNK)
                 .enumerate()
                 .for_each(|(i, b)| *b -= tt.row(i, &t));
             sys.t_hat = t;
+            sys.rhs = rhs;
         }
     }
 }
@@ -315,14 +362,15 @@ pub fn assemble<const D: usize>(sys: &mut ViscousSystem<D>, inp: &AssembleInputs
 pub fn transpose_term<'a, const D: usize>(
     inp: &AssembleInputs<'a, D>,
     sg: &StoredGradients<'a, D>,
-    wall_b: &'a [Tensor<D>],
+    sys: &'a ViscousSystem<D>,
 ) -> TransposeTerm<'a, D> {
     TransposeTerm {
         nl_ff: inp.nl_ff,
         nl_fw: inp.nl_fw,
-        g_ff: sg.g_ff,
         g_fw: sg.g_fw,
-        wall_b,
+        wall_b: &sys.wall_b,
+        w_ff: &sys.w_ff,
+        c_ff: &sys.c_ff,
         vol: sg.vol,
         eta: inp.eta,
         dt: inp.dt,

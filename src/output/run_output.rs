@@ -6,7 +6,7 @@ use super::atomic::write_atomic;
 use super::vtk::{write_vtu_at_time, Field, PvdSeries};
 use crate::dim::to_3d;
 use crate::measure::{
-    bulk, failed_means, flow_distance_with, front_with, interpolate, neighbour_counts,
+    bulk, failed_means, flow_distance_with, front_with, interpolate, neighbour_counts, FlowStop,
 };
 use crate::sim::Simulation;
 use std::fmt::Write as _;
@@ -291,14 +291,15 @@ impl Recorder {
         let counts = neighbour_counts(sim);
         let front_m = front_with(sim, sim.setup.flow_axis, &counts).unwrap_or(f64::NAN);
         let dx = sim.setup.dx;
-        let (flow_distance_m, stop_speed) = match &sim.setup.lflow {
+        let (flow_distance_m, stop_speed, armed_from_s) = match &sim.setup.lflow {
             Some(l) => (
                 flow_distance_with(sim, l.gate_face_x_m, l.floor_y_m, &counts),
                 l.stop_speed_m_s,
+                l.gate_open_s,
             ),
             None => {
                 let f0 = *self.front0.get_or_insert(front_m);
-                (front_m - f0, 0.015)
+                (front_m - f0, 0.015, 0.0)
             }
         };
         let window = FLOW_VELOCITY_WINDOW_S.max(sim.setup.case.output_interval_s);
@@ -313,11 +314,12 @@ impl Recorder {
             .map_or(0.0, |r| {
                 (flow_distance_m - r.flow_distance_m) / (t - r.time_s)
             });
-        if self.flow_stop_time_s.is_none()
-            && flow_distance_m > 2.0 * dx
-            && t >= window
-            && flow_velocity_m_s.abs() < stop_speed
-        {
+        let stop = FlowStop {
+            stop_speed_m_s: stop_speed,
+            started_m: 2.0 * dx,
+            armed_from_s: window.max(armed_from_s),
+        };
+        if self.flow_stop_time_s.is_none() && stop.is_met(t, flow_distance_m, flow_velocity_m_s) {
             self.flow_stop_time_s = Some(t);
         }
         let (mean_tau_f_star_pa, mean_eta_t_pa_s, _) = failed_means(sim, stop_speed);
