@@ -319,21 +319,13 @@ pub fn run_bench(opts: &BenchOptions) -> Result<BenchReport, String> {
     Ok(report)
 }
 
-/// The L-flow stand-in of `rheosph bench --implicit`, relative to the working directory.
-pub const LFLOW_CASE_FILE: &str = "cases/bench_lflow_series1_implicit.toml";
+/// The case of `rheosph bench --implicit`: the paper's L-flow, series 1 VGM, as the README's
+/// first command runs it (relative to the working directory; the copy embedded in the binary
+/// when the file is not there).
+pub const LFLOW_CASE_FILE: &str = "cases/lflow/series1_vgm.toml";
 
 /// The shipped copy of [`LFLOW_CASE_FILE`].
-const LFLOW_CASE_TEXT: &str = include_str!("../cases/bench_lflow_series1_implicit.toml");
-
-/// The flow counts as stopped when the front moves slower than this (m/s), Section 4.2.
-pub const STOP_SPEED_M_S: f64 = 0.015;
-
-/// The front speed is the change of the front over this window (s), sampled every
-/// [`FRONT_SAMPLE_S`].
-pub const FRONT_WINDOW_S: f64 = 0.2;
-
-/// Sampling interval of the front (s).
-pub const FRONT_SAMPLE_S: f64 = 0.05;
+const LFLOW_CASE_TEXT: &str = include_str!("../cases/lflow/series1_vgm.toml");
 
 /// Explicit steps timed for the extrapolation.
 pub const EXPLICIT_SAMPLE_STEPS: u64 = 300;
@@ -360,9 +352,10 @@ pub struct LflowReport {
     pub threads: usize,
     /// Implicit run: simulated time at flow stop (or at the cap) (s).
     pub implicit_end_time_s: f64,
-    /// Whether the flow stopped (front speed below [`STOP_SPEED_M_S`]) before the cap.
+    /// Whether the flow stopped (the L-flow criterion, docs/equations.md section 11) before
+    /// the cap.
     pub flow_stopped: bool,
-    /// Final front position (m).
+    /// Final flow distance from the gate (m).
     pub final_front_m: f64,
     /// Implicit run: steps.
     pub implicit_steps: u64,
@@ -372,7 +365,7 @@ pub struct LflowReport {
     pub implicit_particle_steps_per_s: f64,
     /// Implicit run: mean time step (s).
     pub implicit_mean_dt_s: f64,
-    /// Implicit run: CG iterations per step (mean).
+    /// Implicit run: viscous CG iterations per step (mean over the output rows).
     pub implicit_cg_iterations_per_step: f64,
     /// Explicit sample: steps timed from the gate opening.
     pub explicit_steps_timed: u64,
@@ -388,7 +381,7 @@ pub struct LflowReport {
     pub explicit_extrapolated_wall_time_s: f64,
     /// Extrapolated explicit wall time over the implicit wall time.
     pub speedup: f64,
-    /// Front position against time of the implicit run: (t s, front m).
+    /// Flow distance against time of the implicit run: (t s, flow distance m).
     pub front_curve: Vec<(f64, f64)>,
 }
 
@@ -404,70 +397,55 @@ fn load_lflow() -> Result<(Case, PathBuf), String> {
         .map_err(|e| e.to_string())
 }
 
-/// The front speed over the last [`FRONT_WINDOW_S`] of a front curve (m/s), once the curve is
-/// that long.
-pub fn front_speed(curve: &[(f64, f64)]) -> Option<f64> {
-    let &(t1, x1) = curve.last()?;
-    let &(t0, x0) = curve
-        .iter()
-        .rev()
-        .find(|(t, _)| t1 - t >= FRONT_WINDOW_S - 1e-9)?;
-    Some((x1 - x0) / (t1 - t0))
-}
-
-/// Runs the implicit scheme from the gate opening until the flow stops (front speed below
-/// [`STOP_SPEED_M_S`] once the front has moved more than 2 dx) or the cap, then times
+/// Runs the implicit scheme on the shipped L-flow case with `rheosph run`'s own loop (VTK
+/// snapshots off, the time series and summary into `DIR/implicit_run/`) from the gate opening
+/// until the flow stops (the L-flow criterion: flow velocity below 0.015 m/s once the flow
+/// has started and the gate has stopped rising) or the cap, then times
 /// [`EXPLICIT_SAMPLE_STEPS`] explicit steps of the same case from the gate opening and
 /// extrapolates the explicit wall time to the same end time (`end / mean dt` steps at the
 /// sampled rate; the explicit step is viscosity-limited, so its dt hardly changes during the
 /// run). Prints a table and writes `bench_lflow.md` and `bench_lflow.json`.
 pub fn run_lflow_bench(opts: &LflowBenchOptions) -> Result<LflowReport, String> {
     use crate::case::Scheme;
-    use crate::measure::front;
+    use crate::validation::read_timeseries;
     let (case, path) = load_lflow()?;
+    let mut timed = case.clone();
+    timed.output.vtk = false;
+    if let Some(l) = timed.lflow.as_mut() {
+        l.stop_when_arrested = true;
+    }
+    let run_dir = opts.out_dir.join("implicit_run");
+    let summary = run_case(
+        &timed,
+        &path,
+        &RunOptions {
+            out_dir: run_dir.clone(),
+            threads: Some(opts.threads.max(1)),
+            quiet: true,
+            end_time_s: opts.max_time_s,
+            overwrite: true,
+            checkpoint_every_s: None,
+        },
+    )
+    .map_err(|e| e.to_string())?;
+    let ts = run_dir.join("timeseries.csv");
+    let curve = read_timeseries(&ts, "flow_distance_m")?;
+    let its = read_timeseries(&ts, "viscosity_iterations")?;
+    let cg_per_step = if its.len() > 1 {
+        its[1..].iter().map(|r| r.1).sum::<f64>() / (its.len() - 1) as f64
+    } else {
+        0.0
+    };
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.threads.max(1))
         .build()
         .map_err(|e| format!("cannot start threads: {e}"))?;
-    let cap = opts.max_time_s.unwrap_or(case.end_time_s);
     let report = pool.install(|| -> Result<LflowReport, String> {
-        // Implicit run.
-        let mut sim = build::<2>(&case, &path).map_err(|e| e.to_string())?;
-        let axis = sim.setup.flow_axis;
-        let x_start = front(&sim, axis).unwrap_or(0.0);
-        let mut curve = vec![(0.0, x_start)];
-        let mut cg_its = 0u64;
-        let mut stopped = false;
-        let t0 = Instant::now();
-        let mut next = FRONT_SAMPLE_S;
-        while sim.time_s < cap - 1e-12 {
-            sim.step(next.min(cap)).map_err(|d| d.to_string())?;
-            cg_its += sim.solve_stats().viscosity_iterations;
-            if sim.time_s >= next - 1e-12 {
-                let x = front(&sim, axis).unwrap_or(f64::NAN);
-                curve.push((sim.time_s, x));
-                if curve.len() % 10 == 1 {
-                    eprintln!(
-                        "bench --implicit: t = {:.2} s, front {:.4} m, {} steps, {:.1} s wall",
-                        sim.time_s,
-                        x,
-                        sim.step,
-                        t0.elapsed().as_secs_f64()
-                    );
-                }
-                next += FRONT_SAMPLE_S;
-                if x - x_start > 2.0 * sim.setup.dx
-                    && front_speed(&curve).is_some_and(|v| v < STOP_SPEED_M_S)
-                {
-                    stopped = true;
-                    break;
-                }
-            }
-        }
-        let wall = t0.elapsed().as_secs_f64();
-        let n = sim.n_fluid();
-        let steps = sim.step;
-        let end = sim.time_s;
+        let wall = summary.wall_time_s;
+        let n = summary.fluid_particles;
+        let steps = summary.steps;
+        let end = summary.final_time_s;
+        let stopped = summary.flow_stop_time_s.is_some();
         // Explicit sample from the gate opening.
         let mut ex_case = case.clone();
         ex_case.sph.scheme = Scheme::ExplicitWcsph;
@@ -486,12 +464,12 @@ pub fn run_lflow_bench(opts: &LflowBenchOptions) -> Result<LflowReport, String> 
             threads: rayon::current_num_threads(),
             implicit_end_time_s: end,
             flow_stopped: stopped,
-            final_front_m: curve.last().map_or(f64::NAN, |c| c.1),
+            final_front_m: summary.final_flow_distance_m,
             implicit_steps: steps,
             implicit_wall_time_s: wall,
             implicit_particle_steps_per_s: n as f64 * steps as f64 / wall.max(1e-9),
             implicit_mean_dt_s: end / steps.max(1) as f64,
-            implicit_cg_iterations_per_step: cg_its as f64 / steps.max(1) as f64,
+            implicit_cg_iterations_per_step: cg_per_step,
             explicit_steps_timed: ex.step,
             explicit_wall_time_s: ex_wall,
             explicit_mean_dt_s: ex_dt,
@@ -544,7 +522,7 @@ pub fn run_lflow_bench(opts: &LflowBenchOptions) -> Result<LflowReport, String> 
     );
     let _ = writeln!(
         md,
-        "\nSpeed-up (extrapolated explicit wall time / implicit wall time): {:.1}; final front {:.4} m; {:.1} CG iterations per step.",
+        "\nSpeed-up (extrapolated explicit wall time / implicit wall time): {:.1}; final flow distance {:.4} m; {:.1} CG iterations per step.",
         report.speedup, report.final_front_m, report.implicit_cg_iterations_per_step
     );
     std::fs::create_dir_all(&opts.out_dir)
@@ -591,21 +569,13 @@ mod tests {
         );
     }
 
-    /// The front speed is the slope over the last 0.2 s: a front moving 0.01 m per 0.05 s gives
-    /// 0.2 m/s; fewer than 0.2 s of samples gives none.
     #[test]
-    fn front_speed_over_the_window() {
-        let curve: Vec<(f64, f64)> = (0..6).map(|k| (0.05 * k as f64, 0.01 * k as f64)).collect();
-        assert!((front_speed(&curve).expect("long enough") - 0.2).abs() < 1e-9);
-        assert!(front_speed(&curve[..3]).is_none());
-    }
-
-    #[test]
-    fn shipped_lflow_case_is_the_stand_in() {
+    fn shipped_lflow_case_is_the_papers_series1_vgm() {
         let c = Case::from_toml(LFLOW_CASE_TEXT, Path::new(LFLOW_CASE_FILE)).expect("parses");
         assert_eq!((c.dimension, c.dx_m), (2, 0.0032));
         assert_eq!(c.sph.scheme, crate::case::Scheme::Implicit);
-        assert_eq!(c.fluid[0].max_m, vec![0.1, 0.25]);
+        assert!(c.lflow.is_some());
+        assert_eq!(c.display_name(), "series1_vgm");
     }
 
     #[test]

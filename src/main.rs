@@ -68,10 +68,10 @@ enum Command {
         /// Run (a) to 0.03 s only, fewer steps, no 320k run.
         #[arg(long)]
         quick: bool,
-        /// Instead: time the implicit scheme on the L-flow stand-in
-        /// (cases/bench_lflow_series1_implicit.toml, series 1 VGM, 2418 particles) from the gate
-        /// opening to flow stop (front slower than 0.015 m/s), and extrapolate the explicit
-        /// scheme's wall time from a timed sample; writes bench_lflow.md and bench_lflow.json.
+        /// Instead: time the implicit scheme on the paper's L-flow
+        /// (cases/lflow/series1_vgm.toml, series 1 VGM, 2418 particles) from the gate opening
+        /// to flow stop (as `rheosph run` ends it), and extrapolate the explicit scheme's wall
+        /// time from a timed sample; writes bench_lflow.md and bench_lflow.json.
         #[arg(long)]
         implicit: bool,
         /// With --implicit: worker threads (default 2).

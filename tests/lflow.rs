@@ -199,12 +199,14 @@ fn vgm_gate_release_implicit_matches_explicit() {
 /// two-level viscous CG, the `laplacian-transpose` operator) against the explicit scheme, for
 /// series 1 (which creeps on its pre-failure viscosity) and series 2 (which fails and flows);
 /// the front (`front_m`) within 3 % (the tolerance) of the explicit front at every
-/// output time, and the flow distance too once it exceeds 5 dx. Measured (2026-12-14,
-/// `laplacian-transpose`, `c dt / h <= 1`): series 1 front within 0.21 %, flow distance at 5 s
-/// 0.0192 m explicit, 0.0195 m implicit. With the Laplacian operator (session 5): 0.23 %,
+/// output time, and the flow distance too once it exceeds 5 dx. Measured (2026-12-14, as
+/// shipped: `laplacian-transpose`, `c dt / h <= 2`): series 1 front within 0.34 %, flow
+/// distance at 5 s 0.0192 m explicit, 0.0197 m implicit; series 2 front within 0.62 %, flow
+/// distance within 0.89 %, 0.3516 m and 0.3508 m at 5 s. At `c dt / h <= 1`: series 1 front
+/// within 0.21 %, 0.0195 m at 5 s. With the Laplacian operator (session 5): 0.23 %,
 /// 0.2659 m in both. Backward Euler (session 4) over 0-3 s: 0.26 % at `c dt / h <= 0.5`, 2.2 %
-/// at 1, 4.3 % with the step set by the flow speed (and 32 % at 8 s). The explicit runs take
-/// about 6 and 3 minutes on 1 thread:
+/// at 1, 4.3 % with the step set by the flow speed (and 32 % at 8 s). The test takes about
+/// 8 minutes on 1 thread (the two explicit runs):
 /// `cargo test --release --test lflow -- --ignored full_`.
 #[test]
 #[ignore]
