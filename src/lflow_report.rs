@@ -595,6 +595,16 @@ fn write_report(opts: &LflowOptions, runs: &[LflowRun], wall_s: f64) -> Result<(
             }
         );
     }
+    md.push_str(
+        "\nWhy findings marked no are not reproduced, as far as it is known (rheosph's \
+         docs/validation.md, \"Why the L-flow mortar creeps\" and the sections after it): with \
+         a viscous operator that is right at a free surface, series 1 hardly reaches its yield \
+         stress and creeps out on the pre-failure viscosity of Eq. 19; series 2 and 3 fail and \
+         then creep as viscous sheets, faster than the stop speed, so they do not stop on the \
+         level channel; the slip yield stresses of Table 2 (0.2-2 Pa) are too small to matter. \
+         A flow stop here is the paper's criterion (flow velocity below the stop speed once the \
+         gate has stopped), not proof of arrest.\n",
+    );
     md.push_str("\n## Plots\n\n");
     for (file, caption) in &pngs {
         let _ = writeln!(md, "{caption}\n\n![{file}]({file})\n");

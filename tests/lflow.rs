@@ -243,3 +243,50 @@ fn full_lflow_implicit_matches_explicit() {
         );
     }
 }
+
+/// Issue 4's one-command report, end to end at a very coarse resolution (dx = 20 mm, 1 s):
+/// `rheosph lflow` runs the nine cases and writes `report.md` with one table row per run, the
+/// 17 findings (each yes, no or not decidable) and the PNG plots it links, all present.
+#[test]
+fn lflow_report_end_to_end_coarse() {
+    use rheosph::lflow_report::{run_lflow, LflowOptions};
+    let dir = out_dir("lflow-report");
+    let runs = run_lflow(&LflowOptions {
+        out_dir: dir.clone(),
+        dx_m: Some(0.02),
+        end_time_s: Some(1.0),
+        jobs: 2,
+        threads_per_job: 1,
+        only: Vec::new(),
+    })
+    .expect("report");
+    assert_eq!(runs.len(), 9);
+    let md = std::fs::read_to_string(dir.join("report.md")).expect("report.md");
+    for (name, _) in CASES {
+        assert!(
+            md.lines().any(|l| l.starts_with(&format!("| {name} |"))),
+            "row of {name}"
+        );
+        assert!(dir.join("runs").join(name).join("summary.json").exists());
+    }
+    let findings: Vec<&str> = md
+        .split("## The paper's findings")
+        .nth(1)
+        .expect("findings section")
+        .lines()
+        .filter(|l| l.starts_with("| ") && !l.starts_with("| finding"))
+        .collect();
+    assert_eq!(findings.len(), 17, "{findings:?}");
+    assert!(findings.iter().all(|l| l.ends_with("| yes |")
+        || l.ends_with("| **no** |")
+        || l.contains("not decidable")));
+    let pngs: Vec<&str> = md
+        .lines()
+        .filter_map(|l| l.strip_prefix("![").and_then(|r| r.split(']').next()))
+        .collect();
+    assert!(pngs.len() >= 8, "{pngs:?}");
+    for p in pngs {
+        let bytes = std::fs::read(dir.join(p)).expect("png");
+        assert!(bytes.starts_with(b"\x89PNG"), "{p} is a PNG");
+    }
+}
