@@ -557,3 +557,85 @@ pub fn viscous_sheet(case: &Case) -> Result<Vec<SheetSample>, String> {
     }
     Ok(out)
 }
+
+/// Surface speed (m/s) of a steady, uniform film of a Papanastasiou-Bingham fluid (Eq. 15) of
+/// thickness `h_m` on a no-slip plane, driven by the body force `g_along_m_s2` along the plane.
+/// Force balance of the uniform film: the shear stress is `tau(y) = rho g_along (h - y)`; the
+/// shear rate solves `eta_b gd + tau0 (1 - exp(-beta gd)) = tau(y)` (bisection to 1e-12 of
+/// its bracket) and the surface speed is its integral over the depth (midpoint rule, 4000
+/// intervals). Semi-analytical, derived here. For `beta -> inf` it is Bingham's
+/// `G y0^2 / (2 eta_b)` with `G = rho g_along` and `y0 = h - tau0 / G` (the half channel of
+/// validation.md 2.3).
+pub fn bingham_film_surface_speed(
+    rho_kg_m3: f64,
+    g_along_m_s2: f64,
+    h_m: f64,
+    bingham: &crate::rheology::Bingham,
+) -> f64 {
+    let (tau0, eta_b, beta) = (bingham.tau0_pa, bingham.eta_b_pa_s, bingham.beta_s);
+    let g = rho_kg_m3 * g_along_m_s2;
+    let shear_rate = |tau: f64| {
+        let (mut lo, mut hi) = (0.0, tau / eta_b);
+        for _ in 0..100 {
+            let m = 0.5 * (lo + hi);
+            if eta_b * m + tau0 * (1.0 - (-beta * m).exp()) < tau {
+                lo = m;
+            } else {
+                hi = m;
+            }
+        }
+        0.5 * (lo + hi)
+    };
+    let n = 4000;
+    let dy = h_m / n as f64;
+    (0..n)
+        .map(|k| shear_rate(g * (h_m - (k as f64 + 0.5) * dy)) * dy)
+        .sum()
+}
+
+/// What [`bingham_film`] measured.
+#[derive(Clone, Copy, Debug)]
+pub struct FilmResult {
+    /// Mean x velocity of the top row of particles at the end (m/s).
+    pub surface_speed_m_s: f64,
+    /// [`bingham_film_surface_speed`] for the case (m/s).
+    pub exact_m_s: f64,
+    /// Film thickness: the top of the fluid block (m).
+    pub thickness_m: f64,
+}
+
+/// Runs a Bingham film case (periodic in x, no-slip floor at y = 0, gravity with an x
+/// component) to its end time and compares the surface speed with
+/// [`bingham_film_surface_speed`].
+pub fn bingham_film(case: &Case) -> Result<FilmResult, String> {
+    let mut sim = sim2(case)?;
+    let b = match &sim.setup.rheology {
+        Rheology::Bingham(b) => *b,
+        _ => return Err("the Bingham film needs a bingham material".into()),
+    };
+    let h = case
+        .fluid
+        .first()
+        .and_then(|f| f.max_m.get(1).copied())
+        .ok_or("the film needs a fluid block")?;
+    advance(&mut sim, case.end_time_s)?;
+    let f = &sim.setup.fluid;
+    let top = f.x.iter().map(|x| x[1]).fold(f64::NEG_INFINITY, f64::max);
+    let (mut n, mut u) = (0.0, 0.0);
+    for i in 0..f.len() {
+        if f.x[i][1] > top - 0.5 * sim.setup.dx {
+            n += 1.0;
+            u += f.v[i][0];
+        }
+    }
+    Ok(FilmResult {
+        surface_speed_m_s: u / n,
+        exact_m_s: bingham_film_surface_speed(
+            sim.setup.eos.rho0_kg_m3,
+            sim.setup.gravity[0],
+            h,
+            &b,
+        ),
+        thickness_m: h,
+    })
+}

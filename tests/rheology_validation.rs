@@ -260,3 +260,66 @@ fn explore_arrest() {
         r.x_f_m, r.x_f_exact_m, r.max_height_error, r.arrest_time_s, r.front_speed_m_s, r.profile
     );
 }
+
+/// The semi-analytical film speed against its two closed-form limits: a Newtonian film
+/// (tau0 = 0) has the surface speed `G h^2 / (2 eta_b)`; a Bingham film (beta -> inf) has
+/// `G y0^2 / (2 eta_b)` with `y0 = h - tau0 / G` (validation.md 2.3's half channel). For the
+/// shipped film (G = 750 Pa/m, h = 20 mm, eta_b = 2 Pa s, tau0 = 10 Pa): 0.075 and 8.33e-3
+/// m/s. Tolerance 1e-4 relative (the quadrature's midpoint error and, for beta = 1e6 s, the
+/// regularisation's `tau0 / (beta G)`).
+#[test]
+fn bingham_film_speed_matches_its_limits() {
+    use rheosph::rheology::Bingham;
+    use rheosph::validation_rheology::bingham_film_surface_speed;
+    let (rho, g, h, eta_b) = (1000.0, 0.75, 0.02, 2.0);
+    let newtonian = Bingham {
+        tau0_pa: 0.0,
+        eta_b_pa_s: eta_b,
+        beta_s: 10.0,
+    };
+    let u = bingham_film_surface_speed(rho, g, h, &newtonian);
+    let exact = rho * g * h * h / (2.0 * eta_b);
+    assert!(((u - exact) / exact).abs() < 1e-4, "{u} vs {exact}");
+    let bingham = Bingham {
+        tau0_pa: 10.0,
+        eta_b_pa_s: eta_b,
+        beta_s: 1e6,
+    };
+    let u = bingham_film_surface_speed(rho, g, h, &bingham);
+    let y0 = h - 10.0 / (rho * g);
+    let exact = rho * g * y0 * y0 / (2.0 * eta_b);
+    assert!(((u - exact) / exact).abs() < 1e-4, "{u} vs {exact}");
+    // beta = 10 s (the shipped case): faster than the Bingham limit (the regularised plug
+    // still shears): 9.67e-3 m/s.
+    let reg = Bingham {
+        beta_s: 10.0,
+        ..bingham
+    };
+    let u = bingham_film_surface_speed(rho, g, h, &reg);
+    assert!((u - 9.667e-3).abs() < 1e-5, "{u}");
+}
+
+/// Exploration, not a check (docs/validation.md "Bingham film"): runs cases/bingham_film_2d.toml
+/// at `DX` (default 2.5 mm) to `END` (default 1 s) and prints the surface speed against
+/// [`bingham_film_surface_speed`].
+/// `DX=0.00125 cargo test --release --test rheology_validation explore_bingham_film -- --ignored --nocapture`
+#[test]
+#[ignore]
+fn explore_bingham_film() {
+    let mut case = load("bingham_film_2d.toml");
+    case.dx_m = std::env::var("DX").map_or(0.0025, |v| v.parse().expect("DX"));
+    if let Ok(v) = std::env::var("END") {
+        case.end_time_s = v.parse().expect("END");
+    }
+    if let Ok(v) = std::env::var("BETA") {
+        case.material.beta_s = Some(v.parse().expect("BETA"));
+    }
+    let r = rheosph::validation_rheology::bingham_film(&case).expect("run");
+    eprintln!(
+        "dx {} m: surface speed {:.4e} m/s, exact {:.4e} m/s ({:+.1} %)",
+        case.dx_m,
+        r.surface_speed_m_s,
+        r.exact_m_s,
+        100.0 * (r.surface_speed_m_s / r.exact_m_s - 1.0)
+    );
+}
