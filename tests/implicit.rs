@@ -361,3 +361,43 @@ fn implicit_is_thread_count_independent() {
     let b = std::fs::read_to_string(d2.join("timeseries.csv")).expect("ts");
     assert_eq!(a, b);
 }
+
+/// Issue 5's Bingham arrest comparison: `cases/arrest_bingham_2d.toml` (Papanastasiou beta = 10
+/// s, eta_b = 2 Pa s) at dx = 5 mm to 2 s, the explicit scheme at its viscous limit against
+/// the implicit viscosity (explicit pressure, the scheme's default) and the implicit viscosity
+/// and pressure (trapezoidal, `c dt / h <= 2`, as the L-flow cases). Source: the explicit run.
+/// Tolerance from the issue: the fronts within 3 % at every output time once the front has
+/// moved more than dx. (The arrest profile itself misses its closed form with either scheme:
+/// docs/validation.md, "The arrest case".)
+#[test]
+fn bingham_arrest_implicit_matches_explicit() {
+    use rheosph::case::PressureScheme;
+    let mut case = load("arrest_bingham_2d.toml");
+    case.dx_m = 0.005;
+    case.end_time_s = 2.0;
+    case.output_interval_s = 0.1;
+    case.output.vtk = false;
+    let dir_e = out_dir("arrest-explicit");
+    run(&case, &dir_e, None);
+    let fe = read_timeseries(&dir_e.join("timeseries.csv"), "front_m").expect("front");
+    let mut ip = implicit(case.clone());
+    ip.sph.implicit.pressure = PressureScheme::Implicit;
+    ip.sph.implicit.pressure_theta = 0.5;
+    ip.sph.implicit.acoustic_courant = 2.0;
+    for (tag, c) in [("viscosity", implicit(case.clone())), ("both", ip)] {
+        let dir_i = out_dir(&format!("arrest-implicit-{tag}"));
+        run(&c, &dir_i, None);
+        let fi = read_timeseries(&dir_i.join("timeseries.csv"), "front_m").expect("front");
+        assert_eq!(fe.len(), fi.len());
+        let x0 = fe[0].1;
+        let mut worst = 0.0f64;
+        for (e, i) in fe.iter().zip(&fi) {
+            assert!((e.0 - i.0).abs() < 1e-9);
+            if e.1 - x0 > case.dx_m {
+                worst = worst.max(((i.1 - e.1) / e.1).abs());
+            }
+        }
+        eprintln!("arrest, implicit {tag}: front within {worst:.4} of the explicit run");
+        assert!(worst < 0.03, "implicit {tag}: front differs by {worst:.4}");
+    }
+}
