@@ -145,6 +145,10 @@ pub struct SphConfig {
     /// Coefficient delta of the density diffusion term (default 0: off; 0.1 is usual).
     #[serde(default)]
     pub density_diffusion: f64,
+    /// Artificial pressure `eps` against the compressive lattice instability (default 0: off;
+    /// 0.05 for a low-viscosity fluid at rest; `artificial_pressure.rs`).
+    #[serde(default)]
+    pub artificial_pressure: f64,
     /// Particle shifting coefficient A of `dr = -A h |v| dt grad C` (default 0: off; 2 is
     /// usual; `shifting.rs`).
     #[serde(default)]
@@ -330,6 +334,7 @@ impl Default for SphConfig {
             shear_rate_correction: false,
             density_diffusion: 0.0,
             shifting: 0.0,
+            artificial_pressure: 0.0,
             xsph_epsilon: 0.0,
             skin_over_h: default_skin(),
             hydrostatic_init: true,

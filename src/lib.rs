@@ -4,6 +4,7 @@
 //! neighbour search ([`neighbours`]) -> physics ([`physics`]: [`eos`], [`kernel`], [`rheology`],
 //! [`walls`]) -> integrator ([`integrators`]) -> measurements ([`measure`]) -> outputs
 //! ([`output`], [`plot`]).
+pub mod artificial_pressure;
 pub mod bench;
 pub mod case;
 pub mod checkpoint;

@@ -70,6 +70,9 @@ pub struct ForceContext<'a, const D: usize> {
     pub density_diffusion: f64,
     /// Pair viscosity of the Laplacian (`sph.viscosity_mean`).
     pub viscosity_mean: ViscosityMean,
+    /// Artificial pressure against the compressive lattice instability
+    /// (`sph.artificial_pressure`), with the explicit pressure only.
+    pub artificial_pressure: crate::artificial_pressure::ArtificialPressure,
 }
 
 const MIN_CHUNK: usize = 64;
@@ -788,6 +791,7 @@ fn momentum_as<const D: usize, const PERIODIC: bool>(
     let contact_area = ctx.dx.powi(D as i32 - 1);
     let half_dx = 0.5 * ctx.dx;
     let r0 = ctx.repulsive.r0;
+    let ap = ctx.artificial_pressure;
     acc.par_iter_mut()
         .zip(xsph.par_iter_mut())
         .with_min_len(MIN_CHUNK)
@@ -820,7 +824,12 @@ fn momentum_as<const D: usize, const PERIODIC: bool>(
                     alpha_h * (ni.c + nj.c) * (-vr).max(0.0) * t.inv_r2_eta2 / (rho_i + nj.rho);
                 // With the implicit pressure only the artificial viscosity stays here.
                 let scalar = if ctx.pressure_explicit {
-                    p_i + nj.p_over_rho2 + pi_ij
+                    let extra = if ap.is_on() {
+                        ap.pair(ctx.kernel.w(r.norm()), p_i, nj.p_over_rho2)
+                    } else {
+                        0.0
+                    };
+                    p_i + nj.p_over_rho2 + pi_ij + extra
                 } else {
                     pi_ij
                 };
@@ -907,7 +916,13 @@ fn momentum_as<const D: usize, const PERIODIC: bool>(
                     } else {
                         gw
                     };
-                    a -= gp * ((p_i + p_w / (rho_w * rho_w)) * rho_w * wall_mass_factor);
+                    let p_w2 = p_w / (rho_w * rho_w);
+                    let extra = if ap.is_on() {
+                        ap.pair(ctx.kernel.w(rr), p_i, p_w2)
+                    } else {
+                        0.0
+                    };
+                    a -= gp * ((p_i + p_w2 + extra) * rho_w * wall_mass_factor);
                 }
                 a -= gw * (pi_iw * rho_w * wall_mass_factor);
                 let n = &walls.normal[w];

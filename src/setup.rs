@@ -9,6 +9,7 @@
 //!   square of the largest velocity, 5 g H for dam breaks), `r0 = dx`, `p1 = 12`, `p2 = 4`;
 //! - domain: the bounding box of fluid and walls enlarged by a quarter of its size plus 4 h.
 
+use crate::artificial_pressure::ArtificialPressure;
 use crate::case::{axis_index, Case, CaseError};
 use crate::dim::{from_slice, Vector};
 use crate::eos::Tait;
@@ -66,6 +67,8 @@ pub struct Setup<const D: usize> {
     pub wall_motion: Vec<Option<Motion<D>>>,
     /// Repulsive force.
     pub repulsive: Repulsive,
+    /// The artificial pressure (`sph.artificial_pressure`).
+    pub artificial_pressure: ArtificialPressure,
     /// Probes.
     pub probes: Vec<Probe<D>>,
     /// Axis of `front_m`.
@@ -176,6 +179,12 @@ impl<const D: usize> Setup<D> {
             sph.density_diffusion,
             (0.0..=1.0).contains(&sph.density_diffusion),
             "in [0, 1] (0: off; 0.1 is usual)",
+        );
+        pr.range(
+            "sph.artificial_pressure",
+            sph.artificial_pressure,
+            (0.0..=0.5).contains(&sph.artificial_pressure),
+            "in [0, 0.5] (0: off; 0.05 is usual; 0.05-0.15 makes the lattice stable at h/dx = 1.3)",
         );
         pr.range(
             "sph.shifting",
@@ -697,12 +706,19 @@ impl<const D: usize> Setup<D> {
             file: file.to_path_buf(),
             problems: vec!["key `material`: invalid".into()],
         })?;
+        let kernel = CubicSpline::new(h);
+        let artificial_pressure = if case.sph.artificial_pressure > 0.0 {
+            ArtificialPressure::new::<D, _>(case.sph.artificial_pressure, &kernel, dx)
+        } else {
+            ArtificialPressure::off()
+        };
         Ok(Self {
             case: case.clone(),
             case_as_given,
             lflow,
             dx,
-            kernel: CubicSpline::new(h),
+            kernel,
+            artificial_pressure,
             eos,
             rheology,
             slip_preset,

@@ -332,6 +332,7 @@ impl<const D: usize> Simulation<D> {
             gradient_correction: s.case.sph.shear_rate_correction,
             density_diffusion: s.case.sph.density_diffusion,
             viscosity_mean: s.case.sph.viscosity_mean,
+            artificial_pressure: s.artificial_pressure,
         };
         let sc = &mut self.scratch;
         sc.resize(s.fluid.len(), self.nl_ff.pairs());

@@ -17,7 +17,7 @@ use crate::plot::{LinePlot, Series, Style};
 use crate::run::{run_case, RunOptions, RunSummary};
 use crate::validation::{
     front_errors, hydrostatic_errors, martin_moyce, poiseuille_exact, profile_l2_errors,
-    read_probe, read_timeseries,
+    read_probe, read_timeseries, settled_kinetic_energy_ratio,
 };
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -25,8 +25,9 @@ use std::path::{Path, PathBuf};
 /// Largest relative error of the hydrostatic pressure (source: the `rheosph validate` issue;
 /// validation.md 2.1).
 pub const HYDROSTATIC_MAX_REL_ERROR: f64 = 0.03;
-/// The kinetic energy at the end must be below its maximum over the run divided by this
-/// (source: the `rheosph validate` issue: the tank settles).
+/// The kinetic energy over the last quarter of the run must stay below its maximum over the
+/// run divided by this (source: the `rheosph validate` issue: the tank settles and stays at
+/// rest; [`settled_kinetic_energy_ratio`]).
 pub const KINETIC_ENERGY_DECAY_FACTOR: f64 = 10.0;
 /// Largest relative change of the total mass between the first and last output (source: the
 /// `rheosph validate` issue: no particle lost).
@@ -287,18 +288,16 @@ fn hydrostatic(
             save(&plot, &opts.out_dir.join(format!("{name}.png")), name, out);
         }
     }
-    let check = "kinetic energy: end < max / 10";
+    let check = "kinetic energy: max over the last quarter < max / 10";
     match read_timeseries(&p.run_dir.join("timeseries.csv"), "kinetic_energy_J") {
         Ok(ke) if !ke.is_empty() => {
-            let max = ke.iter().map(|r| r.1).fold(0.0, f64::max);
-            let end = ke[ke.len() - 1].1;
-            let ratio = if max > 0.0 { end / max } else { 0.0 };
+            let ratio = settled_kinetic_energy_ratio(&ke);
             out.checks.push(Check::new(
                 name,
                 check,
-                format!("end/max = {ratio:.3e}"),
+                format!("late/max = {ratio:.3e}"),
                 format!("< {:.2}", 1.0 / KINETIC_ENERGY_DECAY_FACTOR),
-                end < max / KINETIC_ENERGY_DECAY_FACTOR || max == 0.0,
+                ratio < 1.0 / KINETIC_ENERGY_DECAY_FACTOR,
             ));
         }
         Ok(_) => out

@@ -99,6 +99,31 @@ pub fn hydrostatic_errors(
         .collect()
 }
 
+/// Whether a tank has settled: the largest kinetic energy over the last quarter of the run
+/// divided by its largest over the whole run (`ke`: `(time_s, kinetic_energy_J)` rows in time
+/// order). The last quarter, not the last row alone: the settling oscillation of a tank is an
+/// acoustic mode (period `4 H / c0`, 0.04 s for the 2D tank) that the output interval aliases,
+/// so a single row can land on a node or an antinode; a quarter of the run covers several of
+/// its beats and also catches a late regrowth (the lattice instability of
+/// docs/equations.md "Artificial pressure"). 0 for an empty or motionless series.
+pub fn settled_kinetic_energy_ratio(ke: &[(f64, f64)]) -> f64 {
+    let (Some(first), Some(last)) = (ke.first(), ke.last()) else {
+        return 0.0;
+    };
+    let from = last.0 - 0.25 * (last.0 - first.0);
+    let max = ke.iter().map(|r| r.1).fold(0.0, f64::max);
+    let late = ke
+        .iter()
+        .filter(|r| r.0 >= from)
+        .map(|r| r.1)
+        .fold(0.0, f64::max);
+    if max > 0.0 {
+        late / max
+    } else {
+        0.0
+    }
+}
+
 /// Morris, Fox & Zhu (1997) start-up plane Poiseuille series solution (validation.md 2.2):
 /// velocity (m/s) at height `y` (m) and time `t` (s) in a channel of width `l` with body force
 /// `f` (m/s^2) and kinematic viscosity `nu` (m^2/s). 400 terms.
@@ -248,6 +273,22 @@ mod tests {
         let (l, f, nu) = (1e-3, 2e-4, 1e-6);
         assert!((poiseuille_exact(0.5e-3, 100.0, l, f, nu) - 2.5e-5).abs() < 1e-12);
         assert!(poiseuille_exact(0.5e-3, 0.0, l, f, nu).abs() < 2.5e-8);
+    }
+
+    /// A decaying series settles (late max / max = the value at t = 3 over the one at 0); a
+    /// late regrowth does not, though the last row alone is small.
+    #[test]
+    fn settled_ratio_sees_the_last_quarter() {
+        let decay: Vec<(f64, f64)> = (0..=40)
+            .map(|k| (0.1 * k as f64, (-(k as f64)).exp()))
+            .collect();
+        let r = settled_kinetic_energy_ratio(&decay);
+        assert!((r - (-30.0f64).exp()).abs() < 1e-20, "{r:e}");
+        let mut regrow = decay.clone();
+        regrow[35].1 = 0.5;
+        assert_eq!(settled_kinetic_energy_ratio(&regrow), 0.5);
+        assert_eq!(settled_kinetic_energy_ratio(&[]), 0.0);
+        assert_eq!(settled_kinetic_energy_ratio(&[(0.0, 0.0), (1.0, 0.0)]), 0.0);
     }
 
     #[test]

@@ -78,7 +78,7 @@ fn unknown_key_is_named() {
 fn several_problems_are_reported_at_once() {
     let text = case_text()
         .replace("h_over_dx = 1.3", "h_over_dx = 9.0")
-        .replace("end_time_s = 1.0", "end_time_s = -1.0");
+        .replace("end_time_s = 2.0", "end_time_s = -1.0");
     let (code, err) = check("several", &text);
     assert_eq!(code, 2, "{err}");
     assert!(
@@ -106,8 +106,8 @@ fn check_prints_counts_and_first_dt() {
 fn run_writes_the_documented_outputs() {
     let text = case_text()
         .replace("dx_m = 0.005", "dx_m = 0.02")
-        .replace("end_time_s = 1.0", "end_time_s = 0.1")
-        .replace("times_s = [0.5, 1.0]", "times_s = [0.05, 0.1]");
+        .replace("end_time_s = 2.0", "end_time_s = 0.1")
+        .replace("times_s = [0.5, 1.0, 2.0]", "times_s = [0.05, 0.1]");
     let p = write_case("run", &text);
     let out_dir = std::env::temp_dir().join(format!("rheosph-cli-out-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out_dir);

@@ -6,13 +6,14 @@ mod common;
 use common::{load, out_dir, run};
 use rheosph::validation::{
     front_errors, hydrostatic_errors, martin_moyce, poiseuille_exact, profile_l2_errors,
-    read_probe, read_timeseries,
+    read_probe, read_timeseries, settled_kinetic_energy_ratio,
 };
 
 /// validation.md 2.1: a tank at rest. Source: p = rho g depth. Tolerance: 3 % at every probe
 /// point at least 2h below the free surface (top of the fluid block, y = 0.2 m) and 2h above
-/// the floor, at t = 0.5 s and 1 s; kinetic energy decays; mass conserved; no particle leaves
-/// the tank.
+/// the floor, at t = 0.5, 1 and 2 s; kinetic energy settles (over the last quarter of the run
+/// below a tenth of its maximum, `settled_kinetic_energy_ratio`); mass conserved; no particle
+/// leaves the tank.
 #[test]
 fn hydrostatic_2d_coarse() {
     let mut case = load("hydrostatic_2d.toml");
@@ -21,7 +22,7 @@ fn hydrostatic_2d_coarse() {
     run(&case, &dir, None);
     let h = 1.3 * case.dx_m;
     let samples = read_probe(&dir.join("probes/vertical.csv")).expect("probe");
-    for t in [0.5, 1.0] {
+    for t in [0.5, 1.0, 2.0] {
         let errs = hydrostatic_errors(&samples, t, 1, 0.2, 0.0, 1000.0 * 9.81, 2.0 * h);
         assert!(errs.len() >= 10, "{errs:?}");
         for (y, e) in &errs {
@@ -29,11 +30,10 @@ fn hydrostatic_2d_coarse() {
         }
     }
     let ke = read_timeseries(&dir.join("timeseries.csv"), "kinetic_energy_J").expect("ke");
-    let ke_max = ke.iter().map(|r| r.1).fold(0.0, f64::max);
-    let ke_end = ke.last().expect("rows").1;
+    let settled = settled_kinetic_energy_ratio(&ke);
     assert!(
-        ke_end < 0.1 * ke_max,
-        "kinetic energy decays: end {ke_end:.3e}, max {ke_max:.3e}"
+        settled < 0.1,
+        "kinetic energy settles: late/max {settled:.3e}"
     );
     let mass = read_timeseries(&dir.join("timeseries.csv"), "mass_kg").expect("mass");
     assert_eq!(
@@ -46,6 +46,53 @@ fn hydrostatic_2d_coarse() {
     assert!(
         front.iter().all(|f| f.1 - 0.5 * case.dx_m <= 0.2),
         "no particle beyond the right wall"
+    );
+}
+
+/// validation.md 2.1 at the shipped resolution (dx = 5 mm, h/dx = 1.3, 1600 particles, 2 s):
+/// the tank settles and stays at rest. Source: p = rho g depth, and a fluid at rest stays at
+/// rest. Tolerances: the 3 % on the pressure at 2 s; the kinetic energy over the last
+/// quarter below a tenth of its maximum (measured 0.036 with `artificial_pressure = 0.05`).
+/// The control run without the artificial pressure must show the compressive lattice
+/// instability (docs/equations.md "Artificial pressure"): its kinetic energy over 0.6-1.5 s
+/// exceeds ten times its largest settling value over 0-0.5 s; with it, the kinetic energy over
+/// 0.6-1 s stays below that over 0-0.5 s. Measured values are in docs/validation.md.
+#[test]
+fn hydrostatic_2d_stays_at_rest() {
+    let mut case = load("hydrostatic_2d.toml");
+    case.output.vtk = false;
+    let dir = out_dir("hydro2d-rest");
+    run(&case, &dir, None);
+    let samples = read_probe(&dir.join("probes/vertical.csv")).expect("probe");
+    let errs = hydrostatic_errors(&samples, 2.0, 1, 0.2, 0.0, 1000.0 * 9.81, 2.6 * case.dx_m);
+    assert!(errs.len() >= 30, "{errs:?}");
+    for (y, e) in &errs {
+        assert!(e.abs() < 0.03, "pressure error {e:.4} at y = {y}");
+    }
+    let ke = read_timeseries(&dir.join("timeseries.csv"), "kinetic_energy_J").expect("ke");
+    let settled = settled_kinetic_energy_ratio(&ke);
+    let window = |ke: &[(f64, f64)], a: f64, b: f64| {
+        ke.iter()
+            .filter(|r| r.0 >= a && r.0 <= b)
+            .map(|r| r.1)
+            .fold(0.0, f64::max)
+    };
+    let growth = window(&ke, 0.6, 1.0) / window(&ke, 0.0, 0.5);
+    eprintln!("with artificial pressure: late/max {settled:.3e}, growth {growth:.3}");
+    assert!(settled < 0.1, "late/max {settled:.3e}");
+    assert!(growth < 1.0, "{growth}");
+
+    case.sph.artificial_pressure = 0.0;
+    case.end_time_s = 1.5;
+    case.probes[0].times_s = vec![1.5];
+    let dir = out_dir("hydro2d-rest-control");
+    run(&case, &dir, None);
+    let ke = read_timeseries(&dir.join("timeseries.csv"), "kinetic_energy_J").expect("ke");
+    let growth = window(&ke, 0.6, 1.5) / window(&ke, 0.0, 0.5);
+    eprintln!("without: growth {growth:.3}");
+    assert!(
+        growth > 10.0,
+        "the lattice instability no longer shows: {growth}"
     );
 }
 

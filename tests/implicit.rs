@@ -285,6 +285,8 @@ vtk = false
 fn implicit_hydrostatic_2d_coarse() {
     let mut case = implicit(load("hydrostatic_2d.toml"));
     case.dx_m = 0.01;
+    case.end_time_s = 1.0;
+    case.probes[0].times_s = vec![0.5, 1.0];
     case.output.vtk = false;
     let dir = out_dir("implicit-hydro2d");
     run(&case, &dir, None);

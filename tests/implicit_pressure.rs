@@ -49,6 +49,8 @@ fn implicit_pressure_hydrostatic_2d_coarse() {
 fn hydrostatic_implicit_pressure(delta: f64, theta: f64) {
     let mut case = implicit_pressure(load("hydrostatic_2d.toml"));
     case.dx_m = 0.01;
+    case.end_time_s = 1.0;
+    case.probes[0].times_s = vec![0.5, 1.0];
     case.sph.implicit.acoustic_courant = 2.0;
     case.sph.implicit.pressure_theta = theta;
     case.sph.density_diffusion = delta;

@@ -60,9 +60,9 @@ fn check_text(dir: &Path, tag: &str, text: &str) -> (i32, String) {
 fn small_tank() -> String {
     shipped("hydrostatic_2d.toml")
         .replace("dx_m = 0.005", "dx_m = 0.02")
-        .replace("end_time_s = 1.0", "end_time_s = 0.0625")
+        .replace("end_time_s = 2.0", "end_time_s = 0.0625")
         .replace("output_interval_s = 0.05", "output_interval_s = 0.0078125")
-        .replace("times_s = [0.5, 1.0]", "times_s = [0.03, 0.06]")
+        .replace("times_s = [0.5, 1.0, 2.0]", "times_s = [0.03, 0.06]")
 }
 
 /// The Martin & Moyce dam break at a/16, to 2^-4 s with outputs every 2^-7 s.
@@ -154,12 +154,12 @@ fn bad_values_are_named_with_exit_2() {
         ),
         (
             "end0",
-            tank.replace("end_time_s = 1.0", "end_time_s = 0.0"),
+            tank.replace("end_time_s = 2.0", "end_time_s = 0.0"),
             &["end_time_s", "> 0"],
         ),
         (
             "end_negative",
-            tank.replace("end_time_s = 1.0", "end_time_s = -2.0"),
+            tank.replace("end_time_s = 2.0", "end_time_s = -2.0"),
             &["end_time_s", "-2"],
         ),
         (
@@ -487,8 +487,7 @@ fn sigterm_writes_a_checkpoint_and_resume_completes() {
     // About 2 s of CPU: long enough to be caught mid-run.
     let text = shipped("hydrostatic_2d.toml")
         .replace("dx_m = 0.005", "dx_m = 0.01")
-        .replace("end_time_s = 1.0", "end_time_s = 2.0")
-        .replace("times_s = [0.5, 1.0]", "times_s = [0.1]");
+        .replace("times_s = [0.5, 1.0, 2.0]", "times_s = [0.1]");
     let case = write(&dir, "c.toml", &text);
     let out = dir.join("out");
     let child = bin()

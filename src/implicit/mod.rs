@@ -690,5 +690,6 @@ pub(crate) fn force_context<const D: usize>(
         gradient_correction: s.case.sph.shear_rate_correction,
         density_diffusion: s.case.sph.density_diffusion,
         viscosity_mean: s.case.sph.viscosity_mean,
+        artificial_pressure: s.artificial_pressure,
     }
 }
