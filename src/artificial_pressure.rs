@@ -109,7 +109,7 @@ mod tests {
     use crate::kernel::CubicSpline;
     use nalgebra::{DMatrix, DVector};
 
-    /// The moment `a_D` from an independent script (docs/equations.md "Artificial pressure"):
+    /// The moment `a_D` from `scripts/lattice_stability.py` (docs/equations.md "Artificial pressure"):
     /// 0.4110 in 2D and 0.2313 in 3D at `h/dx = 1.3`; 0.5039 in 2D at 1.2. Tolerance 1e-4.
     #[test]
     fn lattice_moment_matches_the_script() {
@@ -191,18 +191,23 @@ mod tests {
 
     /// The square (cubic) lattice of the cubic spline at `h/dx = 1.3` under a positive
     /// pressure: unstable without the term (the tank of `cases/hydrostatic_2d.toml`
-    /// rearranges), stable with `eps = 0.05`, as the independent script of docs/equations.md
-    /// "Artificial pressure" finds. 2D at `h/dx = 1.2` is stable without it.
+    /// rearranges), stable with `eps = 0.05`. Source: `scripts/lattice_stability.py`, an independent numpy script of the same
+    /// linearisation (analytic Hessians, the same wave-vector grids: 17^2 in 2D, 9^3 in 3D;
+    /// docs/equations.md "Artificial pressure"): 2D -0.0949 -> +0.0038, 3D -0.0164 -> +0.0255.
+    /// Tolerance 2 % (the finite differences of the Jacobian). 2D at `h/dx = 1.2` is stable
+    /// without it (the narrow window of the docs' table).
     #[test]
     fn artificial_pressure_makes_the_square_lattice_stable_2d_and_3d() {
+        let close = |got: f64, want: f64| (got - want).abs() < 0.02 * want.abs();
         let without_2d = min_lattice_stiffness::<2>(1.3, 0.0);
         let with_2d = min_lattice_stiffness::<2>(1.3, 0.05);
-        let plain_12 = min_lattice_stiffness::<2>(1.2, 0.0);
         let without_3d = min_lattice_stiffness::<3>(1.3, 0.0);
         let with_3d = min_lattice_stiffness::<3>(1.3, 0.05);
-        eprintln!("2D: {without_2d:e} -> {with_2d:e} (1.2: {plain_12:e}); 3D: {without_3d:e} -> {with_3d:e}");
-        assert!(without_2d < 0.0 && with_2d > 0.0 && plain_12 > 0.0);
-        assert!(without_3d < 0.0 && with_3d > 0.0);
+        assert!(close(without_2d, -0.0949), "{without_2d:e}");
+        assert!(close(with_2d, 0.0038), "{with_2d:e}");
+        assert!(close(without_3d, -0.0164), "{without_3d:e}");
+        assert!(close(with_3d, 0.0255), "{with_3d:e}");
+        assert!(min_lattice_stiffness::<2>(1.2, 0.0) > 0.0);
     }
 
     /// A linear pressure field on a regular lattice: with the moment removed the extra force
