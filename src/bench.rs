@@ -42,6 +42,10 @@ pub struct BenchOptions {
     pub out_dir: PathBuf,
     /// Run (a) to [`QUICK_END_TIME_S`] only, fewer steps in (b), no 320k run.
     pub quick: bool,
+    /// How many times every run is made (at least 1). The 1- and 2-thread runs of a case
+    /// alternate, so that a drift of the host's speed hits both alike; the report gives each
+    /// pair's speed-up and their median.
+    pub repeat: usize,
 }
 
 /// One benchmark run.
@@ -49,6 +53,8 @@ pub struct BenchOptions {
 pub struct BenchRow {
     /// What was run.
     pub case: String,
+    /// Which repetition (1-based; `--repeat`).
+    pub repeat: usize,
     /// Worker threads.
     pub threads: usize,
     /// Fluid particles.
@@ -70,6 +76,8 @@ pub struct BenchRow {
 pub struct Speedup {
     /// The case (as in [`BenchRow::case`]).
     pub case: String,
+    /// The repetition both rows belong to.
+    pub repeat: usize,
     /// Particle-steps/s with `threads` over particle-steps/s with 1 thread.
     pub speedup: f64,
     /// The thread count compared with 1.
@@ -81,8 +89,11 @@ pub struct Speedup {
 pub struct BenchReport {
     /// One row per run.
     pub rows: Vec<BenchRow>,
-    /// Speed-ups per case.
+    /// Speed-ups per case and repetition.
     pub speedups: Vec<Speedup>,
+    /// Median speed-up per case and thread count over the repetitions: (case, threads,
+    /// median).
+    pub median_speedups: Vec<(String, usize, f64)>,
     /// Simulated end time of run (a) (s): the case's 0.15 s, or [`QUICK_END_TIME_S`].
     pub time_to_solution_end_time_s: f64,
     /// Wall time of run (a) per thread count: (threads, s).
@@ -118,6 +129,7 @@ fn row(
     let w = wall_s.max(1e-9);
     BenchRow {
         case: case.to_string(),
+        repeat: 1,
         threads,
         particles,
         steps,
@@ -147,6 +159,7 @@ fn time_to_solution(
     let label = format!("dam break dx {} m to {} s", case.dx_m, case.end_time_s);
     Ok(BenchRow {
         case: label,
+        repeat: 1,
         threads,
         particles: s.fluid_particles,
         steps: s.steps,
@@ -191,16 +204,18 @@ fn fixed_steps(
     })
 }
 
-/// Speed-ups of every case that has a 1-thread row, for each other thread count.
+/// Speed-ups of every case and repetition that has a 1-thread row, for each other thread
+/// count of the same repetition.
 pub fn speedups(rows: &[BenchRow]) -> Vec<Speedup> {
     let mut out = Vec::new();
     for base in rows.iter().filter(|r| r.threads == 1) {
         for r in rows
             .iter()
-            .filter(|r| r.case == base.case && r.threads != 1)
+            .filter(|r| r.case == base.case && r.repeat == base.repeat && r.threads != 1)
         {
             out.push(Speedup {
                 case: r.case.clone(),
+                repeat: r.repeat,
                 speedup: r.particle_steps_per_s / base.particle_steps_per_s,
                 threads: r.threads,
             });
@@ -209,8 +224,34 @@ pub fn speedups(rows: &[BenchRow]) -> Vec<Speedup> {
     out
 }
 
+/// The median speed-up of each case and thread count over its repetitions (the mean of the
+/// two middle values for an even count), in order of first appearance.
+pub fn median_speedups(speedups: &[Speedup]) -> Vec<(String, usize, f64)> {
+    let mut out: Vec<(String, usize, f64)> = Vec::new();
+    for s in speedups {
+        if out.iter().any(|(c, t, _)| *c == s.case && *t == s.threads) {
+            continue;
+        }
+        let mut v: Vec<f64> = speedups
+            .iter()
+            .filter(|u| u.case == s.case && u.threads == s.threads)
+            .map(|u| u.speedup)
+            .collect();
+        v.sort_by(f64::total_cmp);
+        let n = v.len();
+        let m = if n % 2 == 1 {
+            v[n / 2]
+        } else {
+            0.5 * (v[n / 2 - 1] + v[n / 2])
+        };
+        out.push((s.case.clone(), s.threads, m));
+    }
+    out
+}
+
 /// The Markdown table of the runs, then the speed-ups.
 pub fn format_table(rows: &[BenchRow], speedups: &[Speedup]) -> String {
+    let repeated = rows.iter().any(|r| r.repeat > 1);
     let mut s = String::new();
     s.push_str(
         "| case | threads | particles | steps | force evaluations | wall time (s) | particle-steps/s | particle-force-evaluations/s |\n",
@@ -233,7 +274,18 @@ pub fn format_table(rows: &[BenchRow], speedups: &[Speedup]) -> String {
     if !speedups.is_empty() {
         s.push_str("\n| case | threads | speed-up over 1 thread |\n|---|---:|---:|\n");
         for u in speedups {
-            let _ = writeln!(s, "| {} | {} | {:.2} |", u.case, u.threads, u.speedup);
+            let tag = if repeated {
+                format!(" (run {})", u.repeat)
+            } else {
+                String::new()
+            };
+            let _ = writeln!(s, "| {}{tag} | {} | {:.2} |", u.case, u.threads, u.speedup);
+        }
+        if repeated {
+            s.push_str("\n| case | threads | median speed-up |\n|---|---:|---:|\n");
+            for (c, t, m) in median_speedups(speedups) {
+                let _ = writeln!(s, "| {c} | {t} | {m:.2} |");
+            }
         }
     }
     s
@@ -258,12 +310,16 @@ pub fn run_bench(opts: &BenchOptions) -> Result<BenchReport, String> {
         case_a.end_time_s = QUICK_END_TIME_S;
         case_a.output_interval_s = case_a.output_interval_s.min(QUICK_END_TIME_S);
     }
-    for &t in &THREADS {
-        let out = runs_dir.join(format!("{}-{t}t", case.display_name()));
-        let r = time_to_solution(&case_a, &path, t, &out)?;
-        progress(&r);
-        tts.push((t, r.wall_time_s));
-        rows.push(r);
+    let repeat = opts.repeat.max(1);
+    for k in 1..=repeat {
+        for &t in &THREADS {
+            let out = runs_dir.join(format!("{}-{t}t", case.display_name()));
+            let mut r = time_to_solution(&case_a, &path, t, &out)?;
+            r.repeat = k;
+            progress(&r);
+            tts.push((t, r.wall_time_s));
+            rows.push(r);
+        }
     }
     for &(dx, n, quick_n) in &FIXED_STEP_RUNS {
         let n = match (opts.quick, quick_n) {
@@ -271,15 +327,19 @@ pub fn run_bench(opts: &BenchOptions) -> Result<BenchReport, String> {
             (true, Some(q)) => q,
             (true, None) => continue,
         };
-        for &t in &THREADS {
-            let r = fixed_steps(&case, &path, dx, n, t)?;
-            progress(&r);
-            rows.push(r);
+        for k in 1..=repeat {
+            for &t in &THREADS {
+                let mut r = fixed_steps(&case, &path, dx, n, t)?;
+                r.repeat = k;
+                progress(&r);
+                rows.push(r);
+            }
         }
     }
     let sp = speedups(&rows);
     let report = BenchReport {
         rows,
+        median_speedups: median_speedups(&sp),
         speedups: sp,
         time_to_solution_end_time_s: case_a.end_time_s,
         time_to_solution_s: tts,
@@ -538,6 +598,29 @@ pub fn run_lflow_bench(opts: &LflowBenchOptions) -> Result<LflowReport, String> 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Repetitions pair each 2-thread row with the 1-thread row of the same repetition; the
+    /// median of 1.5, 2.0 and 1.9 is 1.9, of 1.5 and 2.0 is 1.75.
+    #[test]
+    fn repeated_runs_give_pairwise_and_median_speedups() {
+        let mut rows = Vec::new();
+        for (k, w2) in [(1, 2.0 / 1.5), (2, 1.0), (3, 2.0 / 1.9)] {
+            for (t, w) in [(1, 2.0), (2, w2)] {
+                let mut r = row("c", t, 1000, 10, 20, w);
+                r.repeat = k;
+                rows.push(r);
+            }
+        }
+        let sp = speedups(&rows);
+        assert_eq!(sp.len(), 3);
+        let m = median_speedups(&sp);
+        assert_eq!(m.len(), 1);
+        assert!((m[0].2 - 1.9).abs() < 1e-12, "{m:?}");
+        assert!((median_speedups(&sp[..2])[0].2 - 1.75).abs() < 1e-12);
+        let t = format_table(&rows, &sp);
+        assert!(t.contains("| c (run 2) | 2 | 2.00 |"), "{t}");
+        assert!(t.contains("| c | 2 | 1.90 |"), "{t}");
+    }
 
     #[test]
     fn table_has_a_row_per_run_and_the_speedup() {

@@ -68,6 +68,10 @@ enum Command {
         /// Run (a) to 0.03 s only, fewer steps, no 320k run.
         #[arg(long)]
         quick: bool,
+        /// Make every run N times, the 1- and 2-thread runs alternating, and report each
+        /// pair's speed-up and their median (the host's speed drifts between runs).
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=20))]
+        repeat: u64,
         /// Instead: time the implicit scheme on the paper's L-flow
         /// (cases/lflow/series1_vgm.toml, series 1 VGM, 2418 particles) from the gate opening
         /// to flow stop (as `rheosph run` ends it), and extrapolate the explicit scheme's wall
@@ -208,9 +212,12 @@ fn main() -> ExitCode {
                 ExitCode::FAILURE
             }
         },
-        Command::Bench { out, quick, .. } => match run_bench(&BenchOptions {
+        Command::Bench {
+            out, quick, repeat, ..
+        } => match run_bench(&BenchOptions {
             out_dir: out,
             quick,
+            repeat: repeat as usize,
         }) {
             Ok(_) => ExitCode::SUCCESS,
             Err(e) => {

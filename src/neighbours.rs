@@ -369,6 +369,7 @@ impl NeighbourList {
         self.counts
             .par_iter_mut()
             .with_min_len(LIST_CHUNK)
+            .with_max_len(crate::physics::MAX_CHUNK)
             .enumerate()
             .for_each(|(i, cnt)| {
                 let mut c = 0u32;

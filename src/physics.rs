@@ -76,6 +76,14 @@ pub struct ForceContext<'a, const D: usize> {
 }
 
 const MIN_CHUNK: usize = 64;
+/// Largest run of particles one rayon job takes in the per-particle force passes. Rayon's
+/// adaptive splitting leaves a few large pieces per thread, and where the work per particle
+/// varies (a free surface, wall neighbours, a splash) one thread then waits for the other's
+/// last piece: the momentum pass of the 20k dam break ran 1.75x faster on 2 threads than on 1,
+/// and 1.89-1.99x with pieces of at most 512 particles (docs: README "Performance").
+pub(crate) const MAX_CHUNK: usize = 512;
+/// The same for the cheap streaming passes (predictor, corrector, limits, checks).
+pub(crate) const STREAM_CHUNK: usize = 2048;
 
 /// The discretisation of the viscous force `div(tau)` in Eq. 10.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Deserialize, serde::Serialize)]
@@ -294,6 +302,7 @@ impl<const D: usize> ForceScratch<D> {
 pub fn gather_strain_neighbours<const D: usize>(fluid: &Fluid<D>, out: &mut [StrainNeighbour<D>]) {
     out.par_iter_mut()
         .with_min_len(MIN_CHUNK)
+        .with_max_len(MAX_CHUNK)
         .enumerate()
         .for_each(|(i, o)| {
             *o = StrainNeighbour {
@@ -464,6 +473,7 @@ fn strain_and_stress_as<const D: usize, const PERIODIC: bool>(
         let pt: &[PairTerms] = pair;
         out.par_iter_mut()
             .with_min_len(MIN_CHUNK)
+            .with_max_len(MAX_CHUNK)
             .enumerate()
             .for_each(|(i, o)| {
                 if o.viscosity <= 0.0 {
@@ -682,6 +692,7 @@ pub fn wall_pressure<const D: usize>(
     let rc2 = ctx.kernel.support_radius().powi(2);
     out.par_iter_mut()
         .with_min_len(MIN_CHUNK)
+        .with_max_len(MAX_CHUNK)
         .enumerate()
         .for_each(|(w, o)| {
             let xw = walls.x[w];
@@ -795,6 +806,7 @@ fn momentum_as<const D: usize, const PERIODIC: bool>(
     acc.par_iter_mut()
         .zip(xsph.par_iter_mut())
         .with_min_len(MIN_CHUNK)
+        .with_max_len(MAX_CHUNK)
         .enumerate()
         .for_each(|(i, (a_out, xs_out))| {
             let xi = fluid.x[i];

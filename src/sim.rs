@@ -267,6 +267,7 @@ impl<const D: usize> Simulation<D> {
         let maxd = |a: &[Vector<D>], b: &[Vector<D>]| {
             a.par_iter()
                 .zip(b.par_iter())
+                .with_max_len(crate::physics::STREAM_CHUNK)
                 .map(|(x, y)| dom.displacement(x, y).norm_squared())
                 .reduce(|| 0.0, f64::max)
                 .sqrt()
@@ -657,9 +658,12 @@ impl<const D: usize> Simulation<D> {
                 && f.v[i].iter().all(|c| c.is_finite())
                 && f.rho[i].is_finite()
         };
-        let bad = (0..f.len()).into_par_iter().find_first(|&i| {
-            !finite(i) || !(lo..=hi).contains(&(f.rho[i] / rho0)) || !dom.contains(&f.x[i])
-        });
+        let bad = (0..f.len())
+            .into_par_iter()
+            .with_max_len(crate::physics::STREAM_CHUNK)
+            .find_first(|&i| {
+                !finite(i) || !(lo..=hi).contains(&(f.rho[i] / rho0)) || !dom.contains(&f.x[i])
+            });
         if let Some(i) = bad {
             let r = f.rho[i] / rho0;
             let what = if !finite(i) {

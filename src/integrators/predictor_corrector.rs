@@ -8,6 +8,7 @@
 
 use crate::dim::Vector;
 use crate::neighbours::Domain;
+use crate::physics::STREAM_CHUNK;
 use rayon::prelude::*;
 
 /// Elements per parallel task when saving the step start.
@@ -60,6 +61,7 @@ pub fn predict<const D: usize>(
     x.par_iter_mut()
         .zip(v.par_iter_mut())
         .zip(rho.par_iter_mut())
+        .with_max_len(STREAM_CHUNK)
         .enumerate()
         .for_each(|(i, ((xi, vi), ri))| {
             *xi = start.x[i] + (start.v[i] + xsph[i]) * half;
@@ -86,6 +88,7 @@ pub fn correct<const D: usize>(
     x.par_iter_mut()
         .zip(v.par_iter_mut())
         .zip(rho.par_iter_mut())
+        .with_max_len(STREAM_CHUNK)
         .enumerate()
         .for_each(|(i, ((xi, vi), ri))| {
             // Eq. 22 then Eq. 23.
