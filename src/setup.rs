@@ -278,6 +278,18 @@ impl<const D: usize> Setup<D> {
                 ),
             );
         }
+        if sph.artificial_pressure > 0.0
+            && sph.scheme == crate::case::Scheme::Implicit
+            && imp.pressure == crate::case::PressureScheme::Implicit
+        {
+            pr.push(
+                "sph.artificial_pressure",
+                format!(
+                    "= {}: the artificial pressure acts on the explicit pressure force and is not available with sph.implicit.pressure = \"implicit\" (use 0)",
+                    sph.artificial_pressure
+                ),
+            );
+        }
         let rep = &sph.repulsive;
         pr.range(
             "sph.repulsive.r0_over_dx",

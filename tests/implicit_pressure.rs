@@ -47,7 +47,11 @@ fn implicit_pressure_hydrostatic_2d_coarse() {
 }
 
 fn hydrostatic_implicit_pressure(delta: f64, theta: f64) {
-    let mut case = implicit_pressure(load("hydrostatic_2d.toml"));
+    let mut case = load("hydrostatic_2d.toml");
+    // The artificial pressure is a term of the explicit pressure force (refused with the
+    // implicit pressure); this test measured the implicit pressure without it.
+    case.sph.artificial_pressure = 0.0;
+    let mut case = implicit_pressure(case);
     case.dx_m = 0.01;
     case.end_time_s = 1.0;
     case.probes[0].times_s = vec![0.5, 1.0];

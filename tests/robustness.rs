@@ -163,6 +163,19 @@ fn bad_values_are_named_with_exit_2() {
             &["end_time_s", "-2"],
         ),
         (
+            "artificial_pressure_range",
+            tank.replace("artificial_pressure = 0.05", "artificial_pressure = 0.9"),
+            &["sph.artificial_pressure", "0.9", "[0, 0.5]"],
+        ),
+        (
+            "artificial_pressure_implicit",
+            tank.replace(
+                "artificial_pressure = 0.05",
+                "artificial_pressure = 0.05\nscheme = \"implicit\"\n[sph.implicit]\npressure = \"implicit\"",
+            ),
+            &["sph.artificial_pressure", "implicit"],
+        ),
+        (
             "outside_walls",
             tank.replace("max_m = [0.2, 0.2]", "max_m = [0.35, 0.2]"),
             &["fluid[0]", "outside the walls"],
