@@ -42,6 +42,11 @@ use viscosity::{
 };
 
 const MIN_CHUNK: usize = 64;
+/// Largest run of particles per rayon job in the implicit per-particle passes: pieces small
+/// enough that neither thread waits long for the other's last one (as
+/// `physics::MAX_CHUNK`; smaller here, for the L-flow's 2418 particles: 1 s of
+/// `cases/lflow/series1_vgm.toml` on 2 threads 16.56 / 16.20 s -> 16.17 / 15.77 s).
+pub(crate) const MAX_CHUNK: usize = 256;
 
 /// Edge of the coarse level's aggregates over h (about 15 particles in 2D at h = 1.3 dx). On
 /// the paper's L-flow (first 3 s, 2 threads) 2h gave 7.3 CG iterations per step and 70.3 s,
@@ -275,6 +280,7 @@ impl<const D: usize> Simulation<D> {
             sv.v_star
                 .par_iter_mut()
                 .with_min_len(MIN_CHUNK)
+                .with_max_len(MAX_CHUNK)
                 .zip(sv.murata.par_iter_mut())
                 .enumerate()
                 .for_each(|(i, (vs, mw))| {
@@ -529,6 +535,7 @@ impl<const D: usize> Simulation<D> {
                 (0..n)
                     .into_par_iter()
                     .with_min_len(MIN_CHUNK)
+                    .with_max_len(MAX_CHUNK)
                     .map(|i| continuity_change(&ctx, i, fluid, dv, walls, nl_ff, nl_fw)),
             );
         }

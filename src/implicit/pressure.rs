@@ -35,6 +35,7 @@ use crate::sim::{Divergence, Simulation};
 use rayon::prelude::*;
 
 const MIN_CHUNK: usize = 64;
+use super::MAX_CHUNK;
 
 /// What a pressure solve achieved.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
@@ -268,6 +269,7 @@ impl<const D: usize> PressureSolver<D> {
         self.extra
             .par_iter_mut()
             .with_min_len(MIN_CHUNK)
+            .with_max_len(MAX_CHUNK)
             .enumerate()
             .for_each(|(i, e)| {
                 *e = inp.drho_explicit[i];
@@ -295,6 +297,7 @@ impl<const D: usize> PressureSolver<D> {
         self.diag
             .par_iter_mut()
             .with_min_len(MIN_CHUNK)
+            .with_max_len(MAX_CHUNK)
             .enumerate()
             .for_each(|(i, d)| {
                 let q = inv_rho2[i];
@@ -340,6 +343,7 @@ impl<const D: usize> PressureSolver<D> {
         self.pw
             .par_iter_mut()
             .with_min_len(MIN_CHUNK)
+            .with_max_len(MAX_CHUNK)
             .enumerate()
             .for_each(|(w, pw)| {
                 let base = inp.nl_wf.offset(w);
@@ -356,6 +360,7 @@ impl<const D: usize> PressureSolver<D> {
             .par_iter_mut()
             .zip(self.u.par_iter_mut())
             .with_min_len(MIN_CHUNK)
+            .with_max_len(MAX_CHUNK)
             .enumerate()
             .for_each(|(i, (a, u))| {
                 let qi = p[i] * inv_rho2[i];
@@ -385,6 +390,7 @@ impl<const D: usize> PressureSolver<D> {
         out.par_iter_mut()
             .zip(self.drho_step.par_iter_mut())
             .with_min_len(MIN_CHUNK)
+            .with_max_len(MAX_CHUNK)
             .enumerate()
             .for_each(|(i, (o, dr))| {
                 let c = continuity_rate(inp, g_ff, g_fw, i, u, affine);

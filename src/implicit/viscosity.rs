@@ -33,6 +33,7 @@ use rayon::prelude::*;
 pub const NO_WALL: u32 = u32::MAX;
 
 const MIN_CHUNK: usize = 64;
+use super::MAX_CHUNK;
 
 /// The assembled system: per-pair weights `dt k_ij`, per-particle diagonal blocks and their
 /// inverses, and the right-hand side.
@@ -180,6 +181,7 @@ impl<const D: usize> TransposeTerm<'_, D> {
         out.resize(self.vol.len(), Tensor::<D>::zeros());
         out.par_iter_mut()
             .with_min_len(MIN_CHUNK)
+            .with_max_len(MAX_CHUNK)
             .enumerate()
             .for_each(|(i, o)| *o = transpose_stress(self.eta[i], &grad(i)));
     }
@@ -271,6 +273,7 @@ pub fn assemble<const D: usize>(sys: &mut ViscousSystem<D>, inp: &AssembleInputs
     sys.diag
         .par_iter_mut()
         .with_min_len(MIN_CHUNK)
+        .with_max_len(MAX_CHUNK)
         .zip(sys.diag_inv.par_iter_mut())
         .zip(sys.rhs.par_iter_mut())
         .enumerate()
@@ -326,6 +329,7 @@ pub fn assemble<const D: usize>(sys: &mut ViscousSystem<D>, inp: &AssembleInputs
             sys.eta_t
                 .par_iter_mut()
                 .with_min_len(MIN_CHUNK)
+                .with_max_len(MAX_CHUNK)
                 .enumerate()
                 .for_each(|(i, e)| {
                     let neighbours = nl
@@ -360,6 +364,7 @@ pub fn assemble<const D: usize>(sys: &mut ViscousSystem<D>, inp: &AssembleInputs
         sys.c_ff
             .par_iter_mut()
             .with_min_len(MIN_CHUNK)
+            .with_max_len(MAX_CHUNK)
             .enumerate()
             .for_each(|(i, c)| {
                 let base = nl.offset(i);
@@ -376,6 +381,7 @@ pub fn assemble<const D: usize>(sys: &mut ViscousSystem<D>, inp: &AssembleInputs
             tt.stresses(|i| tt.wall_gradient(i, walls), &mut t);
             rhs.par_iter_mut()
                 .with_min_len(MIN_CHUNK)
+                .with_max_len(MAX_CHUNK)
                 .enumerate()
                 .for_each(|(i, b)| *b -= tt.row(i, &t));
             sys.t_hat = t;
@@ -431,6 +437,7 @@ pub fn rheology_pass<const D: usize>(
     gamma_dot
         .par_iter_mut()
         .with_min_len(MIN_CHUNK)
+        .with_max_len(MAX_CHUNK)
         .zip(eta.par_iter_mut())
         .zip(tau.par_iter_mut())
         .enumerate()
