@@ -96,29 +96,37 @@ fn hydrostatic_2d_stays_at_rest() {
     );
 }
 
-/// validation.md 2.1 in 3D, coarse (dx = 1 cm, 1000 particles): 3 % below 2h.
+/// validation.md 2.1 in 3D, coarse (dx = 1 cm, 1000 particles, the case's 1.5 s): 3 % below
+/// 2h at 0.5 and 1.5 s; the tank settles (kinetic energy over the last quarter below a tenth
+/// of its maximum; measured 2.2e-3 with the case's artificial pressure, 1.7e-2 without: at
+/// this resolution the lattice instability does not show within 1.5 s, so this is a settling
+/// check; `hydrostatic_2d_stays_at_rest` has the control run).
 #[test]
 fn hydrostatic_3d_coarse() {
     let mut case = load("hydrostatic_3d.toml");
     case.dx_m = 0.01;
-    case.end_time_s = 0.3;
-    case.probes[0].times_s = vec![0.3];
+    case.output.vtk = false;
     let dir = out_dir("hydro3d");
     run(&case, &dir, None);
     let samples = read_probe(&dir.join("probes/vertical.csv")).expect("probe");
-    let errs = hydrostatic_errors(
-        &samples,
-        0.3,
-        2,
-        0.1,
-        0.0,
-        1000.0 * 9.81,
-        2.0 * 1.3 * case.dx_m,
-    );
-    assert!(errs.len() >= 3, "{errs:?}");
-    for (z, e) in &errs {
-        assert!(e.abs() < 0.03, "pressure error {e:.4} at z = {z}");
+    for t in [0.5, 1.5] {
+        let errs = hydrostatic_errors(
+            &samples,
+            t,
+            2,
+            0.1,
+            0.0,
+            1000.0 * 9.81,
+            2.0 * 1.3 * case.dx_m,
+        );
+        assert!(errs.len() >= 3, "{errs:?}");
+        for (z, e) in &errs {
+            assert!(e.abs() < 0.03, "t = {t}: pressure error {e:.4} at z = {z}");
+        }
     }
+    let ke = read_timeseries(&dir.join("timeseries.csv"), "kinetic_energy_J").expect("ke");
+    let settled = settled_kinetic_energy_ratio(&ke);
+    assert!(settled < 0.1, "late/max {settled:.3e}");
 }
 
 /// validation.md 2.2, Morris et al. (1997) start-up Poiseuille at L/40 (Morris' own
