@@ -27,8 +27,12 @@
 
 use crate::kernel::Kernel;
 
-/// Monaghan's exponent `n` (his choice, 4).
-pub const EXPONENT: i32 = 4;
+/// The pair weight `f^n` with Monaghan's exponent `n = 4` (his choice).
+#[inline]
+fn weight(f: f64) -> f64 {
+    let f2 = f * f;
+    f2 * f2
+}
 
 /// The artificial pressure of a case.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -50,22 +54,13 @@ impl ArtificialPressure {
             let rr = r.iter().map(|x| x * x).sum::<f64>().sqrt() * dx;
             // r . grad W = r^2 (dW/dr)/r.
             let x = rr * rr * kernel.grad_factor(rr);
-            num += (kernel.w(rr) * inv_w_dx).powi(EXPONENT) * x;
+            num += weight(kernel.w(rr) * inv_w_dx) * x;
             den += x;
         }
         Self {
             epsilon,
             inv_w_dx,
             moment: num / den,
-        }
-    }
-
-    /// Off.
-    pub fn off() -> Self {
-        Self {
-            epsilon: 0.0,
-            inv_w_dx: 0.0,
-            moment: 0.0,
         }
     }
 
@@ -80,9 +75,9 @@ impl ArtificialPressure {
     /// particles' `p/rho^2`.
     #[inline]
     pub fn pair(&self, w: f64, p_over_rho2_i: f64, p_over_rho2_j: f64) -> f64 {
-        let f = w * self.inv_w_dx;
-        let f2 = f * f;
-        self.epsilon * (f2 * f2 - self.moment) * (p_over_rho2_i.max(0.0) + p_over_rho2_j.max(0.0))
+        self.epsilon
+            * (weight(w * self.inv_w_dx) - self.moment)
+            * (p_over_rho2_i.max(0.0) + p_over_rho2_j.max(0.0))
     }
 }
 
@@ -137,7 +132,8 @@ mod tests {
         // No tension: a negative pressure counts as zero.
         let want = 0.1 * (1.0 - ap.moment) * 4e-3;
         assert!((ap.pair(k.w(dx), -1e-3, 4e-3) - want).abs() < 1e-15);
-        assert_eq!(ArtificialPressure::off().pair(k.w(dx), 1.0, 1.0), 0.0);
+        let off = ArtificialPressure::new::<2, _>(0.0, &k, dx);
+        assert_eq!(off.pair(k.w(dx), 1.0, 1.0), 0.0);
     }
 
     /// The smallest stiffness of the regular lattice (dx = 1, uniform `p/rho^2`) over Bloch

@@ -266,29 +266,27 @@ impl<const D: usize> Setup<D> {
             (0.5..=1.0).contains(&imp.pressure_theta),
             "in [0.5, 1]",
         );
-        if sph.xsph_epsilon > 0.0
-            && sph.scheme == crate::case::Scheme::Implicit
+        // Options that act on the explicit pressure step only.
+        if sph.scheme == crate::case::Scheme::Implicit
             && imp.pressure == crate::case::PressureScheme::Implicit
         {
-            pr.push(
-                "sph.xsph_epsilon",
-                format!(
-                    "= {}: XSPH is not available with sph.implicit.pressure = \"implicit\" (use 0)",
-                    sph.xsph_epsilon
+            for (key, value, what) in [
+                ("sph.xsph_epsilon", sph.xsph_epsilon, "XSPH is"),
+                (
+                    "sph.artificial_pressure",
+                    sph.artificial_pressure,
+                    "the artificial pressure acts on the explicit pressure force and is",
                 ),
-            );
-        }
-        if sph.artificial_pressure > 0.0
-            && sph.scheme == crate::case::Scheme::Implicit
-            && imp.pressure == crate::case::PressureScheme::Implicit
-        {
-            pr.push(
-                "sph.artificial_pressure",
-                format!(
-                    "= {}: the artificial pressure acts on the explicit pressure force and is not available with sph.implicit.pressure = \"implicit\" (use 0)",
-                    sph.artificial_pressure
-                ),
-            );
+            ] {
+                if value > 0.0 {
+                    pr.push(
+                        key,
+                        format!(
+                            "= {value}: {what} not available with sph.implicit.pressure = \"implicit\" (use 0)"
+                        ),
+                    );
+                }
+            }
         }
         let rep = &sph.repulsive;
         pr.range(
@@ -719,11 +717,8 @@ impl<const D: usize> Setup<D> {
             problems: vec!["key `material`: invalid".into()],
         })?;
         let kernel = CubicSpline::new(h);
-        let artificial_pressure = if case.sph.artificial_pressure > 0.0 {
-            ArtificialPressure::new::<D, _>(case.sph.artificial_pressure, &kernel, dx)
-        } else {
-            ArtificialPressure::off()
-        };
+        let artificial_pressure =
+            ArtificialPressure::new::<D, _>(case.sph.artificial_pressure, &kernel, dx);
         Ok(Self {
             case: case.clone(),
             case_as_given,

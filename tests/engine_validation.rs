@@ -3,10 +3,10 @@
 
 mod common;
 
-use common::{load, out_dir, run};
+use common::{assert_hydrostatic, load, out_dir, run};
 use rheosph::validation::{
-    front_errors, hydrostatic_errors, martin_moyce, poiseuille_exact, profile_l2_errors,
-    read_probe, read_timeseries, settled_kinetic_energy_ratio,
+    front_errors, martin_moyce, poiseuille_exact, profile_l2_errors, read_probe, read_timeseries,
+    settled_kinetic_energy_ratio,
 };
 
 /// validation.md 2.1: a tank at rest. Source: p = rho g depth. Tolerance: 3 % at every probe
@@ -23,11 +23,7 @@ fn hydrostatic_2d_coarse() {
     let h = 1.3 * case.dx_m;
     let samples = read_probe(&dir.join("probes/vertical.csv")).expect("probe");
     for t in [0.5, 1.0, 2.0] {
-        let errs = hydrostatic_errors(&samples, t, 1, 0.2, 0.0, 1000.0 * 9.81, 2.0 * h);
-        assert!(errs.len() >= 10, "{errs:?}");
-        for (y, e) in &errs {
-            assert!(e.abs() < 0.03, "t = {t}: pressure error {e:.4} at y = {y}");
-        }
+        assert_hydrostatic(&samples, t, 1, 0.2, 2.0 * h, 10);
     }
     let ke = read_timeseries(&dir.join("timeseries.csv"), "kinetic_energy_J").expect("ke");
     let settled = settled_kinetic_energy_ratio(&ke);
@@ -64,11 +60,7 @@ fn hydrostatic_2d_stays_at_rest() {
     let dir = out_dir("hydro2d-rest");
     run(&case, &dir, None);
     let samples = read_probe(&dir.join("probes/vertical.csv")).expect("probe");
-    let errs = hydrostatic_errors(&samples, 2.0, 1, 0.2, 0.0, 1000.0 * 9.81, 2.6 * case.dx_m);
-    assert!(errs.len() >= 30, "{errs:?}");
-    for (y, e) in &errs {
-        assert!(e.abs() < 0.03, "pressure error {e:.4} at y = {y}");
-    }
+    assert_hydrostatic(&samples, 2.0, 1, 0.2, 2.6 * case.dx_m, 30);
     let ke = read_timeseries(&dir.join("timeseries.csv"), "kinetic_energy_J").expect("ke");
     let settled = settled_kinetic_energy_ratio(&ke);
     let window = |ke: &[(f64, f64)], a: f64, b: f64| {
@@ -110,19 +102,7 @@ fn hydrostatic_3d_coarse() {
     run(&case, &dir, None);
     let samples = read_probe(&dir.join("probes/vertical.csv")).expect("probe");
     for t in [0.5, 1.5] {
-        let errs = hydrostatic_errors(
-            &samples,
-            t,
-            2,
-            0.1,
-            0.0,
-            1000.0 * 9.81,
-            2.0 * 1.3 * case.dx_m,
-        );
-        assert!(errs.len() >= 3, "{errs:?}");
-        for (z, e) in &errs {
-            assert!(e.abs() < 0.03, "t = {t}: pressure error {e:.4} at z = {z}");
-        }
+        assert_hydrostatic(&samples, t, 2, 0.1, 2.0 * 1.3 * case.dx_m, 3);
     }
     let ke = read_timeseries(&dir.join("timeseries.csv"), "kinetic_energy_J").expect("ke");
     let settled = settled_kinetic_energy_ratio(&ke);

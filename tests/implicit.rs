@@ -293,19 +293,7 @@ fn implicit_hydrostatic_2d_coarse() {
     let h = 1.3 * case.dx_m;
     let samples = read_probe(&dir.join("probes/vertical.csv")).expect("probe");
     for t in [0.5, 1.0] {
-        let errs = rheosph::validation::hydrostatic_errors(
-            &samples,
-            t,
-            1,
-            0.2,
-            0.0,
-            1000.0 * 9.81,
-            2.0 * h,
-        );
-        assert!(errs.len() >= 10, "{errs:?}");
-        for (y, e) in &errs {
-            assert!(e.abs() < 0.03, "t = {t}: pressure error {e:.4} at y = {y}");
-        }
+        common::assert_hydrostatic(&samples, t, 1, 0.2, 2.0 * h, 10);
     }
     let ke = read_timeseries(&dir.join("timeseries.csv"), "kinetic_energy_J").expect("ke");
     let ke_max = ke.iter().map(|r| r.1).fold(0.0, f64::max);

@@ -17,6 +17,35 @@ pub fn load(name: &str) -> Case {
     Case::load(&case_path(name)).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// validation.md 2.1 at probe time `t_s`: at least `min_points` probe points `min_depth_m` below
+/// the surface (`surface_m` along `axis`) and above the floor (0), each within 3 % of
+/// `rho g depth` for water (the tolerance).
+pub fn assert_hydrostatic(
+    samples: &[rheosph::validation::ProbeSample],
+    t_s: f64,
+    axis: usize,
+    surface_m: f64,
+    min_depth_m: f64,
+    min_points: usize,
+) {
+    let errs = rheosph::validation::hydrostatic_errors(
+        samples,
+        t_s,
+        axis,
+        surface_m,
+        0.0,
+        1000.0 * 9.81,
+        min_depth_m,
+    );
+    assert!(errs.len() >= min_points, "t = {t_s}: {errs:?}");
+    for (x, e) in &errs {
+        assert!(
+            e.abs() < 0.03,
+            "t = {t_s}: pressure error {e:.4} at {x} m along axis {axis}"
+        );
+    }
+}
+
 /// A fresh output folder under the system temp dir.
 pub fn out_dir(tag: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("rheosph-test-{tag}-{}", std::process::id()));
