@@ -1,0 +1,112 @@
+//! The normal stress on the shear plane, sigma_n, per particle, for pressure-dependent rheology
+//! (VGM, Eqs. 17-18). The paper says sigma_n varies with location and is larger lower down
+//! (Section 4.2, Figs. 10-11) without saying how it is found; Table 2's values behave like an
+//! overburden (validation.md section 1). Two documented choices:
+//! - `overburden` (default): `sigma_n = rho0 |g| d`, with `d` the depth of the particle below the
+//!   highest fluid particle of its vertical column (columns of width dx across gravity) plus
+//!   dx/2 (the particle's cell reaches the free surface). A vertical normal stress, as in the
+//!   rheometer where the air cylinders load the sample from above.
+//! - `pressure`: the particle's compressive pressure Shepard-smoothed over its neighbours
+//!   (lagged by one force evaluation), clamped at >= 0: `sigma_n = max(0, sum_j V_j p_j W_ij /
+//!   sum_j V_j W_ij)` including the particle itself. The isotropic pressure is the mean normal
+//!   stress; it carries the dynamic part of the pressure too.
+//! - `{ uniform_pa = S }`: the same sigma_n = S everywhere (a rheometer's imposed normal load;
+//!   used by the simple-shear validation).
+
+use crate::base::kernel::Kernel;
+use crate::solver::Simulation;
+use rayon::prelude::*;
+
+/// How sigma_n is found per particle.
+#[derive(Clone, Copy, Debug, PartialEq, Default, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SigmaNMode {
+    /// rho0 |g| times the depth below the free surface above the particle.
+    #[default]
+    Overburden,
+    /// The smoothed compressive pressure, clamped at >= 0.
+    Pressure,
+    /// One value (Pa) for every particle, as in a rheometer under a set normal load (simple
+    /// shear tests); `sigma_n = { uniform_pa = 1000.0 }`.
+    #[serde(rename = "uniform_pa")]
+    UniformPa(f64),
+}
+
+/// Computes sigma_n (Pa) for every fluid particle into `out`.
+pub fn compute<const D: usize>(sim: &Simulation<D>, mode: SigmaNMode, out: &mut Vec<f64>) {
+    let s = &sim.setup;
+    let f = &s.fluid;
+    out.resize(f.len(), 0.0);
+    match mode {
+        SigmaNMode::UniformPa(v) => out.iter_mut().for_each(|o| *o = v),
+        SigmaNMode::Overburden => {
+            let g = s.gravity.norm();
+            if g == 0.0 || f.is_empty() {
+                out.iter_mut().for_each(|v| *v = 0.0);
+                return;
+            }
+            let up = -s.gravity / g;
+            // The vertical axis is the one gravity is (mostly) along; columns over the others.
+            let vert = (0..D)
+                .max_by(|&a, &b| up[a].abs().total_cmp(&up[b].abs()))
+                .unwrap_or(D - 1);
+            let dom = &s.domain;
+            let dx = s.dx;
+            let dims: Vec<usize> = (0..D)
+                .map(|k| {
+                    if k == vert {
+                        1
+                    } else {
+                        ((dom.max[k] - dom.min[k]) / dx).ceil().max(1.0) as usize
+                    }
+                })
+                .collect();
+            let column = |i: usize| {
+                let mut c = 0usize;
+                for k in (0..D).rev() {
+                    if k == vert {
+                        continue;
+                    }
+                    let ck = (((f.x[i][k] - dom.min[k]) / dx).floor().max(0.0) as usize)
+                        .min(dims[k] - 1);
+                    c = c * dims[k] + ck;
+                }
+                c
+            };
+            let ncols: usize = dims.iter().product();
+            let mut top = vec![f64::NEG_INFINITY; ncols];
+            for i in 0..f.len() {
+                let c = column(i);
+                let hgt = f.x[i].dot(&up);
+                if hgt > top[c] {
+                    top[c] = hgt;
+                }
+            }
+            let rho_g = s.eos.rho0_kg_m3 * g;
+            out.par_iter_mut().enumerate().for_each(|(i, o)| {
+                let depth = top[column(i)] - f.x[i].dot(&up) + 0.5 * dx;
+                *o = rho_g * depth.max(0.0);
+            });
+        }
+        SigmaNMode::Pressure => {
+            let k = &s.kernel;
+            let rc2 = k.support_radius().powi(2);
+            let nl = sim.fluid_neighbours();
+            let der = &sim.derived;
+            out.par_iter_mut().enumerate().for_each(|(i, o)| {
+                let w0 = k.w(0.0) * f.mass[i] / f.rho[i];
+                let (mut sw, mut sp) = (w0, w0 * der[i].p);
+                for &j in nl.of(i) {
+                    let j = j as usize;
+                    let r2 = s.domain.displacement(&f.x[i], &f.x[j]).norm_squared();
+                    if r2 < rc2 {
+                        let w = k.w(r2.sqrt()) * f.mass[j] / f.rho[j];
+                        sw += w;
+                        sp += w * der[j].p;
+                    }
+                }
+                *o = (sp / sw).max(0.0);
+            });
+        }
+    }
+}

@@ -1,0 +1,5 @@
+//! The physical models, each behind a small type: the equation of state, the rheology
+//! laws and the wall models (conditions, slip laws, motion, repulsion).
+pub mod eos;
+pub mod rheology;
+pub mod walls;

@@ -1,0 +1,581 @@
+//! Simplified VGM (viscous granular material) model as Cao & Li (2017) simulate it: Eq. 18 (shear
+//! failure stress), Eq. 19 (straight pre-failure line replacing Eq. 16), Eq. 17 (post-failure flow
+//! with a decaying mean contact angle) and Eq. 26 (the step-by-step update of Section 4.2), in the
+//! reading of validation.md section 1.
+//!
+//! # Physics (our documented reading)
+//! With the particle's local normal stress `sigma_n` (Pa, from the engine; negative values are taken
+//! as 0) and its current mean contact angle `theta`:
+//! * Eq. 18 with the local sigma_n: `tau_f(sigma_n) = sigma_n tan(theta_f + phi) + C_w1`.
+//! * Eq. 19, pre-failure line: `tau = eta_pre gamma_dot` with `eta_pre = tau_f(sigma_n) / gamma_dot_f`
+//!   (Pa*s; 7692, 3163 and 1889 Pa*s for series No. 1-3 at Table 2's sigma_n).
+//! * Yield stress of the particle (Eq. 17): `Y = sigma_n tan(theta + phi) + C_w1`. Until the particle
+//!   first fails `theta = theta_f`, so `Y = tau_f`; afterwards `Y = tau_f*`.
+//! * Eq. 17, yielded line: `tau = Y + eta_t gamma_dot`, `eta_t = eta / cos(theta)`.
+//! * Switch: the particle is on the yielded line iff that line lies below the pre-failure line,
+//!   `Y + eta_t gd < eta_pre gd`, i.e. `gd > gd_x = Y / (eta_pre - eta_t)`. Equivalently
+//!   `eta_app = min(eta_pre, Y/gd + eta_t)`, `tau = min(eta_pre gd, Y + eta_t gd)`. This is the
+//!   bi-viscosity form (O'Donovan & Tanner 1984) of Fig. 2(c): continuous in gamma_dot, softening at
+//!   failure, and bounded by `eta_pre`. It needs `eta_pre > eta_t`, which [`Vgm::validate`] enforces at
+//!   sigma_n = 0 and theta = theta_f; it then holds for all sigma_n >= 0 and theta <= theta_f
+//!   (eta_pre grows with sigma_n, eta_t shrinks with theta).
+//!
+//!   Note: the literal test "trial = eta_pre gd >= Y" (switch at gd = Y/eta_pre, = gamma_dot_f before
+//!   failure) would put the Eq. 17 line *above* the pre-failure line just after the switch: a stress
+//!   jump of `eta_t Y / eta_pre` (= eta_t gamma_dot_f: 10 %, 18 % and 24 % of tau_f for No. 1-3) and an
+//!   apparent viscosity up to `eta_pre + eta_t`, above [`Vgm::max_viscosity`]. We therefore switch at
+//!   the intersection gd_x. The price: a fresh particle fails at the stress
+//!   `tau_f eta_pre / (eta_pre - eta_t)` (1.12, 1.22, 1.32 tau_f for No. 1-3 at Table 2's sigma_n)
+//!   instead of exactly tau_f; both readings agree as gamma_dot_f -> 0, which the paper says it nearly is.
+//!   The yielded branch is Eq. 17 exactly.
+//! * State ([`Vgm::advance`], after each accepted step, using the state of the previous step as
+//!   Eq. 26 does): `failed = yielded`; on the first failure `ever_failed = true`, `theta = theta_f`;
+//!   from then on (including that step) `theta <- theta exp(-kappa |gd| dt)`, so that
+//!   `theta = theta_f exp(-kappa Gamma)` with `Gamma` the shear strain accumulated since first
+//!   failure (Eq. 17's `theta_f exp(-kappa gd (t - t_f))` at constant gd; Eq. 26 with a single dt
+//!   would hardly change theta, see validation.md). kappa is dimensionless.
+//! * Unloading: a failed particle whose shear rate falls below its `gd_x` returns to the stiff
+//!   pre-failure line but keeps its reduced theta (the paper has no structural build-up term), so it
+//!   re-yields at the lower `tau_f*(theta)`. Its theta keeps decaying with whatever (small, < gd_x)
+//!   shear it undergoes, as Gamma counts all strain since first failure.
+//! * [`Vgm::max_viscosity`]`(sigma_n_max) = tau_f(sigma_n_max) / gamma_dot_f`.
+//!
+//! Table 2's `tau_f` and `sigma_n` are a reference measurement only ([`Vgm::tau_f_ref_pa`],
+//! [`Vgm::sigma_n_ref_pa`]): they are checked against Eq. 18 (1 %) and never enter the physics.
+
+use super::{check_ge0, check_gt0, result, MaterialState, ParamError, Response};
+use std::f64::consts::FRAC_PI_2;
+
+/// Relative tolerance of the self-consistency check of the reference (tau_f, sigma_n) pair against
+/// Eq. 18. Table 2 itself is consistent to 0.07 % (rounding of its printed digits).
+pub const REFERENCE_TOLERANCE: f64 = 0.01;
+
+/// Simplified VGM material (Table 2 names and units).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Vgm {
+    /// Shear rate at the failure point gamma_dot_f (1/s), > 0.
+    pub gamma_dot_f_s: f64,
+    /// Essential viscosity eta (Pa*s), > 0.
+    pub eta_pa_s: f64,
+    /// Water-bridge shear resistance C_w1 (Pa), >= 0.
+    pub c_w1_pa: f64,
+    /// Mean inter-particle friction angle phi (rad), >= 0.
+    pub phi_rad: f64,
+    /// Mean contact angle at failure theta_f (rad), >= 0, theta_f + phi < pi/2.
+    pub theta_f_rad: f64,
+    /// Shearing-time parameter kappa (dimensionless), >= 0.
+    pub kappa: f64,
+    /// Reference measurement: tau_f (Pa) measured at [`Vgm::sigma_n_ref_pa`] (Table 2). Not physics.
+    pub tau_f_ref_pa: Option<f64>,
+    /// Reference measurement: the sigma_n (Pa) of that tau_f (Table 2). Not physics.
+    pub sigma_n_ref_pa: Option<f64>,
+}
+
+#[inline]
+fn clamp_sigma(sigma_n_pa: f64) -> f64 {
+    // NaN passes through (so an engine bug shows), tension gives no frictional strength
+    if sigma_n_pa < 0.0 {
+        0.0
+    } else {
+        sigma_n_pa
+    }
+}
+
+impl Vgm {
+    /// Eq. 18: shear failure stress at normal stress sigma_n (Pa).
+    #[inline]
+    pub fn tau_f(&self, sigma_n_pa: f64) -> f64 {
+        clamp_sigma(sigma_n_pa) * (self.theta_f_rad + self.phi_rad).tan() + self.c_w1_pa
+    }
+
+    /// Eq. 17: yield stress tau_f* = sigma_n tan(theta + phi) + C_w1 at contact angle theta.
+    #[inline]
+    pub fn yield_stress(&self, sigma_n_pa: f64, theta_rad: f64) -> f64 {
+        clamp_sigma(sigma_n_pa) * (theta_rad + self.phi_rad).tan() + self.c_w1_pa
+    }
+
+    /// Eq. 17: plastic viscosity eta_t = eta / cos(theta) (Pa*s).
+    #[inline]
+    pub fn eta_t(&self, theta_rad: f64) -> f64 {
+        self.eta_pa_s / theta_rad.cos()
+    }
+
+    /// Eq. 19: slope of the pre-failure line tau_f(sigma_n) / gamma_dot_f (Pa*s).
+    #[inline]
+    pub fn pre_failure_viscosity(&self, sigma_n_pa: f64) -> f64 {
+        self.tau_f(sigma_n_pa) / self.gamma_dot_f_s
+    }
+
+    /// Contact angle after an accumulated post-failure shear strain Gamma: theta_f exp(-kappa Gamma).
+    pub fn theta_after_strain(&self, strain: f64) -> f64 {
+        self.theta_f_rad * (-self.kappa * strain.abs()).exp()
+    }
+
+    /// Shear rate at which the yielded line meets the pre-failure line, Y / (eta_pre - eta_t):
+    /// the particle is yielded above it.
+    pub fn switch_shear_rate(&self, sigma_n_pa: f64, state: &MaterialState) -> f64 {
+        let theta = self.current_theta(state);
+        self.yield_stress(sigma_n_pa, theta)
+            / (self.pre_failure_viscosity(sigma_n_pa) - self.eta_t(theta))
+    }
+
+    #[inline]
+    fn current_theta(&self, state: &MaterialState) -> f64 {
+        if state.ever_failed {
+            state.theta_rad
+        } else {
+            self.theta_f_rad
+        }
+    }
+
+    /// Stress and apparent viscosity (module docs): `min` of the pre-failure line (Eq. 19) and the
+    /// yielded line (Eq. 17). `yield_stress_pa` is tau_f before the first failure, tau_f* after;
+    /// `eta_t_pa_s` is eta/cos(theta) on both branches.
+    #[inline]
+    pub fn response(&self, gamma_dot: f64, sigma_n_pa: f64, state: &MaterialState) -> Response {
+        let gd = gamma_dot.abs();
+        let sigma = clamp_sigma(sigma_n_pa);
+        let tau_f = sigma * (self.theta_f_rad + self.phi_rad).tan() + self.c_w1_pa;
+        let eta_pre = tau_f / self.gamma_dot_f_s;
+        let (theta, y) = if state.ever_failed {
+            let th = state.theta_rad;
+            (th, sigma * (th + self.phi_rad).tan() + self.c_w1_pa)
+        } else {
+            (self.theta_f_rad, tau_f)
+        };
+        let eta_t = self.eta_pa_s / theta.cos();
+        let tau_pre = eta_pre * gd;
+        let tau_yield = y + eta_t * gd;
+        // gd > 0 is implied when Y >= 0, tested anyway so that gd = 0 never divides
+        if gd > 0.0 && tau_yield < tau_pre {
+            Response {
+                viscosity_pa_s: tau_yield / gd,
+                tau_pa: tau_yield,
+                yield_stress_pa: y,
+                eta_t_pa_s: eta_t,
+                yielded: true,
+            }
+        } else {
+            Response {
+                viscosity_pa_s: eta_pre,
+                tau_pa: tau_pre,
+                yield_stress_pa: y,
+                eta_t_pa_s: eta_t,
+                yielded: false,
+            }
+        }
+    }
+
+    /// Failure check and contact-angle decay over one accepted step (module docs, Eq. 26).
+    #[inline]
+    pub fn advance(&self, state: &mut MaterialState, gamma_dot: f64, sigma_n_pa: f64, dt_s: f64) {
+        let r = self.response(gamma_dot, sigma_n_pa, state);
+        state.failed = r.yielded;
+        if r.yielded && !state.ever_failed {
+            state.ever_failed = true;
+            state.theta_rad = self.theta_f_rad;
+        }
+        if state.ever_failed {
+            state.theta_rad *= (-self.kappa * gamma_dot.abs() * dt_s).exp();
+        }
+    }
+
+    /// tau_f(sigma_n_max) / gamma_dot_f: the pre-failure slope bounds both branches.
+    pub fn max_viscosity(&self, sigma_n_max_pa: f64) -> f64 {
+        self.pre_failure_viscosity(sigma_n_max_pa)
+    }
+
+    /// Relative mismatch |Eq. 18 at sigma_n_ref - tau_f_ref| / tau_f_ref, when both are given.
+    pub fn reference_error(&self) -> Option<f64> {
+        match (self.tau_f_ref_pa, self.sigma_n_ref_pa) {
+            (Some(t), Some(s)) => Some((self.tau_f(s) - t).abs() / t),
+            _ => None,
+        }
+    }
+
+    /// Refuses: gamma_dot_f <= 0, eta <= 0, C_w1 < 0, phi < 0, theta_f < 0, kappa < 0,
+    /// theta_f + phi >= pi/2 (tan blows up), a pre-failure slope at sigma_n = 0 (C_w1/gamma_dot_f)
+    /// not larger than eta/cos(theta_f) (so C_w1 = 0 is refused too), non-finite values, and a
+    /// reference (tau_f_pa, sigma_n_pa) that is incomplete or off Eq. 18 by more than 1 %.
+    pub fn validate(&self) -> Result<(), Vec<ParamError>> {
+        let mut errs = Vec::new();
+        let gd_ok = check_gt0(&mut errs, "material.gamma_dot_f_s", self.gamma_dot_f_s);
+        let eta_ok = check_gt0(&mut errs, "material.eta_pa_s", self.eta_pa_s);
+        let c_ok = check_ge0(&mut errs, "material.c_w1_pa", self.c_w1_pa);
+        let phi_ok = check_ge0(&mut errs, "material.phi_rad", self.phi_rad);
+        let th_ok = check_ge0(&mut errs, "material.theta_f_rad", self.theta_f_rad);
+        check_ge0(&mut errs, "material.kappa", self.kappa);
+        let angles_ok = phi_ok && th_ok && {
+            let sum = self.theta_f_rad + self.phi_rad;
+            let ok = sum < FRAC_PI_2;
+            if !ok {
+                errs.push(ParamError::new(
+                    "material.theta_f_rad",
+                    self.theta_f_rad,
+                    format!(
+                        "theta_f_rad + phi_rad = {sum} must be < pi/2 (tan in Eq. 18 blows up)"
+                    ),
+                ));
+            }
+            ok
+        };
+        if gd_ok && eta_ok && c_ok && angles_ok {
+            let eta_pre0 = self.c_w1_pa / self.gamma_dot_f_s;
+            let eta_t_f = self.eta_t(self.theta_f_rad);
+            if eta_pre0 <= eta_t_f {
+                errs.push(ParamError::new(
+                    "material.eta_pa_s",
+                    self.eta_pa_s,
+                    format!(
+                        "eta_pa_s / cos(theta_f_rad) = {eta_t_f} Pa*s must be < the pre-failure slope at \
+                         sigma_n = 0, c_w1_pa / gamma_dot_f_s = {eta_pre0} Pa*s (Eq. 19 line above Eq. 17 line)"
+                    ),
+                ));
+            }
+        }
+        match (self.tau_f_ref_pa, self.sigma_n_ref_pa) {
+            (None, None) => {}
+            (Some(t), None) => errs.push(ParamError::new(
+                "material.sigma_n_pa",
+                f64::NAN,
+                format!("must be given with tau_f_pa = {t} (the reference pair of Table 2)"),
+            )),
+            (None, Some(s)) => errs.push(ParamError::new(
+                "material.tau_f_pa",
+                f64::NAN,
+                format!("must be given with sigma_n_pa = {s} (the reference pair of Table 2)"),
+            )),
+            (Some(t), Some(s)) => {
+                let t_ok = check_gt0(&mut errs, "material.tau_f_pa", t);
+                let s_ok = check_ge0(&mut errs, "material.sigma_n_pa", s);
+                if t_ok && s_ok && gd_ok && c_ok && angles_ok {
+                    let eq18 = self.tau_f(s);
+                    if (eq18 - t).abs() > REFERENCE_TOLERANCE * t {
+                        errs.push(ParamError::new(
+                            "material.tau_f_pa",
+                            t,
+                            format!(
+                                "must match Eq. 18 at sigma_n_pa = {s} within 1 % (Eq. 18 gives {eq18:.1} Pa)"
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
+        result(errs)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::rheology::Preset;
+
+    const SERIES: [Preset; 3] = [Preset::Series1, Preset::Series2, Preset::Series3];
+    /// validation.md section 1 test vectors, per series: tau_f at sigma_n = 1000 Pa; tau_f* and eta_t
+    /// at Gamma = 1 with Table 2 sigma_n; tau_f* as Gamma -> inf. Tolerance 0.01 Pa / 0.01 Pa*s.
+    const TABLE: [[f64; 4]; 3] = [
+        [872.00, 860.04, 772.38, 781.83],
+        [326.81, 342.55, 558.20, 278.21],
+        [182.26, 229.99, 455.22, 159.02],
+    ];
+    const TOL: f64 = 0.01;
+
+    fn fresh(m: &Vgm) -> MaterialState {
+        MaterialState {
+            theta_rad: m.theta_f_rad,
+            failed: false,
+            ever_failed: false,
+        }
+    }
+
+    /// Drives `advance` at constant gd and dt for `steps` steps; returns the state.
+    fn drive(m: &Vgm, state: &mut MaterialState, gd: f64, sigma: f64, dt: f64, steps: usize) {
+        for _ in 0..steps {
+            m.advance(state, gd, sigma, dt);
+        }
+    }
+
+    #[test]
+    fn tau_f_at_1000_pa_matches_validation_table() {
+        for (p, row) in SERIES.iter().zip(TABLE) {
+            let m = p.vgm();
+            assert!(
+                (m.tau_f(1000.0) - row[0]).abs() < TOL,
+                "{p:?}: {}",
+                m.tau_f(1000.0)
+            );
+        }
+    }
+
+    #[test]
+    fn closed_form_after_unit_strain_and_infinite_strain() {
+        for (p, row) in SERIES.iter().zip(TABLE) {
+            let m = p.vgm();
+            let sn = p.data().sigma_n_pa;
+            let th1 = m.theta_after_strain(1.0);
+            assert!((m.yield_stress(sn, th1) - row[1]).abs() < TOL, "{p:?}");
+            assert!((m.eta_t(th1) - row[2]).abs() < TOL, "{p:?}");
+            let th_inf = m.theta_after_strain(1e4);
+            assert_eq!(th_inf, 0.0);
+            assert!((m.yield_stress(sn, th_inf) - row[3]).abs() < TOL, "{p:?}");
+            // limit value: sigma_n tan(phi) + C_w1
+            assert!((m.yield_stress(sn, 0.0) - (sn * m.phi_rad.tan() + m.c_w1_pa)).abs() < 1e-9);
+        }
+    }
+
+    /// `advance` at gd = 2 1/s, dt = 1 ms, 500 steps: sum gd dt = 1 after failure (the first step
+    /// fails, gd_x ~ 0.22 1/s, and counts). Same table, same 0.01 tolerance.
+    #[test]
+    fn advance_reproduces_table_after_unit_strain() {
+        for (p, row) in SERIES.iter().zip(TABLE) {
+            let m = p.vgm();
+            let sn = p.data().sigma_n_pa;
+            let mut s = fresh(&m);
+            assert!(m.switch_shear_rate(sn, &s) < 2.0);
+            drive(&m, &mut s, 2.0, sn, 1e-3, 500);
+            assert!(s.failed && s.ever_failed);
+            assert!((s.theta_rad - m.theta_after_strain(1.0)).abs() < 1e-12);
+            let r = m.response(2.0, sn, &s);
+            assert!(r.yielded);
+            assert!(
+                (r.yield_stress_pa - row[1]).abs() < TOL,
+                "{p:?}: {}",
+                r.yield_stress_pa
+            );
+            assert!(
+                (r.eta_t_pa_s - row[2]).abs() < TOL,
+                "{p:?}: {}",
+                r.eta_t_pa_s
+            );
+            // Eq. 17 on the yielded branch: tau = tau_f* + eta_t gd
+            assert!((r.tau_pa - (row[1] + row[2] * 2.0)).abs() < 3.0 * TOL);
+            // long flow: Gamma = 10 * 0.1 * 2000 = 2000
+            drive(&m, &mut s, 10.0, sn, 0.1, 2000);
+            let r = m.response(10.0, sn, &s);
+            assert!((r.yield_stress_pa - row[3]).abs() < TOL, "{p:?}");
+            assert!((r.eta_t_pa_s - m.eta_pa_s).abs() < TOL);
+        }
+    }
+
+    /// Eq. 19 slope tau_f/gamma_dot_f at Table 2 sigma_n: 7690, 3161, 1888 Pa*s (validation.md),
+    /// within 0.5 %.
+    #[test]
+    fn pre_failure_slope() {
+        for (p, slope) in SERIES.iter().zip([7690.0, 3161.0, 1888.0]) {
+            let m = p.vgm();
+            let sn = p.data().sigma_n_pa;
+            let eta_pre = m.pre_failure_viscosity(sn);
+            assert!((eta_pre - slope).abs() < 0.005 * slope, "{p:?}: {eta_pre}");
+            assert_eq!(m.max_viscosity(sn), eta_pre);
+            let r = m.response(0.5 * m.gamma_dot_f_s, sn, &fresh(&m));
+            assert!(!r.yielded);
+            assert_eq!(r.viscosity_pa_s, eta_pre);
+            assert_eq!(r.yield_stress_pa, m.tau_f(sn));
+        }
+    }
+
+    /// The switch at gd_x = tau_f / (eta_pre - eta_t): below, Eq. 19 (unyielded); above, Eq. 17
+    /// (yielded, tau = tau_f + eta_t gd); the stress is continuous there (1e-9 relative) and the
+    /// viscosity is min(eta_pre, Y/gd + eta_t) everywhere (1e-12 relative).
+    #[test]
+    fn failure_switch_is_continuous() {
+        for p in SERIES {
+            let m = p.vgm();
+            let sn = p.data().sigma_n_pa;
+            let s = fresh(&m);
+            let (tau_f, eta_pre, eta_t) = (
+                m.tau_f(sn),
+                m.pre_failure_viscosity(sn),
+                m.eta_t(m.theta_f_rad),
+            );
+            let gd_x = tau_f / (eta_pre - eta_t);
+            assert!((m.switch_shear_rate(sn, &s) - gd_x).abs() < 1e-12 * gd_x);
+            assert!(gd_x > m.gamma_dot_f_s);
+            let below = m.response(gd_x * (1.0 - 1e-9), sn, &s);
+            let above = m.response(gd_x * (1.0 + 1e-9), sn, &s);
+            assert!(!below.yielded && above.yielded, "{p:?}");
+            assert!((above.tau_pa - below.tau_pa).abs() < 1e-8 * tau_f);
+            assert!((above.tau_pa - (tau_f + eta_t * gd_x * (1.0 + 1e-9))).abs() < 1e-9 * tau_f);
+            // literal Eq. 19 range: at gamma_dot_f (tau = tau_f) still unyielded, see module docs
+            assert!(!m.response(m.gamma_dot_f_s, sn, &s).yielded);
+            for k in 1..200 {
+                let gd = 0.01 * k as f64;
+                let r = m.response(gd, sn, &s);
+                let expected = eta_pre.min(tau_f / gd + eta_t);
+                assert!((r.viscosity_pa_s - expected).abs() <= 1e-12 * expected);
+                assert!(r.viscosity_pa_s <= eta_pre);
+            }
+        }
+    }
+
+    /// Below the switch nothing happens to the state; kappa = 0 never decays theta.
+    #[test]
+    fn no_failure_no_decay() {
+        let m = Preset::Series1.vgm();
+        let mut s = fresh(&m);
+        drive(&m, &mut s, 0.15, 2412.0, 1e-3, 1000);
+        assert_eq!(s, fresh(&m));
+        let m0 = Vgm { kappa: 0.0, ..m };
+        drive(&m0, &mut s, 5.0, 2412.0, 1e-3, 1000);
+        assert!(s.failed && s.ever_failed);
+        assert_eq!(s.theta_rad, m.theta_f_rad);
+    }
+
+    /// Fail, unload, reload: after failure and Gamma = 1 the particle unloads to gd = 0.05 (below
+    /// its new switch rate): back on the stiff pre-failure line, failed = false, theta kept (decaying
+    /// only with the small strain 0.05 * 1 s). On reloading it re-yields at a shear rate where a fresh
+    /// particle is still unyielded, with yield stress tau_f*(theta) < tau_f (closed form, 1e-9 Pa).
+    #[test]
+    fn unload_and_reload_reyields_at_reduced_tau_f_star() {
+        for p in SERIES {
+            let m = p.vgm();
+            let sn = p.data().sigma_n_pa;
+            let mut s = fresh(&m);
+            drive(&m, &mut s, 2.0, sn, 1e-3, 500);
+            assert!(s.failed);
+            // unload
+            drive(&m, &mut s, 0.05, sn, 1e-3, 1000);
+            assert!(!s.failed && s.ever_failed);
+            let gamma_total = 1.0 + 0.05 * 1e-3 * 1000.0;
+            let theta = m.theta_after_strain(gamma_total);
+            assert!((s.theta_rad - theta).abs() < 1e-12, "{p:?}");
+            let r = m.response(0.05, sn, &s);
+            assert!(!r.yielded);
+            assert_eq!(r.viscosity_pa_s, m.pre_failure_viscosity(sn));
+            // reload between the reduced and the fresh switch rates
+            let gd_fresh = m.switch_shear_rate(sn, &fresh(&m));
+            let gd_re = m.switch_shear_rate(sn, &s);
+            assert!(gd_re < gd_fresh);
+            let gd = 0.5 * (gd_re + gd_fresh);
+            assert!(!m.response(gd, sn, &fresh(&m)).yielded);
+            let r = m.response(gd, sn, &s);
+            assert!(r.yielded, "{p:?}");
+            let tau_f_star = sn * (theta + m.phi_rad).tan() + m.c_w1_pa;
+            assert!((r.yield_stress_pa - tau_f_star).abs() < 1e-9);
+            assert!(r.yield_stress_pa < m.tau_f(sn));
+            m.advance(&mut s, gd, sn, 1e-3);
+            assert!(s.failed);
+        }
+    }
+
+    /// sigma_n = 0 and C_w1 = 0 (refused by validate, but must not produce NaN): gd = 0 gives
+    /// viscosity 0, no division by zero; negative sigma_n counts as 0.
+    #[test]
+    fn degenerate_inputs_do_not_divide_by_zero() {
+        let m = Vgm {
+            c_w1_pa: 0.0,
+            ..Preset::Series1.vgm()
+        };
+        let r = m.response(0.0, 0.0, &fresh(&m));
+        assert_eq!((r.viscosity_pa_s, r.tau_pa, r.yielded), (0.0, 0.0, false));
+        assert!(m.response(1.0, 0.0, &fresh(&m)).viscosity_pa_s.is_finite());
+        let p = Preset::Series1.vgm();
+        assert_eq!(
+            p.response(0.3, -50.0, &fresh(&p)),
+            p.response(0.3, 0.0, &fresh(&p))
+        );
+        assert!(m.validate().is_err());
+    }
+
+    #[test]
+    fn presets_are_valid_and_self_consistent() {
+        for p in SERIES {
+            let m = p.vgm();
+            assert_eq!(m.validate(), Ok(()));
+            assert!(m.reference_error().unwrap() < 1e-3, "{p:?}");
+        }
+    }
+
+    #[test]
+    fn validation_names_the_key() {
+        let base = Preset::Series1.vgm();
+        let keys = |m: Vgm| -> Vec<String> {
+            m.validate()
+                .unwrap_err()
+                .into_iter()
+                .map(|e| e.key)
+                .collect()
+        };
+        assert_eq!(
+            keys(Vgm {
+                gamma_dot_f_s: 0.0,
+                ..base
+            }),
+            ["material.gamma_dot_f_s"]
+        );
+        assert_eq!(
+            keys(Vgm {
+                kappa: -1.0,
+                ..base
+            }),
+            ["material.kappa"]
+        );
+        assert_eq!(
+            keys(Vgm {
+                phi_rad: -0.1,
+                ..base
+            }),
+            ["material.phi_rad"]
+        );
+        assert_eq!(
+            keys(Vgm {
+                c_w1_pa: -1.0,
+                ..base
+            }),
+            ["material.c_w1_pa"]
+        );
+        assert_eq!(
+            keys(Vgm {
+                eta_pa_s: f64::NAN,
+                ..base
+            }),
+            ["material.eta_pa_s"]
+        );
+        let e = Vgm {
+            theta_f_rad: 1.5,
+            ..base
+        }
+        .validate()
+        .unwrap_err();
+        assert_eq!(e[0].key, "material.theta_f_rad");
+        assert!(e[0].to_string().contains("must be < pi/2"), "{}", e[0]);
+        // eta/cos(theta_f) >= C_w1/gamma_dot_f = 2000 Pa*s
+        let e = Vgm {
+            eta_pa_s: 2000.0,
+            ..base
+        }
+        .validate()
+        .unwrap_err();
+        assert_eq!(e.len(), 1);
+        assert!(e[0]
+            .to_string()
+            .starts_with("material.eta_pa_s = 2000: eta_pa_s / cos(theta_f_rad)"));
+        // reference pair: mismatch and incomplete
+        let e = Vgm {
+            tau_f_ref_pa: Some(1600.0),
+            ..base
+        }
+        .validate()
+        .unwrap_err();
+        assert_eq!(e[0].key, "material.tau_f_pa");
+        assert!(
+            e[0].to_string().contains("Eq. 18 gives 1538.5 Pa"),
+            "{}",
+            e[0]
+        );
+        assert_eq!(
+            keys(Vgm {
+                sigma_n_ref_pa: None,
+                ..base
+            }),
+            ["material.sigma_n_pa"]
+        );
+        let none = Vgm {
+            tau_f_ref_pa: None,
+            sigma_n_ref_pa: None,
+            ..base
+        };
+        assert_eq!(none.validate(), Ok(()));
+    }
+}

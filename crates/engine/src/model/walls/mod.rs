@@ -1,0 +1,420 @@
+//! Walls: boundary particles built from geometric primitives, their tangential condition and
+//! their prescribed motion (Section 2.6 of Cao & Li 2017).
+//!
+//! - [`repulsive`]: Monaghan's repulsive force, which keeps fluid particles out of walls.
+//! - [`slip`]: the tangential condition per wall (free-slip, no-slip, Murata's slip law Eq. 20).
+//! - [`motion`]: prescribed wall motion (the L-flow gate).
+//!
+//! Geometry. Wall particles sit on the fluid lattice (cell-centred, spacing dx) behind the wall
+//! surface, in `layers` rows at depths dx/2, 3dx/2, ... so that a fluid particle next to a wall
+//! has a complete kernel support (fluid plus wall). Each wall particle stores the unit normal of
+//! its wall surface (pointing into the fluid) and its depth behind the surface: the slip
+//! conditions use them to extrapolate ghost velocities (Morris et al. 1997).
+
+pub mod motion;
+pub mod repulsive;
+pub mod slip;
+
+use crate::base::dim::{from_slice, Vector};
+use crate::particles::Walls;
+use serde::Deserialize;
+use std::collections::HashSet;
+
+pub use motion::MotionConfig;
+pub use slip::WallCondition;
+
+/// The shape of a wall.
+#[derive(Clone, Debug, Deserialize, serde::Serialize, PartialEq)]
+#[serde(rename_all = "kebab-case")]
+pub enum WallShape {
+    /// A hollow container whose inside, the box `min_m..max_m`, holds the fluid; `open` lists
+    /// faces without a wall, e.g. `["+y"]` for an open top.
+    Tank,
+    /// A solid box `min_m..max_m`; the fluid is outside.
+    Block,
+    /// A flat panel: in 2D a segment from `origin_m` along `edges_m[0]`, in 3D a rectangle
+    /// spanned by `edges_m[0]` and `edges_m[1]`. The fluid is on the side of the normal
+    /// (2D: the edge rotated +90 degrees; 3D: edge0 x edge1).
+    Panel,
+}
+
+/// One `[[walls]]` entry of a case file.
+#[derive(Clone, Debug, Deserialize, serde::Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct WallConfig {
+    /// A name for messages and outputs.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// The primitive.
+    pub kind: WallShape,
+    /// Lower corner (m), tank and block.
+    #[serde(default)]
+    pub min_m: Option<Vec<f64>>,
+    /// Upper corner (m), tank and block.
+    #[serde(default)]
+    pub max_m: Option<Vec<f64>>,
+    /// Faces without a wall (tank): "+x", "-x", "+y", "-y", "+z", "-z".
+    #[serde(default)]
+    pub open: Vec<String>,
+    /// Panel origin (m).
+    #[serde(default)]
+    pub origin_m: Option<Vec<f64>>,
+    /// Panel edges (m).
+    #[serde(default)]
+    pub edges_m: Option<Vec<Vec<f64>>>,
+    /// Rows of wall particles behind the surface (default: enough to cover the kernel support).
+    #[serde(default)]
+    pub layers: Option<usize>,
+    /// Tangential condition.
+    #[serde(default)]
+    pub condition: WallCondition,
+    /// Prescribed motion (none: fixed).
+    #[serde(default)]
+    pub motion: Option<MotionConfig>,
+    /// Velocity of the wall surface (m/s) of a wall that does not move, like a conveyor belt or
+    /// the plates of a Couette cell: the fluid sees it through the tangential condition and the
+    /// wall terms; the particles stay in place. Tangential to the wall; not with `motion`.
+    #[serde(default)]
+    pub surface_velocity_m_s: Option<Vec<f64>>,
+}
+
+/// A problem with a wall entry: (key, message).
+pub type GeometryError = (String, String);
+
+fn vec_key<const D: usize>(
+    v: &Option<Vec<f64>>,
+    key: &str,
+    errs: &mut Vec<GeometryError>,
+) -> Option<Vector<D>> {
+    match v {
+        None => {
+            errs.push((key.into(), "missing".into()));
+            None
+        }
+        Some(s) => match from_slice::<D>(s) {
+            Some(x) if x.iter().all(|c| c.is_finite()) => Some(x),
+            _ => {
+                errs.push((key.into(), format!("{s:?}: must be {D} finite numbers (m)")));
+                None
+            }
+        },
+    }
+}
+
+/// Parses a face name like "+y" into (axis, is_max_side).
+fn face(name: &str, dims: usize) -> Option<(usize, bool)> {
+    let mut ch = name.chars();
+    let sign = ch.next()?;
+    let axis = match ch.next()? {
+        'x' => 0,
+        'y' => 1,
+        'z' => 2,
+        _ => return None,
+    };
+    if ch.next().is_some() || axis >= dims {
+        return None;
+    }
+    match sign {
+        '+' => Some((axis, true)),
+        '-' => Some((axis, false)),
+        _ => None,
+    }
+}
+
+/// A wall particle candidate: position, normal into the fluid, depth behind the surface.
+type Candidate<const D: usize> = (Vector<D>, Vector<D>, f64);
+
+/// Builds the wall particles of one wall entry.
+fn wall_candidates<const D: usize>(
+    w: &WallConfig,
+    index: usize,
+    dx: f64,
+    lattice_origin: &Vector<D>,
+    default_layers: usize,
+    errs: &mut Vec<GeometryError>,
+) -> Vec<Candidate<D>> {
+    let p = format!("walls[{index}]");
+    let layers = w.layers.unwrap_or(default_layers);
+    if layers == 0 || layers > 20 {
+        errs.push((format!("{p}.layers"), format!("{layers}: must be 1..=20")));
+        return Vec::new();
+    }
+    let thick = layers as f64 * dx;
+    let mut out = Vec::new();
+    match w.kind {
+        WallShape::Tank | WallShape::Block => {
+            let (Some(lo), Some(hi)) = (
+                vec_key::<D>(&w.min_m, &format!("{p}.min_m"), errs),
+                vec_key::<D>(&w.max_m, &format!("{p}.max_m"), errs),
+            ) else {
+                return out;
+            };
+            if (0..D).any(|k| hi[k] <= lo[k]) {
+                errs.push((
+                    format!("{p}.max_m"),
+                    format!(
+                        "{:?}: must exceed min_m {:?} on every axis",
+                        hi.as_slice(),
+                        lo.as_slice()
+                    ),
+                ));
+                return out;
+            }
+            let mut open = Vec::new();
+            for o in &w.open {
+                match face(o, D) {
+                    Some(f) => open.push(f),
+                    None => errs.push((
+                        format!("{p}.open"),
+                        format!(
+                            "{o:?}: allowed faces are +x -x +y -y{}",
+                            if D == 3 { " +z -z" } else { "" }
+                        ),
+                    )),
+                }
+            }
+            let is_tank = w.kind == WallShape::Tank;
+            let (glo, ghi) = if is_tank {
+                (lo.add_scalar(-thick), hi.add_scalar(thick))
+            } else {
+                (lo, hi)
+            };
+            // Lattice nodes x = origin + (i + 1/2) dx covering [glo, ghi].
+            let mut i0 = [0i64; D];
+            let mut n = [0i64; D];
+            for k in 0..D {
+                i0[k] = ((glo[k] - lattice_origin[k]) / dx - 0.5).ceil() as i64;
+                let i1 = ((ghi[k] - lattice_origin[k]) / dx - 0.5).floor() as i64;
+                n[k] = (i1 - i0[k] + 1).max(0);
+            }
+            let total: i64 = n.iter().product();
+            if total > 50_000_000 {
+                errs.push((
+                    p.clone(),
+                    "wall too large for dx: over 5e7 lattice nodes".into(),
+                ));
+                return out;
+            }
+            let mut idx = [0i64; D];
+            'nodes: for _ in 0..total {
+                let x = Vector::<D>::from_fn(|k, _| {
+                    lattice_origin[k] + (i0[k] + idx[k]) as f64 * dx + 0.5 * dx
+                });
+                // advance the multi-index
+                for k in 0..D {
+                    idx[k] += 1;
+                    if idx[k] < n[k] {
+                        break;
+                    }
+                    idx[k] = 0;
+                }
+                if is_tank {
+                    // Outside the inner box, inside the shell, not beyond an open face.
+                    let mut out_vec = Vector::<D>::zeros();
+                    for k in 0..D {
+                        if x[k] < lo[k] {
+                            out_vec[k] = x[k] - lo[k];
+                        } else if x[k] > hi[k] {
+                            out_vec[k] = x[k] - hi[k];
+                        }
+                    }
+                    for &(a, max_side) in &open {
+                        if (max_side && x[a] > hi[a]) || (!max_side && x[a] < lo[a]) {
+                            continue 'nodes;
+                        }
+                    }
+                    let depth = out_vec.norm();
+                    if depth == 0.0 {
+                        continue;
+                    }
+                    out.push((x, -out_vec / depth, depth));
+                } else {
+                    // Inside the block, within `thick` of its nearest face.
+                    let mut best = (f64::INFINITY, 0usize, false);
+                    for k in 0..D {
+                        let dl = x[k] - lo[k];
+                        let dh = hi[k] - x[k];
+                        if dl < best.0 {
+                            best = (dl, k, false);
+                        }
+                        if dh < best.0 {
+                            best = (dh, k, true);
+                        }
+                    }
+                    if best.0 <= 0.0 || best.0 > thick {
+                        continue;
+                    }
+                    let mut nrm = Vector::<D>::zeros();
+                    nrm[best.1] = if best.2 { 1.0 } else { -1.0 };
+                    out.push((x, nrm, best.0));
+                }
+            }
+        }
+        WallShape::Panel => {
+            let Some(o) = vec_key::<D>(&w.origin_m, &format!("{p}.origin_m"), errs) else {
+                return out;
+            };
+            let edges: Vec<Vector<D>> = match &w.edges_m {
+                Some(e) if e.len() == D - 1 => {
+                    let mut v = Vec::new();
+                    for (k, s) in e.iter().enumerate() {
+                        match vec_key::<D>(&Some(s.clone()), &format!("{p}.edges_m[{k}]"), errs) {
+                            Some(x) if x.norm() > 0.0 => v.push(x),
+                            Some(_) => {
+                                errs.push((format!("{p}.edges_m[{k}]"), "zero length".into()))
+                            }
+                            None => {}
+                        }
+                    }
+                    v
+                }
+                _ => {
+                    errs.push((
+                        format!("{p}.edges_m"),
+                        format!("must list {} edge vector(s) of {D} numbers (m)", D - 1),
+                    ));
+                    Vec::new()
+                }
+            };
+            if edges.len() != D - 1 {
+                return out;
+            }
+            let normal = panel_normal::<D>(&edges);
+            let counts: Vec<usize> = edges
+                .iter()
+                .map(|e| ((e.norm() / dx).round() as usize).max(1))
+                .collect();
+            let total: usize = counts.iter().product();
+            for flat in 0..total {
+                let mut rem = flat;
+                let mut x = o;
+                for (e, &c) in edges.iter().zip(&counts) {
+                    let a = rem % c;
+                    rem /= c;
+                    x += e * ((a as f64 + 0.5) / c as f64);
+                }
+                for l in 0..layers {
+                    let depth = (l as f64 + 0.5) * dx;
+                    out.push((x - normal * depth, normal, depth));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The unit normal of a panel: 2D, the edge rotated by +90 degrees; 3D, edge0 x edge1.
+fn panel_normal<const D: usize>(edges: &[Vector<D>]) -> Vector<D> {
+    let mut n = Vector::<D>::zeros();
+    if D == 2 {
+        n[0] = -edges[0][1];
+        n[1] = edges[0][0];
+    } else if D == 3 {
+        let (a, b) = (&edges[0], &edges[1]);
+        n[0] = a[1] * b[2] - a[2] * b[1];
+        n[1] = a[2] * b[0] - a[0] * b[2];
+        n[2] = a[0] * b[1] - a[1] * b[0];
+    }
+    n / n.norm()
+}
+
+/// Builds all wall particles. Particles of later walls that coincide (within dx/4) with an
+/// earlier one are dropped, so walls may overlap at corners.
+pub fn build_walls<const D: usize>(
+    walls: &[WallConfig],
+    dx: f64,
+    lattice_origin: &Vector<D>,
+    default_layers: usize,
+) -> Result<Walls<D>, Vec<GeometryError>> {
+    let mut errs = Vec::new();
+    let mut out = Walls::<D>::default();
+    let mut seen: HashSet<[i64; D]> = HashSet::new();
+    for (wi, w) in walls.iter().enumerate() {
+        for (x, n, depth) in wall_candidates(w, wi, dx, lattice_origin, default_layers, &mut errs) {
+            let key: [i64; D] =
+                std::array::from_fn(|k| ((x[k] - lattice_origin[k]) / (0.25 * dx)).round() as i64);
+            if !seen.insert(key) {
+                continue;
+            }
+            out.x.push(x);
+            out.x0.push(x);
+            out.v.push(Vector::<D>::zeros());
+            out.normal.push(n);
+            out.depth.push(depth);
+            out.wall.push(wi as u16);
+        }
+    }
+    if errs.is_empty() {
+        Ok(out)
+    } else {
+        Err(errs)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tank(open: &[&str]) -> WallConfig {
+        WallConfig {
+            name: None,
+            kind: WallShape::Tank,
+            min_m: Some(vec![0.0, 0.0]),
+            max_m: Some(vec![1.0, 0.5]),
+            open: open.iter().map(|s| s.to_string()).collect(),
+            origin_m: None,
+            edges_m: None,
+            layers: Some(3),
+            condition: WallCondition::NoSlip,
+            motion: None,
+            surface_velocity_m_s: None,
+        }
+    }
+
+    /// A 1 m x 0.5 m open-top tank at dx = 0.1 with 3 layers: floor 16 x 3 (incl. corners) plus
+    /// two side walls 3 x 5: 48 + 30 = 78 particles, depths dx/2..5dx/2, normals into the fluid.
+    #[test]
+    fn open_tank_counts_and_normals() {
+        let w = build_walls::<2>(&[tank(&["+y"])], 0.1, &Vector::<2>::zeros(), 3).expect("walls");
+        assert_eq!(w.len(), 78);
+        for i in 0..w.len() {
+            let x = w.x[i];
+            assert!(x[1] <= 0.5, "no particle above an open top");
+            if x[0] > 0.0 && x[0] < 1.0 {
+                assert!((w.normal[i] - Vector::<2>::new(0.0, 1.0)).norm() < 1e-12);
+                assert!((w.depth[i] + x[1]).abs() < 1e-12);
+            }
+        }
+        let closed = build_walls::<2>(&[tank(&[])], 0.1, &Vector::<2>::zeros(), 3).expect("walls");
+        assert_eq!(closed.len(), 16 * 11 - 10 * 5);
+    }
+
+    /// A 2D panel along +x has normal +y and its particles lie below it.
+    #[test]
+    fn panel_normal_and_depth() {
+        let p = WallConfig {
+            kind: WallShape::Panel,
+            origin_m: Some(vec![0.0, 0.0]),
+            edges_m: Some(vec![vec![1.0, 0.0]]),
+            min_m: None,
+            max_m: None,
+            layers: Some(2),
+            ..tank(&[])
+        };
+        let w = build_walls::<2>(&[p], 0.1, &Vector::<2>::zeros(), 2).expect("walls");
+        assert_eq!(w.len(), 20);
+        assert!(w.x.iter().all(|x| x[1] < 0.0));
+        assert!(w
+            .normal
+            .iter()
+            .all(|n| (n - Vector::<2>::new(0.0, 1.0)).norm() < 1e-12));
+    }
+
+    #[test]
+    fn bad_geometry_names_the_key() {
+        let mut t = tank(&["+q"]);
+        t.max_m = Some(vec![-1.0, 0.5]);
+        let e = build_walls::<2>(&[t], 0.1, &Vector::<2>::zeros(), 3).unwrap_err();
+        assert!(e.iter().any(|(k, _)| k == "walls[0].max_m"), "{e:?}");
+    }
+}

@@ -1,0 +1,580 @@
+//! Running a case end to end: load, set up, step to the end time with outputs at every output
+//! interval, progress on stderr, `summary.json` at the end.
+//!
+//! Robustness (README "Robustness: checkpoints, resume, exit codes"):
+//! - a fresh run refuses an existing non-empty output folder unless `overwrite` is set (then
+//!   the outputs a run writes are removed first; other files are left alone);
+//! - with `checkpoint_every_s`, a checkpoint ([`crate::io::checkpoint`]) is written after the first
+//!   step at or past every multiple of it and at the end; checkpoints never change the steps;
+//! - an interruption ([`crate::interrupt`]) is honoured between steps: a checkpoint is written
+//!   and the run returns [`RunError::Interrupted`] (exit status 130);
+//! - [`resume_dir`] continues from the latest checkpoint of an output folder, bit for bit as if
+//!   the run had not stopped, extending its outputs.
+
+use crate::case::{Case, CaseError};
+use crate::io::checkpoint::{self, Checkpoint};
+use crate::io::atomic::write_atomic;
+use crate::io::run_output::{Recorder, Row};
+use crate::setup::{dimension_of, Setup};
+use crate::solver::{Divergence, Simulation};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::fmt;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// How to run.
+#[derive(Clone, Debug, Default)]
+pub struct RunOptions {
+    /// Output folder.
+    pub out_dir: PathBuf,
+    /// Worker threads (None: all cores).
+    pub threads: Option<usize>,
+    /// No progress bar.
+    pub quiet: bool,
+    /// Overrides the case's end time (s).
+    pub end_time_s: Option<f64>,
+    /// Allow a fresh run into an existing non-empty output folder (its run outputs are removed
+    /// first). Without it such a folder is refused (exit status 2).
+    pub overwrite: bool,
+    /// Write a checkpoint every this many seconds of simulated time (and at the end).
+    pub checkpoint_every_s: Option<f64>,
+}
+
+/// What a finished run reports (also `summary.json`).
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct RunSummary {
+    /// Case name.
+    pub case_name: String,
+    /// Dimension.
+    pub dimension: usize,
+    /// Fluid particles.
+    pub fluid_particles: usize,
+    /// Wall particles.
+    pub wall_particles: usize,
+    /// Steps taken.
+    pub steps: u64,
+    /// Force evaluations (2 per step).
+    pub force_evaluations: u64,
+    /// Neighbour-list rebuilds.
+    pub neighbour_rebuilds: u64,
+    /// Wall-clock time of the time loop (s).
+    pub wall_time_s: f64,
+    /// Particle-steps per second.
+    pub particle_steps_per_s: f64,
+    /// Particle force evaluations per second.
+    pub particle_force_evaluations_per_s: f64,
+    /// Threads.
+    pub threads: usize,
+    /// Sound speed c0 (m/s).
+    pub sound_speed_m_s: f64,
+    /// Smoothing length h (m).
+    pub h_m: f64,
+    /// Final simulated time (s).
+    pub final_time_s: f64,
+    /// The last time-series row.
+    pub last: Row,
+    /// When the flow stopped (s): the first output time after the flow started at which
+    /// `flow_velocity_m_s` was below the stop speed (0.015 m/s, the paper's criterion; L-flow:
+    /// `lflow.stop_speed_m_s`). None if it never did.
+    pub flow_stop_time_s: Option<f64>,
+    /// `flow_distance_m` at the end of the run (m).
+    pub final_flow_distance_m: f64,
+    /// The case as read.
+    pub case: Case,
+}
+
+/// Why a run failed; `exit_code` is the process status the CLI uses.
+#[derive(Debug)]
+pub enum RunError {
+    /// Bad case file (exit 2).
+    Case(CaseError),
+    /// The run diverged (exit 3); the last good state was written.
+    Diverged(Divergence),
+    /// A bad command line or output folder: a refused folder, an option out of range, no or
+    /// a mismatching checkpoint to resume from (exit 2).
+    Usage(String),
+    /// Stopped by Ctrl-C or SIGTERM after writing a checkpoint (exit 130).
+    Interrupted {
+        /// Simulated time reached (s).
+        time_s: f64,
+        /// Steps taken.
+        step: u64,
+        /// The output folder (resume with `rheosph run --resume DIR`).
+        out_dir: PathBuf,
+    },
+    /// I/O or setup failure (exit 1).
+    Other(String),
+}
+
+/// Exit status of an interrupted run (128 + SIGINT, the shell's convention).
+pub const EXIT_INTERRUPTED: i32 = 130;
+
+impl RunError {
+    /// Process exit status.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            RunError::Case(_) | RunError::Usage(_) => 2,
+            RunError::Diverged(_) => 3,
+            RunError::Interrupted { .. } => EXIT_INTERRUPTED,
+            RunError::Other(_) => 1,
+        }
+    }
+}
+
+impl fmt::Display for RunError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            RunError::Case(e) => write!(f, "{e}"),
+            RunError::Diverged(d) => write!(
+                f,
+                "{d}; the last good state is in last_good/ of the output folder"
+            ),
+            RunError::Usage(s) => write!(f, "{s}"),
+            RunError::Interrupted {
+                time_s,
+                step,
+                out_dir,
+            } => write!(
+                f,
+                "interrupted at t = {time_s:.6e} s (step {step}); checkpoint written to {}; \
+                 continue with: rheosph run --resume {}",
+                out_dir
+                    .join(checkpoint::FOLDER)
+                    .join(checkpoint::LATEST)
+                    .display(),
+                out_dir.display()
+            ),
+            RunError::Other(s) => write!(f, "{s}"),
+        }
+    }
+}
+
+impl std::error::Error for RunError {}
+
+impl From<std::io::Error> for RunError {
+    fn from(e: std::io::Error) -> Self {
+        RunError::Other(format!("output error: {e}"))
+    }
+}
+
+/// Loads a case file and runs it.
+pub fn run_file(path: &Path, opts: &RunOptions) -> Result<RunSummary, RunError> {
+    let case = Case::load(path).map_err(RunError::Case)?;
+    run_case(&case, path, opts)
+}
+
+fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool, RunError> {
+    let mut b = rayon::ThreadPoolBuilder::new();
+    if let Some(t) = threads {
+        b = b.num_threads(t.max(1));
+    }
+    b.build()
+        .map_err(|e| RunError::Other(format!("cannot start threads: {e}")))
+}
+
+/// Runs a parsed case (`file` is used in messages).
+pub fn run_case(case: &Case, file: &Path, opts: &RunOptions) -> Result<RunSummary, RunError> {
+    run_case_observed(case, file, opts, &mut |_| {})
+}
+
+/// The particles at one output time, dimension-free, for reports and plots.
+#[derive(Clone, Debug, Default)]
+pub struct Snapshot {
+    /// Simulated time (s).
+    pub time_s: f64,
+    /// Positions (m), padded to 3 components.
+    pub x: Vec<[f64; 3]>,
+    /// Speed (m/s).
+    pub speed_m_s: Vec<f64>,
+    /// Yield stress tau_f* (VGM; tau0 for Bingham) (Pa).
+    pub tau_f_star_pa: Vec<f64>,
+    /// Plastic viscosity eta_t (VGM; eta_b for Bingham) (Pa s).
+    pub eta_t_pa_s: Vec<f64>,
+    /// Failed (VGM, on the Eq. 17 branch).
+    pub failed: Vec<bool>,
+}
+
+impl Snapshot {
+    /// The snapshot of a simulation's current state.
+    pub fn of<const D: usize>(sim: &Simulation<D>) -> Self {
+        let s = &sim.setup;
+        let f = &s.fluid;
+        let mut out = Snapshot {
+            time_s: sim.time_s,
+            ..Default::default()
+        };
+        for i in 0..f.len() {
+            let r = s
+                .rheology
+                .response(sim.derived[i].gamma_dot, sim.sigma_n[i], &f.state[i]);
+            out.x.push(crate::base::dim::to_3d(&f.x[i]));
+            out.speed_m_s.push(f.v[i].norm());
+            out.tau_f_star_pa.push(r.yield_stress_pa);
+            out.eta_t_pa_s.push(r.eta_t_pa_s);
+            out.failed.push(f.state[i].failed);
+        }
+        out
+    }
+}
+
+/// Runs a case like [`run_case`], calling `observer` with each time-series row and a way to
+/// take a [`Snapshot`] at every output time.
+pub fn run_case_observed(
+    case: &Case,
+    file: &Path,
+    opts: &RunOptions,
+    observer: &mut (dyn FnMut(&Observation<'_>) + Send),
+) -> Result<RunSummary, RunError> {
+    let dim = dimension_of(case, file).map_err(RunError::Case)?;
+    check_options(opts)?;
+    let pool = pool(opts.threads)?;
+    pool.install(|| match dim {
+        2 => run_dim::<2>(case, file, opts, None, observer),
+        _ => run_dim::<3>(case, file, opts, None, observer),
+    })
+}
+
+/// What an observer of [`run_case_observed`] sees at an output time.
+pub struct Observation<'a> {
+    /// The time-series row just written.
+    pub row: &'a Row,
+    snapshot: &'a dyn Fn() -> Snapshot,
+}
+
+impl Observation<'_> {
+    /// The particles now (computed on demand).
+    pub fn snapshot(&self) -> Snapshot {
+        (self.snapshot)()
+    }
+}
+
+/// Continues the run in `dir` from its latest checkpoint, writing into `dir` (`opts.out_dir`
+/// and `opts.overwrite` are ignored). The case is the one stored in the checkpoint; when
+/// `case_file` is given it must be the same case (same values; comments, layout and the file
+/// name may differ) or the resume is refused. `opts.end_time_s` may extend the run; without a
+/// new `checkpoint_every_s` the checkpoint interval of the original run is kept.
+pub fn resume_dir(
+    dir: &Path,
+    case_file: Option<&Path>,
+    opts: &RunOptions,
+) -> Result<RunSummary, RunError> {
+    check_options(opts)?;
+    let (ck_path, ck) = checkpoint::find_latest(dir).map_err(RunError::Usage)?;
+    let (case, file) = match case_file {
+        Some(p) => {
+            let c = Case::load(p).map_err(RunError::Case)?;
+            if checkpoint::case_hash(&c) != ck.case_hash {
+                return Err(RunError::Usage(format!(
+                    "{}: this case differs from the one the checkpoint {} was written for ({}); \
+                     resume without a case file to use the stored one",
+                    p.display(),
+                    ck_path.display(),
+                    ck.case_file
+                )));
+            }
+            (c, p.to_path_buf())
+        }
+        None => {
+            let c: Case = serde_json::from_str(&ck.case_json).map_err(|e| {
+                RunError::Usage(format!(
+                    "{}: the stored case cannot be read: {e}",
+                    ck_path.display()
+                ))
+            })?;
+            (c, PathBuf::from(&ck.case_file))
+        }
+    };
+    let dim = dimension_of(&case, &file).map_err(RunError::Case)?;
+    let mut o = opts.clone();
+    o.out_dir = dir.to_path_buf();
+    if o.checkpoint_every_s.is_none() {
+        o.checkpoint_every_s = ck.checkpoint_every_s;
+    }
+    let pool = pool(o.threads)?;
+    pool.install(|| match dim {
+        2 => run_dim::<2>(&case, &file, &o, Some(ck), &mut |_| {}),
+        _ => run_dim::<3>(&case, &file, &o, Some(ck), &mut |_| {}),
+    })
+}
+
+fn check_options(opts: &RunOptions) -> Result<(), RunError> {
+    if let Some(t) = opts.end_time_s {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(RunError::Usage(format!(
+                "--end-time = {t}: must be a finite number > 0 s"
+            )));
+        }
+    }
+    if let Some(t) = opts.checkpoint_every_s {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(RunError::Usage(format!(
+                "--checkpoint-every = {t}: must be a finite number > 0 s of simulated time"
+            )));
+        }
+    }
+    if opts.threads == Some(0) {
+        return Err(RunError::Usage("--threads = 0: must be >= 1".into()));
+    }
+    Ok(())
+}
+
+/// The files and folders a run writes into its output folder (what `overwrite` removes).
+pub const RUN_OUTPUTS: [&str; 9] = [
+    "timeseries.csv",
+    "summary.json",
+    "particles.pvd",
+    "walls.pvd",
+    "particles",
+    "walls",
+    "probes",
+    "last_good",
+    checkpoint::FOLDER,
+];
+
+/// Refuses an existing non-empty output folder unless `overwrite`; with it, removes the
+/// outputs of an earlier run ([`RUN_OUTPUTS`]).
+pub fn prepare_out_dir(dir: &Path, overwrite: bool) -> Result<(), RunError> {
+    if !dir.exists() {
+        return Ok(());
+    }
+    if !dir.is_dir() {
+        return Err(RunError::Usage(format!(
+            "--out {}: exists and is not a folder",
+            dir.display()
+        )));
+    }
+    let non_empty = std::fs::read_dir(dir)?.next().is_some();
+    if !non_empty {
+        return Ok(());
+    }
+    if !overwrite {
+        return Err(RunError::Usage(format!(
+            "--out {}: the output folder exists and is not empty; give --overwrite to replace \
+             its outputs, --resume {} to continue the run in it, or another folder",
+            dir.display(),
+            dir.display()
+        )));
+    }
+    for name in RUN_OUTPUTS {
+        let p = dir.join(name);
+        if p.is_dir() {
+            std::fs::remove_dir_all(&p)?;
+        } else if p.exists() {
+            std::fs::remove_file(&p)?;
+        }
+    }
+    Ok(())
+}
+
+/// Builds a simulation of dimension `D` from a case.
+pub fn build<const D: usize>(case: &Case, file: &Path) -> Result<Simulation<D>, RunError> {
+    let setup = Setup::<D>::new(case, file).map_err(RunError::Case)?;
+    Simulation::new(setup).map_err(|e| {
+        RunError::Case(CaseError {
+            file: file.to_path_buf(),
+            problems: vec![e],
+        })
+    })
+}
+
+fn run_dim<const D: usize>(
+    case: &Case,
+    file: &Path,
+    opts: &RunOptions,
+    resume: Option<Checkpoint>,
+    observer: &mut (dyn FnMut(&Observation<'_>) + Send),
+) -> Result<RunSummary, RunError> {
+    let mut sim = build::<D>(case, file)?;
+    let end = opts.end_time_s.unwrap_or(case.end_time_s);
+    let interval = case.output_interval_s;
+    let every = opts.checkpoint_every_s;
+    let (mut rec, mut next_out, mut next_ckpt) = match resume {
+        None => {
+            prepare_out_dir(&opts.out_dir, opts.overwrite)?;
+            let mut rec = Recorder::new(&opts.out_dir, &sim)?;
+            let row = rec.record(&sim)?;
+            observer(&Observation {
+                row: &row,
+                snapshot: &|| Snapshot::of(&sim),
+            });
+            (rec, interval, every)
+        }
+        Some(ck) => {
+            checkpoint::apply(&ck, &mut sim).map_err(|e| {
+                RunError::Usage(format!(
+                    "{}: the checkpoint does not fit the case: {e}",
+                    opts.out_dir.display()
+                ))
+            })?;
+            let mut rec = Recorder::new(&opts.out_dir, &sim)?;
+            rec.restore(ck.recorder)?;
+            let next_ckpt = match (every, ck.next_checkpoint_s, ck.checkpoint_every_s) {
+                (Some(e), Some(n), Some(old)) if e == old => Some(n),
+                (Some(e), _, _) => Some(sim.time_s + e),
+                (None, _, _) => None,
+            };
+            (rec, ck.next_output_s, next_ckpt)
+        }
+    };
+    let bar = if opts.quiet {
+        ProgressBar::hidden()
+    } else {
+        let b = ProgressBar::new(1000);
+        b.set_style(
+            ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:30} {msg} ETA {eta}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        b
+    };
+    let t_start = Instant::now();
+    let steps0 = sim.step;
+    let evals0 = sim.force_evals;
+    let mut saved_step = None;
+    let mut save = |sim: &Simulation<D>, rec: &Recorder, next_out: f64, next_ckpt: Option<f64>| {
+        if saved_step == Some(sim.step) {
+            return Ok(());
+        }
+        let ck = checkpoint::capture(sim, file, rec.state(), next_out, every, next_ckpt);
+        checkpoint::write(&opts.out_dir, &ck)?;
+        saved_step = Some(sim.step);
+        Ok::<(), std::io::Error>(())
+    };
+    while sim.time_s < end - 1e-12 {
+        if crate::interrupt::requested() {
+            bar.abandon();
+            save(&sim, &rec, next_out, next_ckpt)?;
+            return Err(RunError::Interrupted {
+                time_s: sim.time_s,
+                step: sim.step,
+                out_dir: opts.out_dir.clone(),
+            });
+        }
+        let mut target = next_out.min(end);
+        if let Some(tp) = rec.next_probe_time(&sim) {
+            if tp > sim.time_s + 1e-12 {
+                target = target.min(tp);
+            }
+        }
+        if let Err(d) = sim.step(target) {
+            bar.abandon();
+            let dir = opts.out_dir.join("last_good");
+            // The snapshot is written even when the case turns VTK output off.
+            std::fs::create_dir_all(dir.join("particles"))?;
+            std::fs::create_dir_all(dir.join("walls"))?;
+            let mut r = Recorder::new(&dir, &sim)?;
+            r.write_snapshot(&sim, "last_good")?;
+            return Err(RunError::Diverged(d));
+        }
+        rec.sample_probes(&sim, false)?;
+        if sim.time_s >= next_out - 1e-12 || sim.time_s >= end - 1e-12 {
+            let row = rec.record(&sim)?;
+            observer(&Observation {
+                row: &row,
+                snapshot: &|| Snapshot::of(&sim),
+            });
+            while next_out <= sim.time_s + 1e-12 {
+                next_out += interval;
+            }
+            if sim.setup.lflow.is_some_and(|l| {
+                l.stop_when_arrested
+                    && (rec.flow_stop_time_s.is_some() || row.flow_distance_m >= l.end_distance_m)
+            }) {
+                break;
+            }
+        }
+        if let (Some(nc), Some(e)) = (next_ckpt, every) {
+            if sim.time_s >= nc - 1e-12 {
+                let mut n = nc;
+                while n <= sim.time_s + 1e-12 {
+                    n += e;
+                }
+                next_ckpt = Some(n);
+                save(&sim, &rec, next_out, next_ckpt)?;
+            }
+        }
+        if sim.step % 50 == 0 {
+            bar.set_position(((sim.time_s / end) * 1000.0) as u64);
+            bar.set_message(format!(
+                "t = {:.4} s / {:.4} s, step {}, dt {:.2e} s ({})",
+                sim.time_s, end, sim.step, sim.dt_s, sim.dt_limit
+            ));
+        }
+    }
+    if every.is_some() {
+        save(&sim, &rec, next_out, next_ckpt)?;
+    }
+    bar.finish_and_clear();
+    let wall = t_start.elapsed().as_secs_f64();
+    let n = sim.n_fluid();
+    let steps = sim.step - steps0;
+    let evals = sim.force_evals - evals0;
+    let summary = RunSummary {
+        case_name: case.display_name().to_string(),
+        dimension: D,
+        fluid_particles: n,
+        wall_particles: sim.setup.walls.len(),
+        steps: sim.step,
+        force_evaluations: sim.force_evals,
+        neighbour_rebuilds: sim.rebuilds,
+        wall_time_s: wall,
+        particle_steps_per_s: (n as f64 * steps as f64) / wall.max(1e-9),
+        particle_force_evaluations_per_s: (n as f64 * evals as f64) / wall.max(1e-9),
+        threads: rayon::current_num_threads(),
+        sound_speed_m_s: sim.setup.eos.c0_m_s,
+        h_m: sim.setup.dx * case.h_over_dx,
+        final_time_s: sim.time_s,
+        last: rec.rows.last().cloned().unwrap_or_default(),
+        flow_stop_time_s: rec.flow_stop_time_s,
+        final_flow_distance_m: rec.rows.last().map_or(0.0, |r| r.flow_distance_m),
+        case: case.clone(),
+    };
+    let json =
+        serde_json::to_string_pretty(&summary).map_err(|e| RunError::Other(e.to_string()))?;
+    write_atomic(&opts.out_dir.join("summary.json"), json.as_bytes())?;
+    Ok(summary)
+}
+
+/// What `rheosph check` prints.
+#[derive(Clone, Debug)]
+pub struct CheckReport {
+    /// Dimension.
+    pub dimension: usize,
+    /// Fluid particles.
+    pub fluid_particles: usize,
+    /// Wall particles.
+    pub wall_particles: usize,
+    /// First time step (s).
+    pub first_dt_s: f64,
+    /// Which limit sets it.
+    pub first_dt_limit: String,
+    /// Estimated steps to the end time.
+    pub estimated_steps: f64,
+    /// Sound speed (m/s).
+    pub sound_speed_m_s: f64,
+    /// Material model.
+    pub model: String,
+}
+
+/// Validates a case and estimates its cost without running it.
+pub fn check_file(path: &Path) -> Result<CheckReport, RunError> {
+    let case = Case::load(path).map_err(RunError::Case)?;
+    let dim = dimension_of(&case, path).map_err(RunError::Case)?;
+    fn go<const D: usize>(case: &Case, path: &Path) -> Result<CheckReport, RunError> {
+        let sim = build::<D>(case, path)?;
+        let (dt, lim) = sim.next_dt();
+        Ok(CheckReport {
+            dimension: D,
+            fluid_particles: sim.n_fluid(),
+            wall_particles: sim.setup.walls.len(),
+            first_dt_s: dt,
+            first_dt_limit: lim.name().into(),
+            estimated_steps: case.end_time_s / dt,
+            sound_speed_m_s: sim.setup.eos.c0_m_s,
+            model: sim.setup.rheology.name().into(),
+        })
+    }
+    match dim {
+        2 => go::<2>(&case, path),
+        _ => go::<3>(&case, path),
+    }
+}

@@ -1,0 +1,686 @@
+//! The solver state and one time step, reading like the paper's pipeline:
+//! walls move -> neighbour lists (rebuilt when needed) -> force evaluation at n (EOS, strain
+//! rate, rheology, continuity, momentum) -> time step (Eqs. 24-25 + viscous limit) -> predictor
+//! (Eq. 21) -> force evaluation at n+1/2 -> corrector (Eqs. 22-23) -> rheology state update
+//! (Eq. 26) -> health checks.
+
+use crate::case::{PressureScheme, Scheme};
+use crate::base::dim::Vector;
+use crate::solver::implicit::{ImplicitSolver, SolveStats};
+use crate::solver::explicit::{correct, predict, StepStart};
+use crate::solver::timestep::{choose, limits, DtLimit, Limits};
+use crate::base::kernel::Kernel;
+use crate::particles::neighbours::{CellGrid, NeighbourList};
+use crate::particles::Derived;
+use crate::forces::{
+    gather_strain_neighbours, momentum, strain_and_stress, wall_pressure, ForceContext,
+    ForceScratch,
+};
+use crate::setup::Setup;
+use rayon::prelude::*;
+use std::fmt;
+
+/// Why a run stopped early.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Divergence {
+    /// What tripped.
+    pub what: String,
+    /// Particle id (original index), if one particle is to blame.
+    pub particle: Option<u32>,
+    /// Its position (m).
+    pub position: Option<Vec<f64>>,
+    /// Simulated time (s).
+    pub time_s: f64,
+    /// Step.
+    pub step: u64,
+}
+
+impl fmt::Display for Divergence {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "run diverged at t = {:.6e} s (step {}): {}",
+            self.time_s, self.step, self.what
+        )?;
+        if let Some(p) = self.particle {
+            write!(f, " (particle {p}")?;
+            if let Some(x) = &self.position {
+                write!(f, " at {x:?} m")?;
+            }
+            write!(f, ")")?;
+        }
+        Ok(())
+    }
+}
+
+impl std::error::Error for Divergence {}
+
+/// Health-check bounds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HealthBounds {
+    /// Allowed density ratio rho/rho0 band.
+    pub density_ratio: (f64, f64),
+    /// Smallest acceptable time step (s).
+    pub dt_floor_s: f64,
+}
+
+impl Default for HealthBounds {
+    fn default() -> Self {
+        Self {
+            density_ratio: (0.5, 1.5),
+            dt_floor_s: 1e-12,
+        }
+    }
+}
+
+/// The solver: particles, neighbour search, scratch, clock.
+pub struct Simulation<const D: usize> {
+    /// The resolved case, with the particles.
+    pub setup: Setup<D>,
+    /// Per-particle results of the first pass of the last force evaluation.
+    pub derived: Vec<Derived<D>>,
+    /// Accelerations of the last force evaluation (m/s^2).
+    pub acc: Vec<Vector<D>>,
+    xsph: Vec<Vector<D>>,
+    shift: Vec<Vector<D>>,
+    scratch: ForceScratch<D>,
+    /// Normal stress on the shear plane per particle (Pa).
+    pub sigma_n: Vec<f64>,
+    grid_f: CellGrid<D>,
+    grid_w: CellGrid<D>,
+    pub(crate) nl_ff: NeighbourList,
+    pub(crate) nl_fw: NeighbourList,
+    pub(crate) nl_wf: NeighbourList,
+    /// Pressure (Pa) and density (kg/m^3) of each wall particle.
+    pub wall_p: Vec<(f64, f64)>,
+    x_ref: Vec<Vector<D>>,
+    wx_ref: Vec<Vector<D>>,
+    pub(crate) start: StepStart<D>,
+    list_radius: f64,
+    skin: f64,
+    /// Simulated time (s).
+    pub time_s: f64,
+    /// Steps taken.
+    pub step: u64,
+    /// Last time step (s).
+    pub dt_s: f64,
+    /// What set the last time step.
+    pub dt_limit: DtLimit,
+    /// The step the scheme chose before landing on an output time (s), and its limit.
+    pub natural_dt: (f64, DtLimit),
+    /// Limits of the last step (s).
+    pub last_limits: Limits,
+    /// Force evaluations so far.
+    pub force_evals: u64,
+    /// Neighbour-list rebuilds so far.
+    pub rebuilds: u64,
+    /// Health bounds.
+    pub bounds: HealthBounds,
+    /// The implicit scheme's solver state (`scheme = "implicit"` only).
+    pub(crate) implicit: Option<Box<ImplicitSolver<D>>>,
+}
+
+impl<const D: usize> Simulation<D> {
+    /// Binds a resolved case to a solver.
+    pub fn new(setup: Setup<D>) -> Result<Self, String> {
+        let n = setup.fluid.len();
+        let h = setup.kernel.smoothing_length();
+        let skin = setup.case.sph.skin_over_h * h;
+        let list_radius = setup.kernel.support_radius() + skin;
+        let grid_f = CellGrid::new(&setup.domain, list_radius)?;
+        let grid_w = CellGrid::new(&setup.domain, list_radius)?;
+        let mut sim = Self {
+            derived: vec![Derived::default(); n],
+            acc: vec![Vector::<D>::zeros(); n],
+            xsph: vec![Vector::<D>::zeros(); n],
+            shift: vec![Vector::<D>::zeros(); n],
+            scratch: ForceScratch::default(),
+            sigma_n: vec![0.0; n],
+            grid_f,
+            grid_w,
+            nl_ff: NeighbourList::default(),
+            nl_fw: NeighbourList::default(),
+            nl_wf: NeighbourList::default(),
+            wall_p: vec![(0.0, 0.0); setup.walls.len()],
+            x_ref: Vec::new(),
+            wx_ref: Vec::new(),
+            start: StepStart::default(),
+            list_radius,
+            skin,
+            time_s: 0.0,
+            step: 0,
+            dt_s: 0.0,
+            dt_limit: DtLimit::Courant,
+            natural_dt: (0.0, DtLimit::Courant),
+            last_limits: Limits {
+                force_s: f64::INFINITY,
+                courant_s: f64::INFINITY,
+                viscous_s: f64::INFINITY,
+                acoustic_s: f64::INFINITY,
+            },
+            force_evals: 0,
+            rebuilds: 0,
+            bounds: HealthBounds {
+                density_ratio: (
+                    setup.case.health.density_ratio_min,
+                    setup.case.health.density_ratio_max,
+                ),
+                dt_floor_s: setup.case.health.dt_floor_s,
+            },
+            implicit: None,
+            setup,
+        };
+        if sim.setup.case.sph.scheme == Scheme::Implicit {
+            sim.implicit = Some(Box::new(ImplicitSolver::new()));
+        }
+        sim.rebuild(true);
+        sim.update_sigma_n();
+        sim.evaluate();
+        let (dt, lim) = sim.dt_from(&sim.current_limits());
+        sim.dt_s = dt;
+        sim.dt_limit = lim;
+        sim.natural_dt = (dt, lim);
+        Ok(sim)
+    }
+
+    /// Number of fluid particles.
+    pub fn n_fluid(&self) -> usize {
+        self.setup.fluid.len()
+    }
+
+    /// The fluid-fluid neighbour lists (radius support + skin).
+    pub fn fluid_neighbours(&self) -> &NeighbourList {
+        &self.nl_ff
+    }
+
+    /// The fluid cell grid (binned at the last rebuild).
+    pub fn fluid_grid(&self) -> &CellGrid<D> {
+        &self.grid_f
+    }
+
+    /// Rebuilds the neighbour lists at the current positions (sorting the particles by cell
+    /// first when `reorder`) and takes them as the Verlet reference.
+    pub fn rebuild(&mut self, reorder: bool) {
+        let s = &mut self.setup;
+        if reorder {
+            // Sort particles by cell for memory locality (deterministic counting sort).
+            self.grid_f.bin(&s.fluid.x);
+            let order: Vec<u32> = self.grid_f.sorted().to_vec();
+            s.fluid.permute(&order);
+            let perm = |v: &mut Vec<f64>| {
+                let new: Vec<f64> = order.iter().map(|&o| v[o as usize]).collect();
+                *v = new;
+            };
+            perm(&mut self.sigma_n);
+        }
+        self.grid_f.bin(&s.fluid.x);
+        self.nl_ff
+            .build(&self.grid_f, &s.fluid.x, &s.fluid.x, self.list_radius, true);
+        self.grid_w.bin(&s.walls.x);
+        self.nl_fw.build(
+            &self.grid_w,
+            &s.walls.x,
+            &s.fluid.x,
+            self.list_radius,
+            false,
+        );
+        self.nl_wf.build(
+            &self.grid_f,
+            &s.fluid.x,
+            &s.walls.x,
+            self.list_radius,
+            false,
+        );
+        self.x_ref.clear();
+        self.x_ref.extend_from_slice(&s.fluid.x);
+        self.wx_ref.clear();
+        self.wx_ref.extend_from_slice(&s.walls.x);
+        self.rebuilds += 1;
+    }
+
+    /// The positions (fluid, walls) the neighbour lists were last built from: the Verlet
+    /// reference of [`lists_stale`](Self::lists_stale). Stored in checkpoints.
+    pub fn list_reference(&self) -> (&[Vector<D>], &[Vector<D>]) {
+        (&self.x_ref, &self.wx_ref)
+    }
+
+    /// Rebuilds the cell grids and neighbour lists from the given reference positions, without
+    /// reordering particles, and keeps them as the Verlet reference (resuming from a
+    /// checkpoint: the lists are then exactly those the interrupted run had, and go stale at
+    /// the same steps). The current positions are left as they are.
+    pub fn rebuild_lists_from(
+        &mut self,
+        x_ref: Vec<Vector<D>>,
+        wx_ref: Vec<Vector<D>>,
+    ) -> Result<(), String> {
+        if x_ref.len() != self.setup.fluid.len() || wx_ref.len() != self.setup.walls.len() {
+            return Err("reference positions do not match the particle counts".into());
+        }
+        let x = std::mem::replace(&mut self.setup.fluid.x, x_ref);
+        let wx = std::mem::replace(&mut self.setup.walls.x, wx_ref);
+        self.rebuild(false);
+        self.setup.fluid.x = x;
+        self.setup.walls.x = wx;
+        Ok(())
+    }
+
+    pub(crate) fn lists_stale(&self) -> bool {
+        let dom = &self.setup.domain;
+        let maxd = |a: &[Vector<D>], b: &[Vector<D>]| {
+            a.par_iter()
+                .zip(b.par_iter())
+                .with_max_len(crate::forces::STREAM_CHUNK)
+                .map(|(x, y)| dom.displacement(x, y).norm_squared())
+                .reduce(|| 0.0, f64::max)
+                .sqrt()
+        };
+        let df = maxd(&self.setup.fluid.x, &self.x_ref);
+        let dw = if self.setup.wall_motion.iter().any(|m| m.is_some()) {
+            maxd(&self.setup.walls.x, &self.wx_ref)
+        } else {
+            0.0
+        };
+        // Two particles approach by at most df + max(df, dw).
+        df + df.max(dw) > self.skin
+    }
+
+    /// Recomputes sigma_n per particle (only for rheologies that use it).
+    pub fn update_sigma_n(&mut self) {
+        if self.setup.rheology.uses_sigma_n() {
+            let mut out = std::mem::take(&mut self.sigma_n);
+            crate::forces::sigma_n::compute(self, self.setup.case.sph.sigma_n, &mut out);
+            self.sigma_n = out;
+        }
+    }
+
+    /// Places moving walls at time `t_s`.
+    pub(crate) fn move_walls(&mut self, t_s: f64) {
+        let s = &mut self.setup;
+        if s.wall_motion.iter().all(|m| m.is_none()) {
+            return;
+        }
+        for w in 0..s.walls.len() {
+            if let Some(m) = &s.wall_motion[s.walls.wall[w] as usize] {
+                s.walls.x[w] = s.walls.x0[w] + m.displacement(t_s);
+                s.walls.v[w] = m.velocity_at(t_s);
+            }
+        }
+    }
+
+    /// One force evaluation at the current state (both passes): pressure, strain rate,
+    /// rheology, continuity rate and accelerations in `derived` and the accelerations. Public
+    /// for tests and diagnostics that set a state and read the rates.
+    pub fn evaluate(&mut self) {
+        let s = &self.setup;
+        let ctx = ForceContext {
+            kernel: &s.kernel,
+            eos: &s.eos,
+            rheology: &s.rheology,
+            domain: &s.domain,
+            gravity: s.gravity,
+            alpha: s.case.sph.alpha,
+            xsph_epsilon: s.case.sph.xsph_epsilon,
+            repulsive: s.repulsive,
+            wall_conditions: &s.wall_conditions,
+            dx: s.dx,
+            viscous: s.case.sph.viscous_operator,
+            dt_s: if self.dt_s > 0.0 {
+                self.dt_s
+            } else {
+                f64::INFINITY
+            },
+            viscous_explicit: self.implicit.is_none(),
+            pressure_explicit: !self.pressure_implicit(),
+            wall_projection: s.case.sph.wall_pressure_projection,
+            gradient_correction: s.case.sph.shear_rate_correction,
+            density_diffusion: s.case.sph.density_diffusion,
+            viscosity_mean: s.case.sph.viscosity_mean,
+            artificial_pressure: s.artificial_pressure,
+        };
+        let sc = &mut self.scratch;
+        sc.resize(s.fluid.len(), self.nl_ff.pairs());
+        gather_strain_neighbours(&s.fluid, &mut sc.strain);
+        strain_and_stress(
+            &ctx,
+            &s.fluid,
+            &sc.strain,
+            &self.sigma_n,
+            &s.walls,
+            &self.nl_ff,
+            &self.nl_fw,
+            &mut self.derived,
+            &mut sc.momentum,
+            &mut sc.pair,
+        );
+        wall_pressure(
+            &ctx,
+            &s.fluid,
+            &self.derived,
+            &s.walls,
+            &self.nl_wf,
+            &mut self.wall_p,
+        );
+        momentum(
+            &ctx,
+            &s.fluid,
+            &s.walls,
+            &self.nl_ff,
+            &self.nl_fw,
+            &self.derived,
+            &sc.momentum,
+            &sc.pair,
+            &self.wall_p,
+            &mut self.acc,
+            &mut self.xsph,
+        );
+        self.force_evals += 1;
+    }
+
+    /// The time step of Eqs. 24-25 (and the viscous limit of the explicit scheme) at the
+    /// current state, capped by `sph.max_dt_s`, and the limit that set it.
+    pub fn next_dt(&self) -> (f64, DtLimit) {
+        self.dt_from(&self.current_limits())
+    }
+
+    /// Whether the pressure is integrated implicitly (`scheme = "implicit"` with
+    /// `sph.implicit.pressure = "implicit"`).
+    pub fn pressure_implicit(&self) -> bool {
+        self.setup.case.sph.scheme == Scheme::Implicit
+            && self.setup.case.sph.implicit.pressure == PressureScheme::Implicit
+    }
+
+    pub(crate) fn dt_from(&self, lim: &Limits) -> (f64, DtLimit) {
+        let (dt, mut which) = choose(lim, self.setup.case.sph.cfl);
+        if which == DtLimit::Courant && self.pressure_implicit() {
+            which = DtLimit::Velocity;
+        }
+        match self.setup.case.sph.max_dt_s {
+            Some(cap) if dt > cap => (cap, DtLimit::Max),
+            _ => (dt, which),
+        }
+    }
+
+    pub(crate) fn current_limits(&self) -> Limits {
+        let s = &self.setup;
+        let mut l = limits(
+            s.kernel.smoothing_length(),
+            s.case.sph.viscous_dt_factor,
+            &self.acc,
+            &self.derived,
+            &s.fluid.rho,
+        );
+        if self.implicit.is_some() {
+            // The viscous force is implicit: no viscous diffusion limit.
+            l.viscous_s = f64::INFINITY;
+        }
+        if self.pressure_implicit() {
+            // The pressure is implicit: the Courant limit of Eq. 25 without the sound speed,
+            // h / max |v| over the fluid and the moving walls. The pressure's geometric
+            // stiffness (the pressure force of Eq. 10 changes with the particle spacing at
+            // fixed p) is explicit: its speed sqrt(|p| / rho) joins the flow speed
+            // (docs/equations.md section 13). One pass also gives the largest sound speed.
+            let (vf, cmax) = s
+                .fluid
+                .v
+                .par_iter()
+                .zip(self.derived.par_iter())
+                .zip(s.fluid.rho.par_iter())
+                .map(|((v, d), &r)| (v.norm() + (d.p.abs() / r).sqrt(), d.c))
+                .reduce(|| (0.0, 0.0), |a, b| (a.0.max(b.0), a.1.max(b.1)));
+            let vw = s.walls.v.iter().map(|v| v.norm()).fold(0.0, f64::max);
+            let vmax = vf.max(vw);
+            let h = s.kernel.smoothing_length();
+            l.courant_s = if vmax > 0.0 { h / vmax } else { f64::INFINITY };
+            // The artificial viscosity of Eq. 12 stays explicit: it acts as a kinematic
+            // viscosity alpha h c / 8 (Monaghan 2005), so the diffusion limit 0.125 h^2 / nu
+            // gives h / (alpha c).
+            let alpha = s.case.sph.alpha;
+            if cmax > 0.0 {
+                if alpha > 0.0 {
+                    l.viscous_s = l.viscous_s.min(h / (alpha * cmax));
+                }
+                // The acoustic Courant number c dt / h: backward Euler damps the pressure waves
+                // it resolves poorly, and the L-flow departs from the explicit run when it
+                // exceeds about 0.5 (docs/equations.md section 13).
+                l.acoustic_s = s.case.sph.implicit.acoustic_courant * h / cmax;
+            }
+        }
+        l
+    }
+
+    /// Advances one step, never past `t_max_s`. On a failed health check the state is rolled
+    /// back to the start of the step (the last good state) and the divergence returned.
+    pub fn step(&mut self, t_max_s: f64) -> Result<(), Divergence> {
+        if self.pressure_implicit() {
+            return self.step_implicit_pressure(t_max_s);
+        }
+        let t0 = self.time_s;
+        self.begin_step(t0);
+        let dt = self.choose_step(t0, t_max_s)?;
+        {
+            let s = &mut self.setup;
+            self.start.save(&s.fluid.x, &s.fluid.v, &s.fluid.rho);
+            let der = &self.derived;
+            predict(
+                &self.start,
+                dt,
+                &self.acc,
+                |i| der[i].drho,
+                &self.xsph,
+                &s.domain,
+                &mut s.fluid.x,
+                &mut s.fluid.v,
+                &mut s.fluid.rho,
+            );
+        }
+        self.move_walls(t0 + 0.5 * dt);
+        if self.lists_stale() {
+            self.rebuild(false);
+        }
+        self.evaluate();
+        {
+            let s = &mut self.setup;
+            let der = &self.derived;
+            correct(
+                &self.start,
+                dt,
+                &self.acc,
+                |i| der[i].drho,
+                &self.xsph,
+                &s.domain,
+                &mut s.fluid.x,
+                &mut s.fluid.v,
+                &mut s.fluid.rho,
+            );
+            // Rheology state (VGM failure and contact angle, Eq. 26) with the half-step rates
+            // (the implicit scheme does it after its viscous solve; state-less models skip it).
+            let rh = &s.rheology;
+            let sig = &self.sigma_n;
+            if self.implicit.is_none() && rh.has_state() {
+                s.fluid
+                    .state
+                    .par_iter_mut()
+                    .enumerate()
+                    .for_each(|(i, st)| {
+                        rh.advance(st, der[i].gamma_dot, sig[i], dt);
+                    });
+            }
+        }
+        let mut failed = None;
+        if self.implicit.is_some() {
+            // Implicit viscosity (and Murata slip) over the whole step at x^{n+1}.
+            self.move_walls(t0 + dt);
+            if self.lists_stale() {
+                self.rebuild(false);
+            }
+            failed = self.implicit_viscosity(dt).err();
+        }
+        self.finish_step(t0, dt, failed)
+    }
+
+    /// Start of a step at `t0`: walls placed, lists rebuilt when stale, sigma_n and the rates
+    /// at `n` (always re-evaluated: the last step may have moved walls or particles).
+    pub(crate) fn begin_step(&mut self, t0: f64) {
+        self.move_walls(t0);
+        if self.lists_stale() {
+            self.rebuild(true);
+        }
+        self.update_sigma_n();
+        self.evaluate();
+    }
+
+    /// The step from the limits of the last evaluation, never past `t_max_s` (and without a
+    /// sliver before it); records it and its limit. Fails below the time-step floor.
+    pub(crate) fn choose_step(&mut self, t0: f64, t_max_s: f64) -> Result<f64, Divergence> {
+        let lim = self.current_limits();
+        let (mut dt, mut which) = self.dt_from(&lim);
+        self.last_limits = lim;
+        self.natural_dt = (dt, which);
+        if dt.is_nan() || dt < self.bounds.dt_floor_s {
+            return Err(self.divergence(format!(
+                "time step {dt:.3e} s fell below the floor {:.1e} s (limits: force {:.3e}, courant {:.3e}, viscous {:.3e} s)",
+                self.bounds.dt_floor_s, lim.force_s, lim.courant_s, lim.viscous_s
+            ), None));
+        }
+        if t0 + dt > t_max_s {
+            dt = (t_max_s - t0).max(0.0);
+            which = DtLimit::Output;
+        } else if t0 + 1.5 * dt > t_max_s {
+            // Avoid a sliver of a step before the target.
+            dt = 0.5 * (t_max_s - t0);
+            which = DtLimit::Output;
+        }
+        self.dt_s = dt;
+        self.dt_limit = which;
+        Ok(dt)
+    }
+
+    /// End of a step from `t0` of length `dt`: the clock advances, and on a failed solve
+    /// (`failed`) or health check the state is rolled back to the start of the step (the last
+    /// good state) and the divergence returned.
+    pub(crate) fn finish_step(
+        &mut self,
+        t0: f64,
+        dt: f64,
+        failed: Option<Divergence>,
+    ) -> Result<(), Divergence> {
+        self.time_s = t0 + dt;
+        self.step += 1;
+        self.move_walls(self.time_s);
+        if failed.is_none() && self.setup.case.sph.shifting > 0.0 {
+            self.shift_particles(dt);
+        }
+        let health = match failed {
+            Some(e) => Err(e),
+            None => self.check_health(),
+        };
+        if let Err(e) = health {
+            let s = &mut self.setup;
+            s.fluid.x.copy_from_slice(&self.start.x);
+            s.fluid.v.copy_from_slice(&self.start.v);
+            s.fluid.rho.copy_from_slice(&self.start.rho);
+            self.time_s = t0;
+            self.step -= 1;
+            self.move_walls(t0);
+            return Err(e);
+        }
+        Ok(())
+    }
+
+    /// Particle shifting at the end of a step of `dt` (`sph.shifting`, [`crate::forces::shifting`]):
+    /// positions only, on the lists of the step (their skin covers the shift; the next step's
+    /// staleness check sees it).
+    fn shift_particles(&mut self, dt: f64) {
+        let s = &mut self.setup;
+        self.shift.resize(s.fluid.len(), Vector::<D>::zeros());
+        crate::forces::shifting::shifts(
+            &s.kernel,
+            &s.domain,
+            s.dx,
+            &s.fluid,
+            &s.walls,
+            &self.nl_ff,
+            &self.nl_fw,
+            s.case.sph.shifting,
+            dt,
+            &mut self.shift,
+        );
+        let domain = &s.domain;
+        s.fluid
+            .x
+            .par_iter_mut()
+            .zip(self.shift.par_iter())
+            .for_each(|(x, d)| {
+                *x += d;
+                domain.wrap(x);
+            });
+    }
+
+    /// The pressure (Pa) of the last implicit pressure solve, per fluid particle in the current
+    /// order (`None` without the implicit pressure or before its first step).
+    pub fn last_pressure_solution(&self) -> Option<&[f64]> {
+        match &self.implicit {
+            Some(sv) if self.pressure_implicit() && !sv.pressure.p.is_empty() => {
+                Some(&sv.pressure.p)
+            }
+            _ => None,
+        }
+    }
+
+    /// Kernel factors of the fluid-fluid pairs of the last force evaluation (aligned with the
+    /// fluid-fluid lists).
+    pub(crate) fn force_pairs(&self) -> &[crate::forces::PairTerms] {
+        &self.scratch.pair
+    }
+
+    /// Iterations and residuals of the last step's solves (zeros for the explicit scheme).
+    pub fn solve_stats(&self) -> SolveStats {
+        self.implicit.as_ref().map(|s| s.stats).unwrap_or_default()
+    }
+
+    pub(crate) fn divergence(&self, what: String, particle: Option<usize>) -> Divergence {
+        let f = &self.setup.fluid;
+        Divergence {
+            what,
+            particle: particle.map(|i| f.id[i]),
+            position: particle.map(|i| f.x[i].as_slice().to_vec()),
+            time_s: self.time_s,
+            step: self.step,
+        }
+    }
+
+    /// Cheap per-step checks: finite values, density band, particles inside the domain.
+    pub fn check_health(&self) -> Result<(), Divergence> {
+        let f = &self.setup.fluid;
+        let rho0 = self.setup.eos.rho0_kg_m3;
+        let (lo, hi) = self.bounds.density_ratio;
+        let dom = &self.setup.domain;
+        let finite = |i: usize| {
+            f.x[i].iter().all(|c| c.is_finite())
+                && f.v[i].iter().all(|c| c.is_finite())
+                && f.rho[i].is_finite()
+        };
+        let bad = (0..f.len())
+            .into_par_iter()
+            .with_max_len(crate::forces::STREAM_CHUNK)
+            .find_first(|&i| {
+                !finite(i) || !(lo..=hi).contains(&(f.rho[i] / rho0)) || !dom.contains(&f.x[i])
+            });
+        if let Some(i) = bad {
+            let r = f.rho[i] / rho0;
+            let what = if !finite(i) {
+                "non-finite position, velocity or density".to_string()
+            } else if !(lo..=hi).contains(&r) {
+                format!("density ratio rho/rho0 = {r:.4} outside the band [{lo}, {hi}]")
+            } else {
+                "particle left the domain".to_string()
+            };
+            return Err(self.divergence(what, Some(i)));
+        }
+        Ok(())
+    }
+}
+
+pub mod explicit;
+pub mod implicit;
+pub mod timestep;

@@ -1,0 +1,6 @@
+//! Integration tests of the engine through its public API (one test binary, one module per
+//! subject).
+mod case_fuzz;
+mod sigma_n;
+mod sph_corrections;
+mod vtk_reader;

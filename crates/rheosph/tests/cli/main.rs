@@ -1,0 +1,3 @@
+//! Tests of the `rheosph` program: the command line, exit codes, interruption and resume.
+mod cli;
+mod robustness;

@@ -1,0 +1,112 @@
+//! Helpers shared by the integration tests.
+#![allow(dead_code)]
+
+use rheosph_engine::case::Case;
+use rheosph_engine::run::{run_case, RunOptions, RunSummary};
+use std::path::{Path, PathBuf};
+
+/// The path of a shipped case file.
+pub fn case_path(name: &str) -> PathBuf {
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+        .join("cases")
+        .join(name)
+}
+
+/// Loads a shipped case.
+pub fn load(name: &str) -> Case {
+    Case::load(&case_path(name)).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// validation.md 2.1 at probe time `t_s`: at least `min_points` probe points `min_depth_m` below
+/// the surface (`surface_m` along `axis`) and above the floor (0), each within 3 % of
+/// `rho g depth` for water (the issue's tolerance).
+pub fn assert_hydrostatic(
+    samples: &[rheosph_studies::validation::closed_form::ProbeSample],
+    t_s: f64,
+    axis: usize,
+    surface_m: f64,
+    min_depth_m: f64,
+    min_points: usize,
+) {
+    let errs = rheosph_studies::validation::closed_form::hydrostatic_errors(
+        samples,
+        t_s,
+        axis,
+        surface_m,
+        0.0,
+        1000.0 * 9.81,
+        min_depth_m,
+    );
+    assert!(errs.len() >= min_points, "t = {t_s}: {errs:?}");
+    for (x, e) in &errs {
+        assert!(
+            e.abs() < 0.03,
+            "t = {t_s}: pressure error {e:.4} at {x} m along axis {axis}"
+        );
+    }
+}
+
+/// A fresh output folder under the system temp dir.
+pub fn out_dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("rheosph-test-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// Runs a case quietly into `dir`.
+pub fn run(case: &Case, dir: &Path, threads: Option<usize>) -> RunSummary {
+    let opts = RunOptions {
+        out_dir: dir.to_path_buf(),
+        threads,
+        quiet: true,
+        end_time_s: None,
+        overwrite: true,
+        checkpoint_every_s: None,
+    };
+    run_case(case, Path::new("test.toml"), &opts).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// A viscous column collapse (Newtonian, mu = 100 Pa s, column 0.05 m x 0.1 m in a free-slip
+/// tank, dx = 5 mm, Reynolds number about 0.1), shared by the implicit-scheme tests.
+pub const COLLAPSE: &str = r#"
+name = "viscous_collapse"
+dimension = 2
+dx_m = 0.005
+gravity_m_s2 = [0.0, -9.81]
+end_time_s = 0.5
+output_interval_s = 0.025
+flow_axis = "x"
+[material]
+model = "newtonian"
+mu_pa_s = 100.0
+density_kg_m3 = 1000.0
+[sph]
+alpha = 0.02
+[[fluid]]
+min_m = [0.0, 0.0]
+max_m = [0.05, 0.1]
+[[walls]]
+kind = "tank"
+min_m = [0.0, 0.0]
+max_m = [0.3, 0.15]
+open = ["+y"]
+condition = "free-slip"
+[output]
+vtk = false
+"#;
+
+/// The largest relative difference of the front `fi` from the reference front `fe` (both
+/// `(time_s, front_m)` rows of the same output times, checked) over the rows where the
+/// reference front has moved more than `dx` from its start.
+pub fn worst_front_difference(fe: &[(f64, f64)], fi: &[(f64, f64)], dx: f64) -> f64 {
+    assert_eq!(fe.len(), fi.len());
+    let x0 = fe[0].1;
+    let mut worst = 0.0f64;
+    for (e, i) in fe.iter().zip(fi) {
+        assert!((e.0 - i.0).abs() < 1e-9);
+        if e.1 - x0 > dx {
+            worst = worst.max(((i.1 - e.1) / e.1).abs());
+        }
+    }
+    worst
+}

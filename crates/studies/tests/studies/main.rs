@@ -1,0 +1,9 @@
+//! Validation of the engine against closed forms and published data, and the L-flow study
+//! (one test binary, one module per subject; shared helpers in `common`).
+mod common;
+mod engine_validation;
+mod implicit;
+mod implicit_pressure;
+mod lflow;
+mod rheology_validation;
+mod viscous_sheet;

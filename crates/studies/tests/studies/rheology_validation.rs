@@ -1,0 +1,437 @@
+//! Coarse versions of the rheology and wall-law validation cases (the fresh-concrete rheology
+//! issue), fast enough for the default suite. Full resolution: `rheosph validate`.
+
+use crate::common;
+
+use common::load;
+use rheosph_studies::validation::rheology_cases::{
+    arrest, bingham_poiseuille, couette_vgm, gate_release, slip_block,
+};
+
+/// Eq. 20 closed form: the terminal slip velocity within 3 % (the slip-block tests' tolerance).
+fn assert_terminal_slip(r: &rheosph_studies::validation::rheology_cases::SlipBlock) {
+    let e = (r.v_slip_m_s - r.v_expected_m_s) / r.v_expected_m_s;
+    assert!(
+        e.abs() < 0.03,
+        "slip velocity {} vs {}",
+        r.v_slip_m_s,
+        r.v_expected_m_s
+    );
+}
+
+/// validation.md 2.3: the plug half-width within 5 % (the issue's tolerance).
+fn assert_plug_width(r: &rheosph_studies::validation::rheology_cases::BinghamPoiseuille) {
+    let e = (r.y0_m - r.y0_exact_m) / r.y0_exact_m;
+    assert!(
+        e.abs() < 0.05,
+        "plug half-width {:.4e} m vs {:.4e} m",
+        r.y0_m,
+        r.y0_exact_m
+    );
+}
+
+/// validation.md 2.3: steady Bingham Poiseuille (Buckingham), coarse 2H/20 (the shipped case,
+/// 2H/40, runs in `full_bingham_poiseuille`). Plug half-width within 5 % (the issue's
+/// tolerance). Profile: the issue's 3 % holds at full resolution (measured 1.95 % at 2H/40); the
+/// error converges at order 1.8 (6.7 % at 2H/20), so at 2H/20 the bound is 3 % x 2^1.8 = 10 %.
+#[test]
+fn bingham_poiseuille_coarse() {
+    let mut case = load("poiseuille_bingham_2d.toml");
+    case.dx_m *= 2.0;
+    case.end_time_s = 0.04;
+    case.probes.clear();
+    let r = bingham_poiseuille(&case).expect("run");
+    eprintln!("{r:#?}");
+    assert!(r.unsteadiness < 0.01, "steady: {:.3e}", r.unsteadiness);
+    assert_plug_width(&r);
+    assert!(r.l2_error < 0.10, "profile L2 {:.4}", r.l2_error);
+}
+
+/// Murata's law (Eq. 20): a layer driven by tau_drive = rho F_x H = 200 Pa on a wall with
+/// tau_sy = 100 Pa, eta_s = 1000 Pa s/m slides at (tau_drive - tau_sy)/eta_s = 0.1 m/s
+/// (closed form; tolerance 3 %: the time constant rho H/eta_s = 0.1 s leaves e^-6 after 0.6 s).
+/// Coarse dx = 10 mm (the shipped case: 5 mm).
+#[test]
+fn slip_block_terminal_velocity() {
+    let mut case = load("slip_block_2d.toml");
+    case.dx_m = 0.01;
+    let r = slip_block::<2>(&case).expect("run");
+    eprintln!("{r:?}");
+    assert_terminal_slip(&r);
+}
+
+/// The slip block in 3D (periodic in x and z, dx = 10 mm): the same closed form and tolerance.
+#[test]
+fn slip_block_terminal_velocity_3d() {
+    let case = load("slip_block_3d.toml");
+    let r = slip_block::<3>(&case).expect("run");
+    eprintln!("{r:?}");
+    assert_terminal_slip(&r);
+}
+
+/// Eq. 20 below the slip yield stress: tau_drive = 80 Pa < tau_sy = 100 Pa, so the wall row
+/// must not slip at all (|v_slip| < 1e-6 m/s, 1e-5 of the sliding case's velocity).
+#[test]
+fn slip_block_sticks_below_tau_sy() {
+    let mut case = load("slip_block_2d.toml");
+    case.dx_m = 0.01;
+    case.gravity_m_s2[0] = 0.8;
+    case.end_time_s = 0.3;
+    let r = slip_block::<2>(&case).expect("run");
+    eprintln!("{r:?}");
+    assert_eq!(r.v_expected_m_s, 0.0);
+    assert!(
+        r.v_slip_max_m_s < 1e-6,
+        "slip velocity {:.3e}",
+        r.v_slip_max_m_s
+    );
+}
+
+/// The gate of the paper (0.1 m/s, stops after 0.25 m) holds the column until it starts to
+/// rise (t = 0.2 s): no flow (speeds below 1 cm/s, under 1 % of the release speed
+/// sqrt(2 g H) = 2.2 m/s, allowing the weakly compressible column to settle; the front does
+/// not move by more than
+/// dx/10); afterwards particles cross the gate plane only below the gate's lower edge, none
+/// escapes the box, and fluid flows into the channel.
+#[test]
+fn gate_release_holds_then_releases() {
+    let mut case = load("gate_release_2d.toml");
+    case.dx_m = 0.01;
+    case.walls[1].max_m = Some(vec![0.13, 0.3]);
+    case.end_time_s = 1.0;
+    let r = gate_release(&case, 1, 0).expect("run");
+    eprintln!("{r:?}");
+    assert!(
+        r.max_speed_before_s < 0.01,
+        "speed before the gate moves {}",
+        r.max_speed_before_s
+    );
+    let (f0, f1) = r.front_at_start_m;
+    assert!(
+        (f1 - f0).abs() < 0.1 * case.dx_m,
+        "front moved {f0} -> {f1} before the gate rose"
+    );
+    assert_eq!(r.gate_crossings, 0, "particles passed through the gate");
+    assert_eq!(r.wall_escapes, 0, "particles left the box");
+    assert!(
+        r.downstream_at_end > 50,
+        "fluid in the channel: {}",
+        r.downstream_at_end
+    );
+    let end = r.front.last().expect("front").1;
+    assert!(end > 0.4, "front at the end {end}");
+}
+
+/// Simple shear of a VGM material (Eq. 17 with Eq. 26 as read in validation.md): the mean shear
+/// stress follows tau_f*(theta) + eta_t(theta) gamma_dot with theta = theta_f exp(-kappa
+/// gamma_dot t), falling from tau_f towards sigma_n tan(phi) + C_w1. Tolerance 2 % at every
+/// output (the rate is set by kappa: a wrong kappa or strain measure misses by far more).
+/// Coarse dx = 2 mm (shipped: 1 mm).
+#[test]
+fn couette_vgm_stress_decays_with_strain() {
+    let mut case = load("couette_vgm_2d.toml");
+    case.dx_m = 0.002;
+    case.domain.as_mut().expect("domain").max_m[0] = 0.02;
+    case.fluid[0].max_m[0] = 0.02;
+    case.walls[0].edges_m = Some(vec![vec![0.02, 0.0]]);
+    case.walls[1].origin_m = Some(vec![0.02, 0.02]);
+    case.walls[1].edges_m = Some(vec![vec![-0.02, 0.0]]);
+    let r = couette_vgm(&case).expect("run");
+    eprintln!("{r:#?}");
+    assert!(r.max_rel_error < 0.02, "max error {:.4}", r.max_rel_error);
+    let first = r.samples.first().expect("samples");
+    let last = r.samples.last().expect("samples");
+    assert!(
+        first.2 > last.2 + 0.5 * (r.tau_f_pa - r.tau_inf_pa),
+        "stress falls: {first:?} -> {last:?}"
+    );
+}
+
+/// validation.md 2.5 (Coussot et al. 1996): an arrested Bingham heap, coarse (dx = 5 mm, 4
+/// particle rows in the final deposit). Source: x_f = (3A/2)^(2/3) (rho g / (2 tau0))^(1/3) =
+/// 0.302 m. Tolerance: the issue's 10 % on x_f (measured -3.1 %, arrested at 6.05 s), and the
+/// heap must have stopped (front slower than 1 mm/s) before the end (20 s). The height profile needs the full
+/// resolution (`full_arrest_bingham`): at 5 mm one particle row is 25 % of the deposit.
+/// Without the shear-rate correction, shifting or the harmonic pair viscosity it stopped at
+/// 0.24-0.26 m (docs/validation.md "The arrest case").
+#[test]
+fn arrest_bingham_front_and_profile() {
+    let mut case = load("arrest_bingham_2d.toml");
+    case.dx_m = 0.005;
+    case.output.vtk = false;
+    let r = arrest(&case, 1e-3).expect("run");
+    eprintln!(
+        "x_f {} vs {}, arrest {} s, height error {}",
+        r.x_f_m, r.x_f_exact_m, r.arrest_time_s, r.max_height_error
+    );
+    let e = (r.x_f_m - r.x_f_exact_m) / r.x_f_exact_m;
+    assert!(e.abs() < 0.1, "front {} vs {}", r.x_f_m, r.x_f_exact_m);
+    assert!(
+        r.arrest_time_s < case.end_time_s,
+        "not arrested by {} s (front speed {} m/s)",
+        case.end_time_s,
+        r.front_speed_m_s
+    );
+}
+
+/// Full resolution (the shipped case, 2H/40): the issue's tolerances, plug half-width within
+/// 5 % and profile L2 within 3 %. `cargo test --release -- --ignored full_`.
+#[test]
+#[ignore]
+fn full_bingham_poiseuille() {
+    let mut case = load("poiseuille_bingham_2d.toml");
+    case.probes.clear();
+    let r = bingham_poiseuille(&case).expect("run");
+    eprintln!("{r:#?}");
+    assert_plug_width(&r);
+    assert!(r.l2_error < 0.03, "profile L2 {:.4}", r.l2_error);
+}
+
+/// Full resolution of the arrest case (the shipped dx = 1.25 mm; about 10 minutes): x_f and
+/// h(x) over 0.05-0.8 x_f within 10 % (measured -2.0 % and 9.65 %, arrest at 12.55 s;
+/// docs/validation.md "The arrest case").
+#[test]
+#[ignore]
+fn full_arrest_bingham() {
+    let case = load("arrest_bingham_2d.toml");
+    let r = arrest(&case, 1e-3).expect("run");
+    eprintln!(
+        "x_f {} vs {}, height error {}, arrest {} s",
+        r.x_f_m, r.x_f_exact_m, r.max_height_error, r.arrest_time_s
+    );
+    let e = (r.x_f_m - r.x_f_exact_m) / r.x_f_exact_m;
+    assert!(e.abs() < 0.1, "front {} vs {}", r.x_f_m, r.x_f_exact_m);
+    assert!(
+        r.max_height_error < 0.1,
+        "height error {:.3}",
+        r.max_height_error
+    );
+}
+
+/// Full resolution of the slip, gate and Couette cases with the coarse tests' tolerances.
+#[test]
+#[ignore]
+fn full_slip_gate_couette() {
+    let case = load("slip_block_2d.toml");
+    let r = slip_block::<2>(&case).expect("run");
+    assert_terminal_slip(&r);
+    let case = load("gate_release_2d.toml");
+    let r = gate_release(&case, 1, 0).expect("run");
+    assert!(r.max_speed_before_s < 0.01, "{}", r.max_speed_before_s);
+    assert_eq!(r.gate_crossings, 0);
+    assert_eq!(r.wall_escapes, 0);
+    let case = load("couette_vgm_2d.toml");
+    let r = couette_vgm(&case).expect("run");
+    assert!(r.max_rel_error < 0.02, "max error {:.4}", r.max_rel_error);
+}
+
+/// The explore tests' `MEAN` switch: `sph.viscosity_mean` from the environment
+/// (`arithmetic`, `harmonic` or `geometric`), the case's own when unset.
+fn mean_from_env(case: &mut rheosph_engine::case::Case) {
+    use rheosph_engine::forces::ViscosityMean;
+    if let Ok(v) = std::env::var("MEAN") {
+        case.sph.viscosity_mean = match v.as_str() {
+            "arithmetic" => ViscosityMean::Arithmetic,
+            "geometric" => ViscosityMean::Geometric,
+            "harmonic" => ViscosityMean::Harmonic,
+            other => panic!("MEAN = {other}: expected arithmetic, harmonic or geometric"),
+        };
+    }
+}
+
+/// Exploration of the arrest case, not a check: prints the front and profile for `ETA_B`,
+/// `BETA`, `TAU0`, `DX`, `END`, `MEAN` (sph.viscosity_mean), `SHIFT` (sph.shifting), `SRC`
+/// (1: shear-rate correction on, 0: off), `IMPLICIT` (implicit viscosity, explicit pressure),
+/// `ACOUSTIC` (implicit viscosity and pressure at that acoustic Courant number) and `PROJ` from
+/// the environment; the shipped case otherwise, at dx = 5 mm.
+/// `ETA_B=20 IMPLICIT=1 cargo test --release --test rheology_validation explore_arrest -- --ignored --nocapture`
+#[test]
+#[ignore]
+fn explore_arrest() {
+    let mut case = load("arrest_bingham_2d.toml");
+    case.dx_m = 0.005;
+    if let Ok(v) = std::env::var("ETA_B") {
+        case.material.eta_b_pa_s = Some(v.parse().unwrap());
+    }
+    if let Ok(v) = std::env::var("BETA") {
+        case.material.beta_s = Some(v.parse().unwrap());
+    }
+    if let Ok(v) = std::env::var("TAU0") {
+        case.material.tau0_pa = Some(v.parse().unwrap());
+    }
+    if let Ok(v) = std::env::var("SHIFT") {
+        case.sph.shifting = v.parse().unwrap();
+    }
+    mean_from_env(&mut case);
+    if std::env::var("IMPLICIT").is_ok() {
+        case.sph.scheme = rheosph_engine::case::Scheme::Implicit;
+    }
+    if let Ok(v) = std::env::var("SRC") {
+        case.sph.shear_rate_correction = v == "1";
+    }
+    if let Ok(v) = std::env::var("ACOUSTIC") {
+        case.sph.scheme = rheosph_engine::case::Scheme::Implicit;
+        case.sph.implicit.pressure = rheosph_engine::case::PressureScheme::Implicit;
+        case.sph.implicit.acoustic_courant = v.parse().unwrap();
+    }
+    if std::env::var("PROJ").is_ok() {
+        case.sph.wall_pressure_projection = true;
+    }
+    if let Ok(v) = std::env::var("END") {
+        case.end_time_s = v.parse().unwrap();
+    }
+    if let Ok(v) = std::env::var("DX") {
+        case.dx_m = v.parse().unwrap();
+    }
+    let r = arrest(&case, 1e-3).expect("run");
+    let fr: Vec<_> = r.front.iter().step_by(10).collect();
+    eprintln!(
+        "x_f {} vs {}, height error {}, arrest {} s v {}\nfront {fr:?}\nprofile {:?}",
+        r.x_f_m, r.x_f_exact_m, r.max_height_error, r.arrest_time_s, r.front_speed_m_s, r.profile
+    );
+}
+
+/// The semi-analytical film speed against its two closed-form limits: a Newtonian film
+/// (tau0 = 0) has the surface speed `G h^2 / (2 eta_b)`; a Bingham film (beta -> inf) has
+/// `G y0^2 / (2 eta_b)` with `y0 = h - tau0 / G` (validation.md 2.3's half channel). For the
+/// shipped film (G = 750 Pa/m, h = 20 mm, eta_b = 2 Pa s, tau0 = 10 Pa): 0.075 and 8.33e-3
+/// m/s. Tolerance 1e-4 relative (the quadrature's midpoint error and, for beta = 1e6 s, the
+/// regularisation's `tau0 / (beta G)`).
+#[test]
+fn bingham_film_speed_matches_its_limits() {
+    use rheosph_engine::model::rheology::Bingham;
+    use rheosph_studies::validation::rheology_cases::bingham_film_surface_speed;
+    let (rho, g, h, eta_b) = (1000.0, 0.75, 0.02, 2.0);
+    let newtonian = Bingham {
+        tau0_pa: 0.0,
+        eta_b_pa_s: eta_b,
+        beta_s: 10.0,
+    };
+    let u = bingham_film_surface_speed(rho, g, h, &newtonian);
+    let exact = rho * g * h * h / (2.0 * eta_b);
+    assert!(((u - exact) / exact).abs() < 1e-4, "{u} vs {exact}");
+    let bingham = Bingham {
+        tau0_pa: 10.0,
+        eta_b_pa_s: eta_b,
+        beta_s: 1e6,
+    };
+    let u = bingham_film_surface_speed(rho, g, h, &bingham);
+    let y0 = h - 10.0 / (rho * g);
+    let exact = rho * g * y0 * y0 / (2.0 * eta_b);
+    assert!(((u - exact) / exact).abs() < 1e-4, "{u} vs {exact}");
+    // beta = 10 s (the shipped case): faster than the Bingham limit (the regularised plug
+    // still shears): 9.67e-3 m/s.
+    let reg = Bingham {
+        beta_s: 10.0,
+        ..bingham
+    };
+    let u = bingham_film_surface_speed(rho, g, h, &reg);
+    assert!((u - 9.667e-3).abs() < 1e-5, "{u}");
+}
+
+/// The Bingham film (`cases/bingham_film_2d.toml`, beta = 10 s, dx 1.25 mm, 1 s) against its
+/// semi-analytical surface speed (`bingham_film_surface_speed`, 9.67e-3 m/s): within 3 % with
+/// the harmonic pair viscosity (measured +0.9 %); the arithmetic mean (the default) locks the
+/// sheared layer (measured -17 %). docs/equations.md "Pair viscosity".
+#[test]
+fn bingham_film_with_harmonic_pair_viscosity() {
+    use rheosph_engine::forces::ViscosityMean;
+    let mut case = load("bingham_film_2d.toml");
+    case.dx_m = 0.00125;
+    case.sph.viscosity_mean = ViscosityMean::Harmonic;
+    let r = rheosph_studies::validation::rheology_cases::bingham_film(&case).expect("run");
+    let e = r.surface_speed_m_s / r.exact_m_s - 1.0;
+    eprintln!(
+        "harmonic: {:.4e} vs {:.4e} ({e:+.4})",
+        r.surface_speed_m_s, r.exact_m_s
+    );
+    assert!(
+        e.abs() < 0.03,
+        "harmonic mean: surface speed off by {e:+.4}"
+    );
+    case.sph.viscosity_mean = ViscosityMean::Arithmetic;
+    let r = rheosph_studies::validation::rheology_cases::bingham_film(&case).expect("run");
+    let e = r.surface_speed_m_s / r.exact_m_s - 1.0;
+    eprintln!("arithmetic: {e:+.4}");
+    assert!(
+        e < -0.1,
+        "the arithmetic mean was expected to lock the film: {e:+.4}"
+    );
+}
+
+/// A Newtonian film (the Bingham film with tau0 = 0: surface speed `G h^2 / (2 mu)` =
+/// 0.075 m/s, dx 1.25 mm, 1 s) from a shuffled start (every particle moved by up to 0.2 dx):
+/// within 3 % with particle shifting A = 2 (measured -1.1 %); without it the Laplacian on the
+/// disordered particles resists shear (measured -35.6 %). docs/equations.md "Particle
+/// shifting".
+#[test]
+fn shuffled_newtonian_film_needs_shifting() {
+    let mut case = load("bingham_film_2d.toml");
+    case.dx_m = 0.00125;
+    case.material.tau0_pa = Some(0.0);
+    let exact = 1000.0 * 0.75 * 0.02 * 0.02 / (2.0 * 2.0);
+    case.sph.shifting = 2.0;
+    let r = rheosph_studies::validation::rheology_cases::bingham_film_shuffled(&case, 0.2).expect("run");
+    assert!(
+        (r.exact_m_s - exact).abs() < 1e-4 * exact,
+        "{}",
+        r.exact_m_s
+    );
+    let e = r.surface_speed_m_s / exact - 1.0;
+    eprintln!("shifting 2: {e:+.4}");
+    assert!(
+        e.abs() < 0.03,
+        "with shifting: surface speed off by {e:+.4}"
+    );
+    case.sph.shifting = 0.0;
+    let r = rheosph_studies::validation::rheology_cases::bingham_film_shuffled(&case, 0.2).expect("run");
+    let e = r.surface_speed_m_s / exact - 1.0;
+    eprintln!("no shifting: {e:+.4}");
+    assert!(
+        e < -0.2,
+        "without shifting the shuffled film was expected to be slow: {e:+.4}"
+    );
+}
+
+/// Exploration, not a check (docs/validation.md "Bingham film"): runs cases/bingham_film_2d.toml
+/// at `DX` (default 2.5 mm) to `END` (default 1 s) and prints the surface speed against
+/// [`bingham_film_surface_speed`]; also `BETA`, `TAU0`, `SHIFT` (sph.shifting), `JITTER` (shuffle
+/// by up to that many dx), `LAPL`, `STRESS` (viscous operator), `EXPL` (explicit scheme).
+/// `DX=0.00125 cargo test --release --test rheology_validation explore_bingham_film -- --ignored --nocapture`
+#[test]
+#[ignore]
+fn explore_bingham_film() {
+    let mut case = load("bingham_film_2d.toml");
+    case.dx_m = std::env::var("DX").map_or(0.0025, |v| v.parse().expect("DX"));
+    if let Ok(v) = std::env::var("END") {
+        case.end_time_s = v.parse().expect("END");
+    }
+    if let Ok(v) = std::env::var("BETA") {
+        case.material.beta_s = Some(v.parse().expect("BETA"));
+    }
+    if let Ok(v) = std::env::var("TAU0") {
+        case.material.tau0_pa = Some(v.parse().expect("TAU0"));
+    }
+    if std::env::var("LAPL").is_ok() {
+        case.sph.viscous_operator = rheosph_engine::forces::ViscousOperator::Laplacian;
+    }
+    mean_from_env(&mut case);
+    if let Ok(v) = std::env::var("SHIFT") {
+        case.sph.shifting = v.parse().expect("SHIFT");
+    }
+    if std::env::var("STRESS").is_ok() {
+        case.sph.viscous_operator = rheosph_engine::forces::ViscousOperator::Stress;
+    }
+    if std::env::var("EXPL").is_ok() {
+        case.sph.scheme = rheosph_engine::case::Scheme::ExplicitWcsph;
+    }
+    let jitter = std::env::var("JITTER").map_or(0.0, |v| v.parse().expect("JITTER"));
+    let r = rheosph_studies::validation::rheology_cases::bingham_film_shuffled(&case, jitter).expect("run");
+    eprintln!(
+        "dx {} m: surface speed {:.4e} m/s, exact {:.4e} m/s ({:+.1} %)",
+        case.dx_m,
+        r.surface_speed_m_s,
+        r.exact_m_s,
+        100.0 * (r.surface_speed_m_s / r.exact_m_s - 1.0)
+    );
+}

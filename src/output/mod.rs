@@ -1,4 +1,0 @@
-//! Output writers: atomic file replacement and VTK snapshot files.
-pub mod atomic;
-pub mod run_output;
-pub mod vtk;
