@@ -56,9 +56,6 @@ pub struct Case {
     /// Output options.
     #[serde(default)]
     pub output: OutputConfig,
-    /// The L-flow test geometry (adds a fluid block, the box and the gate; see `lflow`).
-    #[serde(default)]
-    pub lflow: Option<crate::lflow::LflowConfig>,
     /// Bounds of the per-step health checks.
     #[serde(default)]
     pub health: HealthConfig,
@@ -431,48 +428,7 @@ impl Case {
     /// [`MAX_SCHEMA_PROBLEMS`] times, as long as the fault is on a one-line `key = value`. A
     /// "missing" error for a key already reported is not repeated.
     pub fn from_toml(text: &str, file: &Path) -> Result<Case, CaseError> {
-        let first = match toml::from_str::<Case>(text) {
-            Ok(c) => return Ok(c),
-            Err(e) => e,
-        };
-        let mut problems = vec![one_line(&first, text)];
-        let mut keys: Vec<String> = fault_key(&first, text).into_iter().collect();
-        let mut work = text.to_string();
-        let mut err = first;
-        while problems.len() < MAX_SCHEMA_PROBLEMS {
-            let Some(blanked) = blank_fault_line(&err, &work) else {
-                break;
-            };
-            work = blanked;
-            match toml::from_str::<Case>(&work) {
-                Ok(_) => break,
-                Err(e) => {
-                    let msg = e.message();
-                    // A syntax error from blanking (e.g. a broken multi-line value) ends it.
-                    if e.span().is_none() && !msg.starts_with("missing field") {
-                        break;
-                    }
-                    if let Some(missing) = missing_field(msg) {
-                        if keys.iter().any(|k| k == missing) {
-                            break;
-                        }
-                    }
-                    if let Some(k) = fault_key(&e, &work) {
-                        keys.push(k);
-                    }
-                    let line = one_line(&e, &work);
-                    if problems.contains(&line) {
-                        break;
-                    }
-                    problems.push(line);
-                    err = e;
-                }
-            }
-        }
-        Err(CaseError {
-            file: file.to_path_buf(),
-            problems,
-        })
+        parse_toml::<Case>(text, file)
     }
 
     /// Reads and parses a case file.
@@ -492,6 +448,54 @@ impl Case {
     pub fn display_name(&self) -> &str {
         self.name.as_deref().unwrap_or("case")
     }
+}
+
+/// Parses TOML text into `T` (a case, or a study's sections of a case file; `file` is used
+/// in messages only), reporting up to [`MAX_SCHEMA_PROBLEMS`] schema problems at once (see
+/// [`Case::from_toml`]).
+pub fn parse_toml<T: serde::de::DeserializeOwned>(text: &str, file: &Path) -> Result<T, CaseError> {
+    let first = match toml::from_str::<T>(text) {
+        Ok(c) => return Ok(c),
+        Err(e) => e,
+    };
+    let mut problems = vec![one_line(&first, text)];
+    let mut keys: Vec<String> = fault_key(&first, text).into_iter().collect();
+    let mut work = text.to_string();
+    let mut err = first;
+    while problems.len() < MAX_SCHEMA_PROBLEMS {
+        let Some(blanked) = blank_fault_line(&err, &work) else {
+            break;
+        };
+        work = blanked;
+        match toml::from_str::<T>(&work) {
+            Ok(_) => break,
+            Err(e) => {
+                let msg = e.message();
+                // A syntax error from blanking (e.g. a broken multi-line value) ends it.
+                if e.span().is_none() && !msg.starts_with("missing field") {
+                    break;
+                }
+                if let Some(missing) = missing_field(msg) {
+                    if keys.iter().any(|k| k == missing) {
+                        break;
+                    }
+                }
+                if let Some(k) = fault_key(&e, &work) {
+                    keys.push(k);
+                }
+                let line = one_line(&e, &work);
+                if problems.contains(&line) {
+                    break;
+                }
+                problems.push(line);
+                err = e;
+            }
+        }
+    }
+    Err(CaseError {
+        file: file.to_path_buf(),
+        problems,
+    })
 }
 
 /// At most this many schema problems are reported from one case file.

@@ -1,16 +1,10 @@
-//! Interruption by Ctrl-C (SIGINT) or SIGTERM: the handler only sets a flag; the run loop
-//! checks it between steps, writes a checkpoint and stops with exit status 130
-//! ([`crate::run::RunError::Interrupted`]).
+//! Interruption between steps: a program's signal handler (Ctrl-C, SIGTERM) calls [`request`];
+//! the run loop checks [`requested`] between steps, writes a checkpoint and stops with exit
+//! status 130 ([`crate::run::RunError::Interrupted`]). The engine installs no handler itself.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
 static REQUESTED: AtomicBool = AtomicBool::new(false);
-
-/// Installs the handler for SIGINT, SIGTERM and SIGHUP (the `ctrlc` crate with its
-/// `termination` feature). Call once, from the program; a second call is an error.
-pub fn install_handler() -> Result<(), String> {
-    ctrlc::set_handler(request).map_err(|e| format!("cannot install the signal handler: {e}"))
-}
 
 /// Asks the running simulation to stop at the end of the current step.
 pub fn request() {

@@ -12,7 +12,6 @@ pub mod case;
 pub mod forces;
 pub mod interrupt;
 pub mod io;
-pub mod lflow;
 pub mod measure;
 pub mod model;
 pub mod particles;

@@ -34,6 +34,46 @@ impl FlowStop {
     }
 }
 
+/// Where `flow_distance_m` is counted from, and when the flow counts as stopped: the
+/// measurement a study installs on a run (the L-flow study measures on its channel floor from
+/// its gate, other runs from the initial front).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FlowMeasure {
+    /// The origin of the flow distance.
+    pub origin: FlowOrigin,
+    /// The flow counts as stopped below this flow velocity (m/s); default 0.015, the paper's
+    /// criterion (Section 4.2).
+    pub stop_speed_m_s: f64,
+    /// The stop criterion is armed from this time on (s) (and never before the flow-velocity
+    /// window has passed); default 0.
+    pub armed_from_s: f64,
+}
+
+/// The origin of `flow_distance_m`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum FlowOrigin {
+    /// `front_m` minus its value at the first output.
+    InitialFront,
+    /// The front on a floor, from a face: [`flow_distance_with`] with the face at `face_x_m`
+    /// (along x) and the floor at height `floor_y_m` (m).
+    FloorFront {
+        /// x of the face the distance is counted from (m).
+        face_x_m: f64,
+        /// Height of the floor (m).
+        floor_y_m: f64,
+    },
+}
+
+impl Default for FlowMeasure {
+    fn default() -> Self {
+        Self {
+            origin: FlowOrigin::InitialFront,
+            stop_speed_m_s: 0.015,
+            armed_from_s: 0.0,
+        }
+    }
+}
+
 /// Bulk quantities of the fluid.
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct Bulk {

@@ -8,16 +8,22 @@
 //!   step at or past every multiple of it and at the end; checkpoints never change the steps;
 //! - an interruption ([`crate::interrupt`]) is honoured between steps: a checkpoint is written
 //!   and the run returns [`RunError::Interrupted`] (exit status 130);
-//! - [`resume_dir`] continues from the latest checkpoint of an output folder, bit for bit as if
-//!   the run had not stopped, extending its outputs.
+//! - [`resume`] continues from the latest checkpoint of an output folder
+//!   ([`latest_checkpoint`]), bit for bit as if the run had not stopped, extending its outputs.
+//!
+//! What a study adds to a run comes in through two doors: the [`RunInput`] (the case it
+//! expanded, the case as the user wrote it, and how the flow is measured) and a
+//! [`RunObserver`] (called at every output time, where it may stop the run, and with the
+//! progress).
 
 use crate::case::{Case, CaseError};
-use crate::io::checkpoint::{self, Checkpoint};
 use crate::io::atomic::write_atomic;
+use crate::io::checkpoint::{self, Checkpoint};
 use crate::io::run_output::{Recorder, Row};
+use crate::measure::FlowMeasure;
 use crate::setup::{dimension_of, Setup};
+use crate::solver::timestep::DtLimit;
 use crate::solver::{Divergence, Simulation};
-use indicatif::{ProgressBar, ProgressStyle};
 use std::fmt;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -29,8 +35,6 @@ pub struct RunOptions {
     pub out_dir: PathBuf,
     /// Worker threads (None: all cores).
     pub threads: Option<usize>,
-    /// No progress bar.
-    pub quiet: bool,
     /// Overrides the case's end time (s).
     pub end_time_s: Option<f64>,
     /// Allow a fresh run into an existing non-empty output folder (its run outputs are removed
@@ -79,8 +83,124 @@ pub struct RunSummary {
     pub flow_stop_time_s: Option<f64>,
     /// `flow_distance_m` at the end of the run (m).
     pub final_flow_distance_m: f64,
-    /// The case as read.
+    /// The case as read ([`RunInput::as_given`]).
+    pub case: serde_json::Value,
+}
+
+/// What a run is given: the case the engine runs and what a study adds to it.
+#[derive(Clone, Debug)]
+pub struct RunInput {
+    /// The case the engine runs (a study's sections already expanded into blocks and walls).
     pub case: Case,
+    /// The case file (messages; the checkpoint records it).
+    pub file: PathBuf,
+    /// The case as the user wrote it, as JSON: `summary.json`'s `case`, and what a checkpoint
+    /// stores and hashes (a resume is refused for another case).
+    pub as_given: serde_json::Value,
+    /// How `flow_distance_m` and the flow stop are measured.
+    pub flow: FlowMeasure,
+}
+
+impl RunInput {
+    /// A case with nothing added: as given = the case itself, the flow measured from the
+    /// initial front.
+    pub fn plain(case: &Case, file: &Path) -> Self {
+        Self {
+            case: case.clone(),
+            file: file.to_path_buf(),
+            as_given: serde_json::to_value(case).unwrap_or_default(),
+            flow: FlowMeasure::default(),
+        }
+    }
+}
+
+/// What an observer tells the run loop after an output time.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Control {
+    /// Go on.
+    Continue,
+    /// End the run here (a stop rule was met); the reason is for messages.
+    Stop(String),
+}
+
+/// The progress of a run, reported every [`PROGRESS_EVERY_STEPS`] steps.
+#[derive(Clone, Copy, Debug)]
+pub struct Progress {
+    /// Simulated time (s).
+    pub time_s: f64,
+    /// End time (s).
+    pub end_time_s: f64,
+    /// Steps taken.
+    pub step: u64,
+    /// Last time step (s).
+    pub dt_s: f64,
+    /// What set it.
+    pub dt_limit: DtLimit,
+}
+
+/// Steps between two [`RunObserver::progress`] calls.
+pub const PROGRESS_EVERY_STEPS: u64 = 50;
+
+/// How the run loop ended, for [`RunObserver::finish`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Ending {
+    /// The end time was reached or an observer stopped the run.
+    Done,
+    /// The run diverged or was interrupted.
+    Abandoned,
+}
+
+/// What watches a run: stop rules, progress bars, recorders of a study. Every method has a
+/// default that does nothing.
+pub trait RunObserver: Send {
+    /// At every output time, after its row was written (and at the start of a fresh run);
+    /// [`Control::Stop`] ends the run.
+    fn output(&mut self, _obs: &Observation<'_>) -> Control {
+        Control::Continue
+    }
+    /// Every [`PROGRESS_EVERY_STEPS`] steps.
+    fn progress(&mut self, _p: &Progress) {}
+    /// Once, when the time loop ends.
+    fn finish(&mut self, _how: Ending) {}
+}
+
+/// An observer that does nothing.
+pub struct NoObserver;
+
+impl RunObserver for NoObserver {}
+
+/// An observer made of a function called at every output time.
+pub struct OnOutput<F>(pub F);
+
+impl<F: FnMut(&Observation<'_>) -> Control + Send> RunObserver for OnOutput<F> {
+    fn output(&mut self, obs: &Observation<'_>) -> Control {
+        (self.0)(obs)
+    }
+}
+
+/// Several observers as one, called in order; the run stops when any of them says so.
+pub struct Observers<'a>(pub Vec<&'a mut dyn RunObserver>);
+
+impl RunObserver for Observers<'_> {
+    fn output(&mut self, obs: &Observation<'_>) -> Control {
+        let mut verdict = Control::Continue;
+        for o in self.0.iter_mut() {
+            if let (Control::Stop(why), Control::Continue) = (o.output(obs), &verdict) {
+                verdict = Control::Stop(why);
+            }
+        }
+        verdict
+    }
+    fn progress(&mut self, p: &Progress) {
+        for o in self.0.iter_mut() {
+            o.progress(p);
+        }
+    }
+    fn finish(&mut self, how: Ending) {
+        for o in self.0.iter_mut() {
+            o.finish(how);
+        }
+    }
 }
 
 /// Why a run failed; `exit_code` is the process status the CLI uses.
@@ -157,7 +277,7 @@ impl From<std::io::Error> for RunError {
     }
 }
 
-/// Loads a case file and runs it.
+/// Loads a case file (engine keys only) and runs it.
 pub fn run_file(path: &Path, opts: &RunOptions) -> Result<RunSummary, RunError> {
     let case = Case::load(path).map_err(RunError::Case)?;
     run_case(&case, path, opts)
@@ -174,7 +294,7 @@ fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool, RunError> {
 
 /// Runs a parsed case (`file` is used in messages).
 pub fn run_case(case: &Case, file: &Path, opts: &RunOptions) -> Result<RunSummary, RunError> {
-    run_case_observed(case, file, opts, &mut |_| {})
+    run(&RunInput::plain(case, file), opts, &mut NoObserver)
 }
 
 /// The particles at one output time, dimension-free, for reports and plots.
@@ -217,27 +337,27 @@ impl Snapshot {
     }
 }
 
-/// Runs a case like [`run_case`], calling `observer` with each time-series row and a way to
-/// take a [`Snapshot`] at every output time.
-pub fn run_case_observed(
-    case: &Case,
-    file: &Path,
+/// Runs a case as a study prepared it, with an observer.
+pub fn run(
+    input: &RunInput,
     opts: &RunOptions,
-    observer: &mut (dyn FnMut(&Observation<'_>) + Send),
+    observer: &mut dyn RunObserver,
 ) -> Result<RunSummary, RunError> {
-    let dim = dimension_of(case, file).map_err(RunError::Case)?;
+    let dim = dimension_of(&input.case, &input.file).map_err(RunError::Case)?;
     check_options(opts)?;
     let pool = pool(opts.threads)?;
     pool.install(|| match dim {
-        2 => run_dim::<2>(case, file, opts, None, observer),
-        _ => run_dim::<3>(case, file, opts, None, observer),
+        2 => run_dim::<2>(input, opts, None, observer),
+        _ => run_dim::<3>(input, opts, None, observer),
     })
 }
 
-/// What an observer of [`run_case_observed`] sees at an output time.
+/// What an observer sees at an output time.
 pub struct Observation<'a> {
     /// The time-series row just written.
     pub row: &'a Row,
+    /// The first output time at which the flow counted as stopped so far (s).
+    pub flow_stop_time_s: Option<f64>,
     snapshot: &'a dyn Fn() -> Snapshot,
 }
 
@@ -248,43 +368,38 @@ impl Observation<'_> {
     }
 }
 
-/// Continues the run in `dir` from its latest checkpoint, writing into `dir` (`opts.out_dir`
-/// and `opts.overwrite` are ignored). The case is the one stored in the checkpoint; when
-/// `case_file` is given it must be the same case (same values; comments, layout and the file
-/// name may differ) or the resume is refused. `opts.end_time_s` may extend the run; without a
-/// new `checkpoint_every_s` the checkpoint interval of the original run is kept.
-pub fn resume_dir(
+/// The latest checkpoint of an output folder and its path; refused (usage error) if there is
+/// none or it cannot be read.
+pub fn latest_checkpoint(dir: &Path) -> Result<(PathBuf, Checkpoint), RunError> {
+    checkpoint::find_latest(dir).map_err(RunError::Usage)
+}
+
+/// Continues the run in `dir` from its checkpoint `ck` (read from `ck_path` by
+/// [`latest_checkpoint`]), writing into `dir` (`opts.out_dir` and `opts.overwrite` are
+/// ignored). `input` is the case to continue: the one stored in the checkpoint
+/// (`ck.case_json`, rebuilt by the caller) or one the user gave, which must be the same case
+/// (same values; comments, layout and the file name may differ) or the resume is refused.
+/// `opts.end_time_s` may extend the run; without a new `checkpoint_every_s` the checkpoint
+/// interval of the original run is kept.
+pub fn resume(
     dir: &Path,
-    case_file: Option<&Path>,
+    ck_path: &Path,
+    ck: Checkpoint,
+    input: &RunInput,
     opts: &RunOptions,
+    observer: &mut dyn RunObserver,
 ) -> Result<RunSummary, RunError> {
     check_options(opts)?;
-    let (ck_path, ck) = checkpoint::find_latest(dir).map_err(RunError::Usage)?;
-    let (case, file) = match case_file {
-        Some(p) => {
-            let c = Case::load(p).map_err(RunError::Case)?;
-            if checkpoint::case_hash(&c) != ck.case_hash {
-                return Err(RunError::Usage(format!(
-                    "{}: this case differs from the one the checkpoint {} was written for ({}); \
-                     resume without a case file to use the stored one",
-                    p.display(),
-                    ck_path.display(),
-                    ck.case_file
-                )));
-            }
-            (c, p.to_path_buf())
-        }
-        None => {
-            let c: Case = serde_json::from_str(&ck.case_json).map_err(|e| {
-                RunError::Usage(format!(
-                    "{}: the stored case cannot be read: {e}",
-                    ck_path.display()
-                ))
-            })?;
-            (c, PathBuf::from(&ck.case_file))
-        }
-    };
-    let dim = dimension_of(&case, &file).map_err(RunError::Case)?;
+    if checkpoint::case_hash(&input.as_given) != ck.case_hash {
+        return Err(RunError::Usage(format!(
+            "{}: this case differs from the one the checkpoint {} was written for ({}); \
+             resume without a case file to use the stored one",
+            input.file.display(),
+            ck_path.display(),
+            ck.case_file
+        )));
+    }
+    let dim = dimension_of(&input.case, &input.file).map_err(RunError::Case)?;
     let mut o = opts.clone();
     o.out_dir = dir.to_path_buf();
     if o.checkpoint_every_s.is_none() {
@@ -292,8 +407,8 @@ pub fn resume_dir(
     }
     let pool = pool(o.threads)?;
     pool.install(|| match dim {
-        2 => run_dim::<2>(&case, &file, &o, Some(ck), &mut |_| {}),
-        _ => run_dim::<3>(&case, &file, &o, Some(ck), &mut |_| {}),
+        2 => run_dim::<2>(input, &o, Some(ck), observer),
+        _ => run_dim::<3>(input, &o, Some(ck), observer),
     })
 }
 
@@ -378,12 +493,12 @@ pub fn build<const D: usize>(case: &Case, file: &Path) -> Result<Simulation<D>, 
 }
 
 fn run_dim<const D: usize>(
-    case: &Case,
-    file: &Path,
+    input: &RunInput,
     opts: &RunOptions,
     resume: Option<Checkpoint>,
-    observer: &mut (dyn FnMut(&Observation<'_>) + Send),
+    observer: &mut dyn RunObserver,
 ) -> Result<RunSummary, RunError> {
+    let (case, file) = (&input.case, input.file.as_path());
     let mut sim = build::<D>(case, file)?;
     let end = opts.end_time_s.unwrap_or(case.end_time_s);
     let interval = case.output_interval_s;
@@ -391,10 +506,12 @@ fn run_dim<const D: usize>(
     let (mut rec, mut next_out, mut next_ckpt) = match resume {
         None => {
             prepare_out_dir(&opts.out_dir, opts.overwrite)?;
-            let mut rec = Recorder::new(&opts.out_dir, &sim)?;
+            let mut rec = Recorder::new(&opts.out_dir, &sim, input.flow)?;
             let row = rec.record(&sim)?;
-            observer(&Observation {
+            // A stop at the first output is ignored, as the loop has not started.
+            let _ = observer.output(&Observation {
                 row: &row,
+                flow_stop_time_s: rec.flow_stop_time_s,
                 snapshot: &|| Snapshot::of(&sim),
             });
             (rec, interval, every)
@@ -406,7 +523,7 @@ fn run_dim<const D: usize>(
                     opts.out_dir.display()
                 ))
             })?;
-            let mut rec = Recorder::new(&opts.out_dir, &sim)?;
+            let mut rec = Recorder::new(&opts.out_dir, &sim, input.flow)?;
             rec.restore(ck.recorder)?;
             let next_ckpt = match (every, ck.next_checkpoint_s, ck.checkpoint_every_s) {
                 (Some(e), Some(n), Some(old)) if e == old => Some(n),
@@ -416,16 +533,6 @@ fn run_dim<const D: usize>(
             (rec, ck.next_output_s, next_ckpt)
         }
     };
-    let bar = if opts.quiet {
-        ProgressBar::hidden()
-    } else {
-        let b = ProgressBar::new(1000);
-        b.set_style(
-            ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:30} {msg} ETA {eta}")
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
-        b
-    };
     let t_start = Instant::now();
     let steps0 = sim.step;
     let evals0 = sim.force_evals;
@@ -434,14 +541,22 @@ fn run_dim<const D: usize>(
         if saved_step == Some(sim.step) {
             return Ok(());
         }
-        let ck = checkpoint::capture(sim, file, rec.state(), next_out, every, next_ckpt);
+        let ck = checkpoint::capture(
+            sim,
+            &input.as_given,
+            file,
+            rec.state(),
+            next_out,
+            every,
+            next_ckpt,
+        );
         checkpoint::write(&opts.out_dir, &ck)?;
         saved_step = Some(sim.step);
         Ok::<(), std::io::Error>(())
     };
     while sim.time_s < end - 1e-12 {
         if crate::interrupt::requested() {
-            bar.abandon();
+            observer.finish(Ending::Abandoned);
             save(&sim, &rec, next_out, next_ckpt)?;
             return Err(RunError::Interrupted {
                 time_s: sim.time_s,
@@ -456,29 +571,27 @@ fn run_dim<const D: usize>(
             }
         }
         if let Err(d) = sim.step(target) {
-            bar.abandon();
+            observer.finish(Ending::Abandoned);
             let dir = opts.out_dir.join("last_good");
             // The snapshot is written even when the case turns VTK output off.
             std::fs::create_dir_all(dir.join("particles"))?;
             std::fs::create_dir_all(dir.join("walls"))?;
-            let mut r = Recorder::new(&dir, &sim)?;
+            let mut r = Recorder::new(&dir, &sim, input.flow)?;
             r.write_snapshot(&sim, "last_good")?;
             return Err(RunError::Diverged(d));
         }
         rec.sample_probes(&sim, false)?;
         if sim.time_s >= next_out - 1e-12 || sim.time_s >= end - 1e-12 {
             let row = rec.record(&sim)?;
-            observer(&Observation {
+            let verdict = observer.output(&Observation {
                 row: &row,
+                flow_stop_time_s: rec.flow_stop_time_s,
                 snapshot: &|| Snapshot::of(&sim),
             });
             while next_out <= sim.time_s + 1e-12 {
                 next_out += interval;
             }
-            if sim.setup.lflow.is_some_and(|l| {
-                l.stop_when_arrested
-                    && (rec.flow_stop_time_s.is_some() || row.flow_distance_m >= l.end_distance_m)
-            }) {
+            if let Control::Stop(_) = verdict {
                 break;
             }
         }
@@ -492,18 +605,20 @@ fn run_dim<const D: usize>(
                 save(&sim, &rec, next_out, next_ckpt)?;
             }
         }
-        if sim.step % 50 == 0 {
-            bar.set_position(((sim.time_s / end) * 1000.0) as u64);
-            bar.set_message(format!(
-                "t = {:.4} s / {:.4} s, step {}, dt {:.2e} s ({})",
-                sim.time_s, end, sim.step, sim.dt_s, sim.dt_limit
-            ));
+        if sim.step % PROGRESS_EVERY_STEPS == 0 {
+            observer.progress(&Progress {
+                time_s: sim.time_s,
+                end_time_s: end,
+                step: sim.step,
+                dt_s: sim.dt_s,
+                dt_limit: sim.dt_limit,
+            });
         }
     }
     if every.is_some() {
         save(&sim, &rec, next_out, next_ckpt)?;
     }
-    bar.finish_and_clear();
+    observer.finish(Ending::Done);
     let wall = t_start.elapsed().as_secs_f64();
     let n = sim.n_fluid();
     let steps = sim.step - steps0;
@@ -526,7 +641,7 @@ fn run_dim<const D: usize>(
         last: rec.rows.last().cloned().unwrap_or_default(),
         flow_stop_time_s: rec.flow_stop_time_s,
         final_flow_distance_m: rec.rows.last().map_or(0.0, |r| r.flow_distance_m),
-        case: case.clone(),
+        case: input.as_given.clone(),
     };
     let json =
         serde_json::to_string_pretty(&summary).map_err(|e| RunError::Other(e.to_string()))?;
@@ -555,10 +670,15 @@ pub struct CheckReport {
     pub model: String,
 }
 
-/// Validates a case and estimates its cost without running it.
+/// Validates a case file (engine keys only) and estimates its cost without running it.
 pub fn check_file(path: &Path) -> Result<CheckReport, RunError> {
     let case = Case::load(path).map_err(RunError::Case)?;
-    let dim = dimension_of(&case, path).map_err(RunError::Case)?;
+    check_case(&case, path)
+}
+
+/// Validates a parsed case and estimates its cost without running it.
+pub fn check_case(case: &Case, path: &Path) -> Result<CheckReport, RunError> {
+    let dim = dimension_of(case, path).map_err(RunError::Case)?;
     fn go<const D: usize>(case: &Case, path: &Path) -> Result<CheckReport, RunError> {
         let sim = build::<D>(case, path)?;
         let (dt, lim) = sim.next_dt();
@@ -574,7 +694,7 @@ pub fn check_file(path: &Path) -> Result<CheckReport, RunError> {
         })
     }
     match dim {
-        2 => go::<2>(&case, path),
-        _ => go::<3>(&case, path),
+        2 => go::<2>(case, path),
+        _ => go::<3>(case, path),
     }
 }

@@ -1,8 +1,10 @@
 //! The `rheosph` command line: a thin layer over the library.
 
 use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use rheosph_engine::run::{Ending, Progress, RunObserver, RunOptions};
 use rheosph_studies::bench::{run_bench, run_lflow_bench, BenchOptions, LflowBenchOptions};
-use rheosph_engine::run::{check_file, resume_dir, run_file, RunOptions};
+use rheosph_studies::runs::{check_file, resume_dir, run_file};
 use rheosph_studies::validation::runner::{run_validate, ValidateOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -121,6 +123,47 @@ enum Command {
     },
 }
 
+/// The progress bar of `rheosph run` (hidden with `--quiet`).
+struct Bar(ProgressBar);
+
+impl Bar {
+    fn new(quiet: bool) -> Self {
+        if quiet {
+            return Bar(ProgressBar::hidden());
+        }
+        let b = ProgressBar::new(1000);
+        b.set_style(
+            ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:30} {msg} ETA {eta}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        Bar(b)
+    }
+}
+
+impl RunObserver for Bar {
+    fn progress(&mut self, p: &Progress) {
+        self.0
+            .set_position(((p.time_s / p.end_time_s) * 1000.0) as u64);
+        self.0.set_message(format!(
+            "t = {:.4} s / {:.4} s, step {}, dt {:.2e} s ({})",
+            p.time_s, p.end_time_s, p.step, p.dt_s, p.dt_limit
+        ));
+    }
+    fn finish(&mut self, how: Ending) {
+        match how {
+            Ending::Done => self.0.finish_and_clear(),
+            Ending::Abandoned => self.0.abandon(),
+        }
+    }
+}
+
+/// Ctrl-C, SIGTERM and SIGHUP ask the run to stop after the current step (the `ctrlc` crate
+/// with its `termination` feature); the engine then writes a checkpoint.
+fn install_interrupt_handler() -> Result<(), String> {
+    ctrlc::set_handler(rheosph_engine::interrupt::request)
+        .map_err(|e| format!("cannot install the signal handler: {e}"))
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
@@ -134,21 +177,21 @@ fn main() -> ExitCode {
             quiet,
             end_time,
         } => {
-            if let Err(e) = rheosph_engine::interrupt::install_handler() {
+            if let Err(e) = install_interrupt_handler() {
                 eprintln!("warning: {e}; Ctrl-C will stop the run without a checkpoint");
             }
             let out = resume.clone().or(out).unwrap_or_default();
             let opts = RunOptions {
                 out_dir: out.clone(),
                 threads,
-                quiet,
                 end_time_s: end_time,
                 overwrite,
                 checkpoint_every_s: checkpoint_every,
             };
+            let mut bar = Bar::new(quiet);
             let result = match (&resume, &case) {
-                (Some(dir), case) => resume_dir(dir, case.as_deref(), &opts),
-                (None, Some(case)) => run_file(case, &opts),
+                (Some(dir), case) => resume_dir(dir, case.as_deref(), &opts, &mut bar),
+                (None, Some(case)) => run_file(case, &opts, &mut bar),
                 (None, None) => {
                     eprintln!("error: give a case file, or --resume DIR");
                     return ExitCode::from(2);

@@ -14,7 +14,9 @@
 
 use rheosph_engine::case::Case;
 use rheosph_engine::io::atomic::write_atomic;
-use rheosph_engine::run::{build, run_case, RunOptions};
+use crate::case_file::CaseFile;
+use crate::runs::run_case_file;
+use rheosph_engine::run::{build, run_case, NoObserver, RunOptions};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -150,7 +152,6 @@ fn time_to_solution(
     let opts = RunOptions {
         out_dir: out.to_path_buf(),
         threads: Some(threads),
-        quiet: true,
         end_time_s: None,
         overwrite: true,
         checkpoint_every_s: None,
@@ -445,14 +446,14 @@ pub struct LflowReport {
     pub front_curve: Vec<(f64, f64)>,
 }
 
-fn load_lflow() -> Result<(Case, PathBuf), String> {
+fn load_lflow() -> Result<(CaseFile, PathBuf), String> {
     let path = PathBuf::from(LFLOW_CASE_FILE);
     if path.exists() {
-        return Case::load(&path)
+        return CaseFile::load(&path)
             .map(|c| (c, path))
             .map_err(|e| e.to_string());
     }
-    Case::from_toml(LFLOW_CASE_TEXT, &path)
+    CaseFile::from_toml(LFLOW_CASE_TEXT, &path)
         .map(|c| (c, path))
         .map_err(|e| e.to_string())
 }
@@ -470,22 +471,22 @@ pub fn run_lflow_bench(opts: &LflowBenchOptions) -> Result<LflowReport, String> 
     use crate::validation::closed_form::read_timeseries;
     let (case, path) = load_lflow()?;
     let mut timed = case.clone();
-    timed.output.vtk = false;
-    if let Some(l) = timed.lflow.as_mut() {
+    timed.case.output.vtk = false;
+    if let Some(l) = timed.studies.lflow.as_mut() {
         l.stop_when_arrested = true;
     }
     let run_dir = opts.out_dir.join("implicit_run");
-    let summary = run_case(
+    let summary = run_case_file(
         &timed,
         &path,
         &RunOptions {
             out_dir: run_dir.clone(),
             threads: Some(opts.threads.max(1)),
-            quiet: true,
             end_time_s: opts.max_time_s,
             overwrite: true,
             checkpoint_every_s: None,
         },
+        &mut NoObserver,
     )
     .map_err(|e| e.to_string())?;
     let ts = run_dir.join("timeseries.csv");
@@ -507,7 +508,7 @@ pub fn run_lflow_bench(opts: &LflowBenchOptions) -> Result<LflowReport, String> 
         let end = summary.final_time_s;
         let stopped = summary.flow_stop_time_s.is_some();
         // Explicit sample from the gate opening.
-        let mut ex_case = case.clone();
+        let mut ex_case = case.run_input(&path).map_err(|e| e.to_string())?.case;
         ex_case.sph.scheme = Scheme::ExplicitWcsph;
         let mut ex = build::<2>(&ex_case, &path).map_err(|e| e.to_string())?;
         let te = Instant::now();
@@ -654,10 +655,11 @@ mod tests {
 
     #[test]
     fn shipped_lflow_case_is_the_papers_series1_vgm() {
-        let c = Case::from_toml(LFLOW_CASE_TEXT, Path::new(LFLOW_CASE_FILE)).expect("parses");
+        let cf = CaseFile::from_toml(LFLOW_CASE_TEXT, Path::new(LFLOW_CASE_FILE)).expect("parses");
+        let c = &cf.case;
         assert_eq!((c.dimension, c.dx_m), (2, 0.0032));
         assert_eq!(c.sph.scheme, rheosph_engine::case::Scheme::Implicit);
-        assert!(c.lflow.is_some());
+        assert!(cf.studies.lflow.is_some());
         assert_eq!(c.display_name(), "series1_vgm");
     }
 

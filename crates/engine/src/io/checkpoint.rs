@@ -22,7 +22,6 @@
 //!
 //! [`Recorder`]: crate::io::run_output::Recorder
 
-use crate::case::Case;
 use crate::base::dim::{from_slice, Tensor, Vector};
 use crate::solver::timestep::{DtLimit, Limits};
 use crate::io::atomic::write_atomic;
@@ -131,11 +130,14 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
     h
 }
 
-/// The hash of a case: FNV-1a of its JSON form without the name (so comments, layout and the
-/// file name do not count; every value does).
-pub fn case_hash(case: &Case) -> u64 {
-    let mut c = case.clone();
-    c.name = None;
+/// The hash of a case as given (its JSON form, see [`crate::run::RunInput::as_given`]):
+/// FNV-1a of the JSON text without the name (so comments, layout and the file name do not
+/// count; every value does).
+pub fn case_hash(case_as_given: &serde_json::Value) -> u64 {
+    let mut c = case_as_given.clone();
+    if let Some(name) = c.get_mut("name") {
+        *name = serde_json::Value::Null;
+    }
     fnv1a(serde_json::to_string(&c).unwrap_or_default().as_bytes())
 }
 
@@ -178,9 +180,11 @@ fn unflat<const D: usize>(v: &[f64], what: &str, n: usize) -> Result<Vec<Vector<
     Ok(v.chunks_exact(D).filter_map(from_slice::<D>).collect())
 }
 
-/// Captures the state of a run.
+/// Captures the state of a run; `case_as_given` is the case as the user wrote it (JSON), which
+/// the checkpoint stores and hashes.
 pub fn capture<const D: usize>(
     sim: &Simulation<D>,
+    case_as_given: &serde_json::Value,
     case_file: &Path,
     recorder: RecorderState,
     next_output_s: f64,
@@ -206,8 +210,8 @@ pub fn capture<const D: usize>(
     let (x_ref, wx_ref) = sim.list_reference();
     let l = &sim.last_limits;
     Checkpoint {
-        case_hash: case_hash(&s.case_as_given),
-        case_json: serde_json::to_string(&s.case_as_given).unwrap_or_default(),
+        case_hash: case_hash(case_as_given),
+        case_json: serde_json::to_string(case_as_given).unwrap_or_default(),
         case_file: case_file.display().to_string(),
         dimension: D as u32,
         sim: SimState {

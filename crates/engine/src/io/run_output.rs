@@ -6,7 +6,8 @@ use super::atomic::write_atomic;
 use super::vtk::{write_vtu_at_time, Field, PvdSeries};
 use crate::base::dim::to_3d;
 use crate::measure::{
-    bulk, failed_means, flow_distance_with, front_with, interpolate, neighbour_counts, FlowStop,
+    bulk, failed_means, flow_distance_with, front_with, interpolate, neighbour_counts, FlowMeasure,
+    FlowOrigin, FlowStop,
 };
 use crate::solver::Simulation;
 use std::fmt::Write as _;
@@ -131,11 +132,17 @@ pub struct Recorder {
     pub flow_stop_time_s: Option<f64>,
     potential_ref_j: Option<f64>,
     dimension: usize,
+    flow: FlowMeasure,
 }
 
 impl Recorder {
-    /// Prepares the output folder.
-    pub fn new<const D: usize>(dir: &Path, sim: &Simulation<D>) -> io::Result<Self> {
+    /// Prepares the output folder; `flow` says how `flow_distance_m` and the flow stop are
+    /// measured.
+    pub fn new<const D: usize>(
+        dir: &Path,
+        sim: &Simulation<D>,
+        flow: FlowMeasure,
+    ) -> io::Result<Self> {
         std::fs::create_dir_all(dir)?;
         let vtk = sim.setup.case.output.vtk;
         if vtk {
@@ -171,6 +178,7 @@ impl Recorder {
             flow_stop_time_s: None,
             potential_ref_j: None,
             dimension: D,
+            flow,
         })
     }
 
@@ -291,17 +299,17 @@ impl Recorder {
         let counts = neighbour_counts(sim);
         let front_m = front_with(sim, sim.setup.flow_axis, &counts).unwrap_or(f64::NAN);
         let dx = sim.setup.dx;
-        let (flow_distance_m, stop_speed, armed_from_s) = match &sim.setup.lflow {
-            Some(l) => (
-                flow_distance_with(sim, l.gate_face_x_m, l.floor_y_m, &counts),
-                l.stop_speed_m_s,
-                l.gate_open_s,
-            ),
-            None => {
+        let flow_distance_m = match self.flow.origin {
+            FlowOrigin::FloorFront {
+                face_x_m,
+                floor_y_m,
+            } => flow_distance_with(sim, face_x_m, floor_y_m, &counts),
+            FlowOrigin::InitialFront => {
                 let f0 = *self.front0.get_or_insert(front_m);
-                (front_m - f0, 0.015, 0.0)
+                front_m - f0
             }
         };
+        let (stop_speed, armed_from_s) = (self.flow.stop_speed_m_s, self.flow.armed_from_s);
         let window = FLOW_VELOCITY_WINDOW_S.max(sim.setup.case.output_interval_s);
         let t = sim.time_s;
         let flow_velocity_m_s = self

@@ -36,12 +36,9 @@ pub struct Probe<const D: usize> {
 /// Everything resolved from a case, before particles are bound to a solver.
 #[derive(Clone, Debug)]
 pub struct Setup<const D: usize> {
-    /// The case as resolved: with an `[lflow]` section, the L-flow fluid block, box and gate
-    /// added to its own blocks and walls (`LflowConfig::expand`).
+    /// The case (a study's sections, such as `[lflow]`, already expanded into fluid blocks and
+    /// walls by the study).
     pub case: Case,
-    /// The case as read (what checkpoints store and hash: expanding it again must give the
-    /// same particles).
-    pub case_as_given: Case,
     /// dx (m).
     pub dx: f64,
     /// The kernel.
@@ -74,8 +71,6 @@ pub struct Setup<const D: usize> {
     pub flow_axis: usize,
     /// Tallest fluid column along gravity (m).
     pub fluid_height_m: f64,
-    /// L-flow measurement places (cases with `[lflow]`).
-    pub lflow: Option<crate::lflow::LflowMeasure>,
 }
 
 struct Problems {
@@ -117,20 +112,6 @@ impl<const D: usize> Setup<D> {
     /// Validates and resolves a case; every problem found is reported.
     pub fn new(case: &Case, file: &Path) -> Result<Self, CaseError> {
         let mut pr = Problems { list: Vec::new() };
-        let case_as_given = case.clone();
-        let expanded;
-        let mut lflow = None;
-        let case = match &case.lflow {
-            Some(l) => {
-                for (key, msg) in l.validate(case.dx_m) {
-                    pr.push(&key, msg);
-                }
-                lflow = Some(l.measure(case.dx_m));
-                expanded = l.expand(case);
-                &expanded
-            }
-            None => case,
-        };
         let dx = case.dx_m;
         pr.range("dx_m", dx, dx > 0.0, "> 0 m");
         pr.range(
@@ -720,8 +701,6 @@ impl<const D: usize> Setup<D> {
             ArtificialPressure::new::<D, _>(case.sph.artificial_pressure, &kernel, dx);
         Ok(Self {
             case: case.clone(),
-            case_as_given,
-            lflow,
             dx,
             kernel,
             artificial_pressure,

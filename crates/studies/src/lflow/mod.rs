@@ -1,2 +1,5 @@
-//! The paper's L-flow study (Cao & Li 2017, Sections 3-4).
+//! The paper's L-flow study (Cao & Li 2017, Sections 3-4): the `[lflow]` geometry, its
+//! measurement places and stop rule ([`geometry`]), and the nine-run study with its report
+//! ([`report`]).
+pub mod geometry;
 pub mod report;

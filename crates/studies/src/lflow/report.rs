@@ -4,10 +4,11 @@
 //! `DIR/report.md` with the table of final flow distances and stop times, the check of the
 //! paper's findings, and the PNG plots (Figs. 7-12 of the paper).
 
-use rheosph_engine::case::Case;
 use rheosph_engine::io::atomic::write_atomic;
 use crate::plot::{FieldPlot, LinePlot, Series, Style};
-use rheosph_engine::run::{run_case_observed, RunOptions, RunSummary, Snapshot};
+use crate::case_file::CaseFile;
+use crate::runs::run_case_file;
+use rheosph_engine::run::{Control, OnOutput, RunOptions, RunSummary, Snapshot};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -86,14 +87,15 @@ pub struct LflowRun {
 }
 
 /// The cases with the options applied.
-pub fn cases(opts: &LflowOptions) -> Result<Vec<(String, Case)>, String> {
+pub fn cases(opts: &LflowOptions) -> Result<Vec<(String, CaseFile)>, String> {
     let mut out = Vec::new();
     for (name, text) in CASES {
         if !opts.only.is_empty() && !opts.only.iter().any(|o| o == name) {
             continue;
         }
-        let mut case = Case::from_toml(text, Path::new(&format!("cases/lflow/{name}.toml")))
+        let mut cf = CaseFile::from_toml(text, Path::new(&format!("cases/lflow/{name}.toml")))
             .map_err(|e| e.to_string())?;
+        let case = &mut cf.case;
         case.name = Some(name.to_string());
         if let Some(dx) = opts.dx_m {
             case.dx_m = dx;
@@ -103,7 +105,7 @@ pub fn cases(opts: &LflowOptions) -> Result<Vec<(String, Case)>, String> {
             case.output_interval_s = case.output_interval_s.min(t);
         }
         case.output.vtk = true;
-        out.push((name.to_string(), case));
+        out.push((name.to_string(), cf));
     }
     Ok(out)
 }
@@ -122,13 +124,12 @@ pub fn run_lflow(opts: &LflowOptions) -> Result<Vec<LflowRun>, String> {
     let next = Mutex::new(0usize);
     let slots: Vec<Mutex<Option<Result<LflowRun, String>>>> =
         (0..n).map(|_| Mutex::new(None)).collect();
-    let run_one = |name: &String, case: &Case| -> Result<LflowRun, String> {
+    let run_one = |name: &String, case: &CaseFile| -> Result<LflowRun, String> {
         let dir = opts.out_dir.join("runs").join(name);
         let _ = std::fs::remove_dir_all(&dir);
         let ro = RunOptions {
             out_dir: dir,
             threads: Some(opts.threads_per_job.max(1)),
-            quiet: true,
             end_time_s: None,
             overwrite: true,
             checkpoint_every_s: None,
@@ -138,11 +139,11 @@ pub fn run_lflow(opts: &LflowOptions) -> Result<Vec<LflowRun>, String> {
         let mut last: Option<Snapshot> = None;
         let mut next_snap = 0usize;
         let started = std::time::Instant::now();
-        let summary = run_case_observed(
+        let summary = run_case_file(
             case,
             Path::new(&format!("cases/lflow/{name}.toml")),
             &ro,
-            &mut |o| {
+            &mut OnOutput(|o: &rheosph_engine::run::Observation<'_>| {
                 let r = o.row;
                 series.push([
                     r.time_s,
@@ -158,7 +159,8 @@ pub fn run_lflow(opts: &LflowOptions) -> Result<Vec<LflowRun>, String> {
                     next_snap += 1;
                 }
                 last = Some(o.snapshot());
-            },
+                Control::Continue
+            }),
         )
         .map_err(|e| format!("{name}: {e}"))?;
         snaps.extend(last);
@@ -220,9 +222,15 @@ pub fn run_lflow(opts: &LflowOptions) -> Result<Vec<LflowRun>, String> {
 /// The run's front is within 2 dx of the channel's end wall.
 fn reached_end(r: &LflowRun) -> bool {
     let c = &r.summary.case;
-    c.lflow
-        .as_ref()
-        .is_some_and(|l| r.summary.final_flow_distance_m >= l.channel_length_m - 2.0 * c.dx_m)
+    let dx = c.get("dx_m").and_then(|v| v.as_f64());
+    let length = c
+        .get("lflow")
+        .and_then(|l| l.get("channel_length_m"))
+        .and_then(|v| v.as_f64());
+    match (dx, length) {
+        (Some(dx), Some(l)) => r.summary.final_flow_distance_m >= l - 2.0 * dx,
+        _ => false,
+    }
 }
 
 fn get<'a>(runs: &'a [LflowRun], name: &str) -> Option<&'a LflowRun> {

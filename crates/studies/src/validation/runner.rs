@@ -189,7 +189,6 @@ fn run(p: &Prepared, opts: &ValidateOptions) -> Result<RunSummary, Check> {
     let ro = RunOptions {
         out_dir: p.run_dir.clone(),
         threads: opts.threads,
-        quiet: true,
         end_time_s: None,
         overwrite: true,
         checkpoint_every_s: None,

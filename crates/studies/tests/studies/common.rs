@@ -2,7 +2,8 @@
 #![allow(dead_code)]
 
 use rheosph_engine::case::Case;
-use rheosph_engine::run::{run_case, RunOptions, RunSummary};
+use rheosph_engine::run::{run_case, NoObserver, RunOptions, RunSummary};
+use rheosph_studies::case_file::CaseFile;
 use std::path::{Path, PathBuf};
 
 /// The path of a shipped case file.
@@ -58,12 +59,29 @@ pub fn run(case: &Case, dir: &Path, threads: Option<usize>) -> RunSummary {
     let opts = RunOptions {
         out_dir: dir.to_path_buf(),
         threads,
-        quiet: true,
         end_time_s: None,
         overwrite: true,
         checkpoint_every_s: None,
     };
     run_case(case, Path::new("test.toml"), &opts).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Loads a shipped case file with its study sections (`[lflow]`).
+pub fn load_file(name: &str) -> CaseFile {
+    CaseFile::load(&case_path(name)).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Runs a case file (study sections and stop rules included) quietly into `dir`.
+pub fn run_file(cf: &CaseFile, dir: &Path, threads: Option<usize>) -> RunSummary {
+    let opts = RunOptions {
+        out_dir: dir.to_path_buf(),
+        threads,
+        end_time_s: None,
+        overwrite: true,
+        checkpoint_every_s: None,
+    };
+    rheosph_studies::runs::run_case_file(cf, Path::new("test.toml"), &opts, &mut NoObserver)
+        .unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// A viscous column collapse (Newtonian, mu = 100 Pa s, column 0.05 m x 0.1 m in a free-slip

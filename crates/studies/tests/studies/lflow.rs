@@ -7,34 +7,36 @@
 
 use crate::common;
 
-use common::{out_dir, run};
-use rheosph_engine::case::{Case, PressureScheme, Scheme};
+use common::{out_dir, run_file};
+use rheosph_engine::case::{PressureScheme, Scheme};
+use rheosph_studies::case_file::CaseFile;
 use rheosph_studies::lflow::report::CASES;
 use rheosph_studies::validation::closed_form::read_timeseries;
 use std::path::Path;
 
-fn coarse(name: &str, end_s: f64) -> Case {
+fn coarse(name: &str, end_s: f64) -> CaseFile {
     let text = CASES
         .iter()
         .find(|c| c.0 == name)
         .map(|c| c.1)
         .expect("case");
-    let mut c = Case::from_toml(text, Path::new(name)).expect("parse");
+    let mut cf = CaseFile::from_toml(text, Path::new(name)).expect("parse");
+    let c = &mut cf.case;
     c.dx_m = 0.01;
     c.end_time_s = end_s;
     c.output_interval_s = 0.05;
     c.output.vtk = false;
-    if let Some(l) = c.lflow.as_mut() {
+    if let Some(l) = cf.studies.lflow.as_mut() {
         l.stop_when_arrested = false;
     }
-    c
+    cf
 }
 
 /// Runs one coarse case; returns (time, flow distance) rows and checks the invariants.
 fn check_run(name: &str, end_s: f64) -> Vec<(f64, f64)> {
     let case = coarse(name, end_s);
     let dir = out_dir(&format!("lflow-{name}"));
-    let s = run(&case, &dir, None);
+    let s = run_file(&case, &dir, None);
     let ts = dir.join("timeseries.csv");
     let dist = read_timeseries(&ts, "flow_distance_m").expect("flow distance");
     let mass = read_timeseries(&ts, "mass_kg").expect("mass");
@@ -84,8 +86,12 @@ fn lflow_coarse_series_ordering() {
 /// 10 x 25 x 10 particles, the gate moves, one step runs and conserves mass.
 #[test]
 fn lflow_3d_sets_up_and_steps() {
-    let case = common::load("lflow_3d/series1_vgm_3d.toml");
-    let mut sim = rheosph_engine::run::build::<3>(&case, Path::new("series1_vgm_3d.toml")).expect("setup");
+    let file = Path::new("series1_vgm_3d.toml");
+    let case = common::load_file("lflow_3d/series1_vgm_3d.toml")
+        .run_input(file)
+        .expect("case")
+        .case;
+    let mut sim = rheosph_engine::run::build::<3>(&case, file).expect("setup");
     assert_eq!(sim.n_fluid(), 2500);
     assert!(
         sim.setup.wall_motion.iter().any(|m| m.is_some()),
@@ -112,14 +118,14 @@ fn implicit_run(
     theta: f64,
 ) -> std::path::PathBuf {
     let mut implicit = coarse(name, end_s);
-    assert_eq!(implicit.sph.scheme, Scheme::Implicit, "shipped scheme");
-    implicit.sph.implicit.pressure = pressure;
+    assert_eq!(implicit.case.sph.scheme, Scheme::Implicit, "shipped scheme");
+    implicit.case.sph.implicit.pressure = pressure;
     if let Some(a) = acoustic {
-        implicit.sph.implicit.acoustic_courant = a;
+        implicit.case.sph.implicit.acoustic_courant = a;
     }
-    implicit.sph.implicit.pressure_theta = theta;
+    implicit.case.sph.implicit.pressure_theta = theta;
     let di = out_dir(&format!("lflow-{name}-{tag}-implicit"));
-    run(&implicit, &di, None);
+    run_file(&implicit, &di, None);
     di
 }
 
@@ -127,9 +133,9 @@ fn implicit_run(
 /// its viscous step limit, about 3.2e-6 s for series 1).
 fn explicit_run(name: &str, end_s: f64, tag: &str) -> std::path::PathBuf {
     let mut explicit = coarse(name, end_s);
-    explicit.sph.scheme = Scheme::ExplicitWcsph;
+    explicit.case.sph.scheme = Scheme::ExplicitWcsph;
     let de = out_dir(&format!("lflow-{name}-{tag}-explicit"));
-    run(&explicit, &de, None);
+    run_file(&explicit, &de, None);
     de
 }
 

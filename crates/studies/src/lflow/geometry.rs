@@ -13,8 +13,8 @@
 //! `walls[1]` = the gate (a block `gate_thickness_m` thick, moving up); walls written in the case
 //! file come after them.
 
-use crate::case::{Case, FluidBlock};
-use crate::model::walls::{MotionConfig, WallCondition, WallConfig, WallShape};
+use rheosph_engine::case::{Case, FluidBlock};
+use rheosph_engine::model::walls::{MotionConfig, WallCondition, WallConfig, WallShape};
 use serde::Deserialize;
 
 /// `[lflow]`.
@@ -250,5 +250,33 @@ impl LflowConfig {
         out.walls.insert(1, gate);
         out.flow_axis = "x".into();
         out
+    }
+}
+
+/// The L-flow stop rule (`lflow.stop_when_arrested`), installed on a run by the study: the run
+/// ends at the flow stop, or when the front has reached the end wall of the channel.
+#[derive(Clone, Copy, Debug)]
+pub struct LflowStop {
+    /// Where the run is measured.
+    pub measure: LflowMeasure,
+}
+
+impl rheosph_engine::run::RunObserver for LflowStop {
+    fn output(&mut self, obs: &rheosph_engine::run::Observation<'_>) -> rheosph_engine::run::Control {
+        use rheosph_engine::run::Control;
+        let m = &self.measure;
+        if !m.stop_when_arrested {
+            return Control::Continue;
+        }
+        if let Some(t) = obs.flow_stop_time_s {
+            return Control::Stop(format!(
+                "flow stopped at {t} s (flow velocity below {} m/s)",
+                m.stop_speed_m_s
+            ));
+        }
+        if obs.row.flow_distance_m >= m.end_distance_m {
+            return Control::Stop("the front reached the end wall of the channel".into());
+        }
+        Control::Continue
     }
 }
