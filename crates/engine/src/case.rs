@@ -180,7 +180,7 @@ pub struct SphConfig {
     /// How sigma_n is found per particle for pressure-dependent rheology: "overburden"
     /// (default) or "pressure".
     #[serde(default)]
-    pub sigma_n: crate::forces::sigma_n::SigmaNMode,
+    pub sigma_n: crate::model::rheology::SigmaNMode,
     /// Experimental: the wall pressure force of Eq. 10 along the wall normal and gravity only
     /// (`forces::wall_pressure_direction`; default false, the whole kernel gradient as in
     /// Adami et al. 2012). See docs/equations.md "Wall pressure" for what it fixes and breaks.

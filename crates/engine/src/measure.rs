@@ -253,7 +253,8 @@ pub fn failed_means<const D: usize>(sim: &Simulation<D>, speed_m_s: f64) -> (f64
     let f = &s.fluid;
     let (mut st, mut se, mut n) = (0.0, 0.0, 0usize);
     for i in 0..f.len() {
-        let failed = f.state[i].failed || !matches!(s.rheology, crate::model::rheology::Rheology::Vgm(_));
+        let failed =
+            f.state[i].failed || !matches!(s.rheology, crate::model::rheology::Rheology::Vgm(_));
         if !failed || f.v[i].norm() <= speed_m_s {
             continue;
         }

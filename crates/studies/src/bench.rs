@@ -12,10 +12,10 @@
 //! Each run gives one [`BenchRow`]; the table goes to stdout, `DIR/bench.md` and
 //! `DIR/bench.json`, with the 2-thread speed-up (ratio of particle-step rates) per case.
 
-use rheosph_engine::case::Case;
-use rheosph_engine::io::atomic::write_atomic;
 use crate::case_file::CaseFile;
 use crate::runs::run_case_file;
+use rheosph_engine::case::Case;
+use rheosph_engine::io::atomic::write_atomic;
 use rheosph_engine::run::{build, run_case, NoObserver, RunOptions};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -467,8 +467,8 @@ fn load_lflow() -> Result<(CaseFile, PathBuf), String> {
 /// sampled rate; the explicit step is viscosity-limited, so its dt hardly changes during the
 /// run). Prints a table and writes `bench_lflow.md` and `bench_lflow.json`.
 pub fn run_lflow_bench(opts: &LflowBenchOptions) -> Result<LflowReport, String> {
-    use rheosph_engine::case::Scheme;
     use crate::validation::closed_form::read_timeseries;
+    use rheosph_engine::case::Scheme;
     let (case, path) = load_lflow()?;
     let mut timed = case.clone();
     timed.case.output.vtk = false;

@@ -48,7 +48,11 @@ fn header_key(line: &str) -> Option<&str> {
     let s = s.split('#').next().unwrap_or("").trim_end();
     let inner = s.strip_prefix("[[").and_then(|r| r.strip_suffix("]]"));
     let inner = inner.or_else(|| s.strip_prefix('[').and_then(|r| r.strip_suffix(']')))?;
-    let first = inner.split('.').next()?.trim().trim_matches(|c| c == '"' || c == '\'');
+    let first = inner
+        .split('.')
+        .next()?
+        .trim()
+        .trim_matches(|c| c == '"' || c == '\'');
     let bare = !first.is_empty()
         && first
             .chars()
@@ -129,10 +133,7 @@ impl CaseFile {
     pub fn as_given(&self) -> serde_json::Value {
         let mut v = serde_json::to_value(&self.case).unwrap_or_default();
         if let Some(map) = v.as_object_mut() {
-            let at = map
-                .keys()
-                .position(|k| k == "health")
-                .unwrap_or(map.len());
+            let at = map.keys().position(|k| k == "health").unwrap_or(map.len());
             let lflow = serde_json::to_value(&self.studies.lflow).unwrap_or_default();
             map.shift_insert(at, "lflow".to_string(), lflow);
         }

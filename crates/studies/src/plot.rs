@@ -347,9 +347,10 @@ fn check_size(w: u32, h: u32) -> Result<(), PlotError> {
     }
 }
 
-/// Renders with `draw` into a temporary PNG next to `path`, then renames it
-/// over `path`. Panics inside the renderer are turned into errors.
-fn write_atomic<F>(path: &Path, size: (u32, u32), draw: F) -> Result<(), PlotError>
+/// Renders with `draw` into a scratch PNG next to `path` (the encoder writes only to a file),
+/// then writes its bytes to `path` with the engine's atomic write (temp file, fsync, rename)
+/// and removes the scratch file. Panics inside the renderer are turned into errors.
+fn render_png<F>(path: &Path, size: (u32, u32), draw: F) -> Result<(), PlotError>
 where
     F: FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<(), PlotError>,
 {
@@ -365,24 +366,25 @@ where
     };
     let n = COUNTER.fetch_add(1, Ordering::Relaxed);
     // The `.png` extension tells the encoder which format to write.
-    let tmp = dir.join(format!(
-        ".{}.{}-{n}.tmp.png",
+    let scratch = dir.join(format!(
+        ".{}.{}-{n}.render.png",
         name.to_string_lossy(),
         std::process::id()
     ));
     let rendered = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        let root = BitMapBackend::new(&tmp, size).into_drawing_area();
+        let root = BitMapBackend::new(&scratch, size).into_drawing_area();
         root.fill(&WHITE).map_err(perr("fill background"))?;
         draw(&root)?;
         root.present().map_err(perr("encode PNG"))
     }))
     .unwrap_or_else(|_| Err(PlotError("renderer panicked".to_string())));
     let result = rendered
-        .and_then(|()| std::fs::rename(&tmp, path).map_err(perr("rename temporary PNG")))
+        .and_then(|()| std::fs::read(&scratch).map_err(perr("read the rendered PNG")))
+        .and_then(|bytes| {
+            rheosph_engine::io::atomic::write_atomic(path, &bytes).map_err(perr("write PNG"))
+        })
         .map_err(|e| PlotError(format!("{} ({})", e.0, path.display())));
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
+    let _ = std::fs::remove_file(&scratch);
     result
 }
 
@@ -469,7 +471,7 @@ impl LinePlot {
     /// Renders the plot as a `width_px` × `height_px` PNG at `path`
     /// (written atomically via a temporary file in the same directory).
     pub fn save_png(&self, path: &Path, width_px: u32, height_px: u32) -> Result<(), PlotError> {
-        write_atomic(path, (width_px, height_px), |root| self.draw(root))
+        render_png(path, (width_px, height_px), |root| self.draw(root))
     }
 
     /// Raises the top of an automatic y range so that the data in the
@@ -779,7 +781,7 @@ impl FieldPlot {
             return Err(PlotError(format!("width {width_px} px too small")));
         }
         let height = self.height_for_width(width_px);
-        write_atomic(path, (width_px, height), |root| self.draw(root, &lay))
+        render_png(path, (width_px, height), |root| self.draw(root, &lay))
     }
 
     /// Draws the snapshot onto a drawing area.

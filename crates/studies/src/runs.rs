@@ -53,10 +53,7 @@ pub fn resume_dir(
 ) -> Result<RunSummary, RunError> {
     let (ck_path, ck) = run::latest_checkpoint(dir)?;
     let (cf, file) = match case_file {
-        Some(p) => (
-            CaseFile::load(p).map_err(RunError::Case)?,
-            p.to_path_buf(),
-        ),
+        Some(p) => (CaseFile::load(p).map_err(RunError::Case)?, p.to_path_buf()),
         None => (
             CaseFile::from_as_given(&ck.case_json).map_err(|e| {
                 RunError::Usage(format!(

@@ -18,14 +18,14 @@
 //! rayon, so the result does not depend on the thread count.
 
 use crate::base::dim::{deviator, shear_rate_invariant, sym, Tensor, Vector};
-use crate::model::eos::Tait;
 use crate::base::kernel::{CubicSpline, Kernel};
-use crate::particles::neighbours::{Domain, NeighbourList};
-use crate::particles::{Derived, Fluid, Walls};
+use crate::model::eos::Tait;
 use crate::model::rheology::Rheology;
 use crate::model::walls::repulsive::Repulsive;
-use crate::model::walls::slip::murata_acceleration;
+use crate::model::walls::slip::{murata_acceleration, NearestSlipWall};
 use crate::model::walls::WallCondition;
+use crate::particles::neighbours::{Domain, NeighbourList};
+use crate::particles::{Derived, Fluid, Walls};
 use rayon::prelude::*;
 
 /// Everything a force evaluation needs besides the particles.
@@ -75,15 +75,7 @@ pub struct ForceContext<'a, const D: usize> {
     pub artificial_pressure: crate::forces::artificial_pressure::ArtificialPressure,
 }
 
-const MIN_CHUNK: usize = 64;
-/// Largest run of particles one rayon job takes in the per-particle force passes. Rayon's
-/// adaptive splitting leaves a few large pieces per thread, and where the work per particle
-/// varies (a free surface, wall neighbours, a splash) one thread then waits for the other's
-/// last piece: the momentum pass of the 20k dam break ran 1.75x faster on 2 threads than on 1,
-/// and 1.89-1.99x with pieces of at most 512 particles (docs: README "Performance").
-pub(crate) const MAX_CHUNK: usize = 512;
-/// The same for the cheap streaming passes (predictor, corrector, limits, checks).
-pub(crate) const STREAM_CHUNK: usize = 2048;
+use crate::base::parallel::{FORCE_MAX_CHUNK as MAX_CHUNK, MIN_CHUNK};
 
 /// The discretisation of the viscous force `div(tau)` in Eq. 10.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Deserialize, serde::Serialize)]
@@ -880,7 +872,7 @@ fn momentum_as<const D: usize, const PERIODIC: bool>(
                 }
             }
             // Walls: viscous coupling (fluid stress mirrored), repulsion, slip traction.
-            let mut nearest_slip: Option<(f64, usize, f64)> = None; // (r2, wall particle, d_i)
+            let mut nearest_slip = NearestSlipWall::default();
             for &w in nl_fw.of(i) {
                 let w = w as usize;
                 let r = ctx.domain.displacement_as::<PERIODIC>(&xi, &walls.x[w]);
@@ -953,13 +945,11 @@ fn momentum_as<const D: usize, const PERIODIC: bool>(
                 }
                 if let WallCondition::Murata { .. } = ctx.wall_conditions[walls.wall[w] as usize] {
                     let d_i = r.dot(&walls.normal[w]) - walls.depth[w];
-                    if d_i < ctx.dx + half_dx && nearest_slip.is_none_or(|(b, _, _)| r2 < b) {
-                        nearest_slip = Some((r2, w, d_i));
-                    }
+                    nearest_slip.offer(w, r2, d_i, ctx.dx);
                 }
             }
-            if let (Some((_, w, d_i)), true) = (nearest_slip, ctx.viscous_explicit) {
-                if d_i < ctx.dx {
+            if let (Some((w, _)), true) = (nearest_slip.contact(ctx.dx), ctx.viscous_explicit) {
+                {
                     if let WallCondition::Murata {
                         tau_sy_pa,
                         eta_s_pa_s_per_m,

@@ -13,29 +13,38 @@
 //! - `{ uniform_pa = S }`: the same sigma_n = S everywhere (a rheometer's imposed normal load;
 //!   used by the simple-shear validation).
 
-use crate::base::kernel::Kernel;
-use crate::solver::Simulation;
+use crate::base::dim::Vector;
+use crate::base::kernel::{CubicSpline, Kernel};
+use crate::particles::neighbours::{Domain, NeighbourList};
+use crate::particles::{Derived, Fluid};
 use rayon::prelude::*;
 
-/// How sigma_n is found per particle.
-#[derive(Clone, Copy, Debug, PartialEq, Default, serde::Deserialize, serde::Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum SigmaNMode {
-    /// rho0 |g| times the depth below the free surface above the particle.
-    #[default]
-    Overburden,
-    /// The smoothed compressive pressure, clamped at >= 0.
-    Pressure,
-    /// One value (Pa) for every particle, as in a rheometer under a set normal load (simple
-    /// shear tests); `sigma_n = { uniform_pa = 1000.0 }`.
-    #[serde(rename = "uniform_pa")]
-    UniformPa(f64),
+pub use crate::model::rheology::SigmaNMode;
+
+/// What sigma_n is computed from: the fluid, the body force and, for the `pressure` reading,
+/// the neighbour lists and the pressures of the last force evaluation.
+pub struct SigmaNInput<'a, const D: usize> {
+    /// The fluid particles.
+    pub fluid: &'a Fluid<D>,
+    /// Body force (m/s^2).
+    pub gravity: Vector<D>,
+    /// The simulation box.
+    pub domain: &'a Domain<D>,
+    /// Particle spacing dx (m).
+    pub dx: f64,
+    /// Reference density rho0 (kg/m^3).
+    pub rho0_kg_m3: f64,
+    /// The kernel.
+    pub kernel: &'a CubicSpline<D>,
+    /// Fluid-fluid neighbour lists.
+    pub neighbours: &'a NeighbourList,
+    /// Per-particle results of the last force evaluation (its pressures).
+    pub derived: &'a [Derived<D>],
 }
 
 /// Computes sigma_n (Pa) for every fluid particle into `out`.
-pub fn compute<const D: usize>(sim: &Simulation<D>, mode: SigmaNMode, out: &mut Vec<f64>) {
-    let s = &sim.setup;
-    let f = &s.fluid;
+pub fn compute<const D: usize>(s: &SigmaNInput<'_, D>, mode: SigmaNMode, out: &mut Vec<f64>) {
+    let f = s.fluid;
     out.resize(f.len(), 0.0);
     match mode {
         SigmaNMode::UniformPa(v) => out.iter_mut().for_each(|o| *o = v),
@@ -50,7 +59,7 @@ pub fn compute<const D: usize>(sim: &Simulation<D>, mode: SigmaNMode, out: &mut 
             let vert = (0..D)
                 .max_by(|&a, &b| up[a].abs().total_cmp(&up[b].abs()))
                 .unwrap_or(D - 1);
-            let dom = &s.domain;
+            let dom = s.domain;
             let dx = s.dx;
             let dims: Vec<usize> = (0..D)
                 .map(|k| {
@@ -82,17 +91,17 @@ pub fn compute<const D: usize>(sim: &Simulation<D>, mode: SigmaNMode, out: &mut 
                     top[c] = hgt;
                 }
             }
-            let rho_g = s.eos.rho0_kg_m3 * g;
+            let rho_g = s.rho0_kg_m3 * g;
             out.par_iter_mut().enumerate().for_each(|(i, o)| {
                 let depth = top[column(i)] - f.x[i].dot(&up) + 0.5 * dx;
                 *o = rho_g * depth.max(0.0);
             });
         }
         SigmaNMode::Pressure => {
-            let k = &s.kernel;
+            let k = s.kernel;
             let rc2 = k.support_radius().powi(2);
-            let nl = sim.fluid_neighbours();
-            let der = &sim.derived;
+            let nl = s.neighbours;
+            let der = s.derived;
             out.par_iter_mut().enumerate().for_each(|(i, o)| {
                 let w0 = k.w(0.0) * f.mass[i] / f.rho[i];
                 let (mut sw, mut sp) = (w0, w0 * der[i].p);

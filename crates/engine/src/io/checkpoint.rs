@@ -23,11 +23,11 @@
 //! [`Recorder`]: crate::io::run_output::Recorder
 
 use crate::base::dim::{from_slice, Tensor, Vector};
-use crate::solver::timestep::{DtLimit, Limits};
 use crate::io::atomic::write_atomic;
 use crate::io::run_output::RecorderState;
-use crate::particles::Derived;
 use crate::model::rheology::MaterialState;
+use crate::particles::Derived;
+use crate::solver::timestep::{DtLimit, Limits};
 use crate::solver::Simulation;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};

@@ -1,5 +1,5 @@
 //! Output writers: atomic file replacement and VTK snapshot files.
 pub mod atomic;
+pub mod checkpoint;
 pub mod run_output;
 pub mod vtk;
-pub mod checkpoint;

@@ -369,7 +369,7 @@ impl NeighbourList {
         self.counts
             .par_iter_mut()
             .with_min_len(LIST_CHUNK)
-            .with_max_len(crate::forces::MAX_CHUNK)
+            .with_max_len(crate::base::parallel::FORCE_MAX_CHUNK)
             .enumerate()
             .for_each(|(i, cnt)| {
                 let mut c = 0u32;
@@ -443,7 +443,7 @@ fn scan_query<const D: usize, const PERIODIC: bool>(
 }
 
 /// Queries per parallel task when building lists.
-const LIST_CHUNK: usize = 64;
+use crate::base::parallel::MIN_CHUNK as LIST_CHUNK;
 
 /// Per-query outputs that [`par_csr_for_each`] splits between threads: a mutable slice (one
 /// item per query), or a pair of them.

@@ -9,13 +9,13 @@
 //! `MemAvailable` of `/proc/meminfo` (where it cannot be read, only the hard limit of 2^32
 //! particles of the `u32` particle ids applies).
 
-use crate::case::{Case, HealthConfig};
 use crate::base::dim::{from_slice, Vector};
-use crate::particles::neighbours::{CellGrid, Domain};
-use crate::particles::{Derived, Fluid, Walls};
+use crate::case::{Case, HealthConfig};
 use crate::forces::{MomentumNeighbour, PairTerms, StrainNeighbour};
 use crate::model::rheology::MaterialState;
 use crate::model::walls::WallShape;
+use crate::particles::neighbours::{CellGrid, Domain};
+use crate::particles::{Derived, Fluid, Walls};
 use rayon::prelude::*;
 use std::mem::size_of;
 

@@ -9,17 +9,17 @@
 //!   square of the largest velocity, 5 g H for dam breaks), `r0 = dx`, `p1 = 12`, `p2 = 4`;
 //! - domain: the bounding box of fluid and walls enlarged by a quarter of its size plus 4 h.
 
-use crate::forces::artificial_pressure::ArtificialPressure;
-use crate::case::{axis_index, Case, CaseError};
 use crate::base::dim::{from_slice, Vector};
-use crate::model::eos::Tait;
 use crate::base::kernel::CubicSpline;
-use crate::particles::neighbours::Domain;
-use crate::particles::{Fluid, Walls};
+use crate::case::{axis_index, Case, CaseError};
+use crate::forces::artificial_pressure::ArtificialPressure;
+use crate::model::eos::Tait;
 use crate::model::rheology::{Rheology, SlipPreset};
 use crate::model::walls::motion::Motion;
 use crate::model::walls::repulsive::Repulsive;
 use crate::model::walls::{build_walls, WallCondition};
+use crate::particles::neighbours::Domain;
+use crate::particles::{Fluid, Walls};
 use std::path::Path;
 
 /// A resolved line probe.
@@ -39,6 +39,8 @@ pub struct Setup<const D: usize> {
     /// The case (a study's sections, such as `[lflow]`, already expanded into fluid blocks and
     /// walls by the study).
     pub case: Case,
+    /// The solver's parameters, resolved from the case.
+    pub params: crate::solver::params::SolverParams,
     /// dx (m).
     pub dx: f64,
     /// The kernel.
@@ -187,7 +189,7 @@ impl<const D: usize> Setup<D> {
             (0.0..=1.0).contains(&sph.skin_over_h),
             "in [0, 1]",
         );
-        if let crate::forces::sigma_n::SigmaNMode::UniformPa(v) = sph.sigma_n {
+        if let crate::model::rheology::SigmaNMode::UniformPa(v) = sph.sigma_n {
             pr.range(
                 "sph.sigma_n.uniform_pa",
                 v,
@@ -701,6 +703,7 @@ impl<const D: usize> Setup<D> {
             ArtificialPressure::new::<D, _>(case.sph.artificial_pressure, &kernel, dx);
         Ok(Self {
             case: case.clone(),
+            params: crate::solver::params::SolverParams::from_case(case),
             dx,
             kernel,
             artificial_pressure,

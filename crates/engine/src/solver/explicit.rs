@@ -7,8 +7,8 @@
 //!   `x^{n+1} = x^n + dt (v^n + v^{n+1}) / 2` (plus the XSPH correction when enabled).
 
 use crate::base::dim::Vector;
+use crate::base::parallel::STREAM_CHUNK;
 use crate::particles::neighbours::Domain;
-use crate::forces::STREAM_CHUNK;
 use rayon::prelude::*;
 
 /// Elements per parallel task when saving the step start.

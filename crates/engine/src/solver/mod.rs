@@ -4,19 +4,19 @@
 //! (Eq. 21) -> force evaluation at n+1/2 -> corrector (Eqs. 22-23) -> rheology state update
 //! (Eq. 26) -> health checks.
 
-use crate::case::{PressureScheme, Scheme};
 use crate::base::dim::Vector;
-use crate::solver::implicit::{ImplicitSolver, SolveStats};
-use crate::solver::explicit::{correct, predict, StepStart};
-use crate::solver::timestep::{choose, limits, DtLimit, Limits};
 use crate::base::kernel::Kernel;
-use crate::particles::neighbours::{CellGrid, NeighbourList};
-use crate::particles::Derived;
+use crate::case::{PressureScheme, Scheme};
 use crate::forces::{
     gather_strain_neighbours, momentum, strain_and_stress, wall_pressure, ForceContext,
     ForceScratch,
 };
+use crate::particles::neighbours::{CellGrid, NeighbourList};
+use crate::particles::Derived;
 use crate::setup::Setup;
+use crate::solver::explicit::{correct, predict, StepStart};
+use crate::solver::implicit::{ImplicitSolver, SolveStats};
+use crate::solver::timestep::{choose, limits, DtLimit, Limits};
 use rayon::prelude::*;
 use std::fmt;
 
@@ -55,23 +55,7 @@ impl fmt::Display for Divergence {
 
 impl std::error::Error for Divergence {}
 
-/// Health-check bounds.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct HealthBounds {
-    /// Allowed density ratio rho/rho0 band.
-    pub density_ratio: (f64, f64),
-    /// Smallest acceptable time step (s).
-    pub dt_floor_s: f64,
-}
-
-impl Default for HealthBounds {
-    fn default() -> Self {
-        Self {
-            density_ratio: (0.5, 1.5),
-            dt_floor_s: 1e-12,
-        }
-    }
-}
+pub use params::{HealthBounds, SolverParams};
 
 /// The solver: particles, neighbour search, scratch, clock.
 pub struct Simulation<const D: usize> {
@@ -125,7 +109,7 @@ impl<const D: usize> Simulation<D> {
     pub fn new(setup: Setup<D>) -> Result<Self, String> {
         let n = setup.fluid.len();
         let h = setup.kernel.smoothing_length();
-        let skin = setup.case.sph.skin_over_h * h;
+        let skin = setup.params.skin_over_h * h;
         let list_radius = setup.kernel.support_radius() + skin;
         let grid_f = CellGrid::new(&setup.domain, list_radius)?;
         let grid_w = CellGrid::new(&setup.domain, list_radius)?;
@@ -160,17 +144,11 @@ impl<const D: usize> Simulation<D> {
             },
             force_evals: 0,
             rebuilds: 0,
-            bounds: HealthBounds {
-                density_ratio: (
-                    setup.case.health.density_ratio_min,
-                    setup.case.health.density_ratio_max,
-                ),
-                dt_floor_s: setup.case.health.dt_floor_s,
-            },
+            bounds: setup.params.health,
             implicit: None,
             setup,
         };
-        if sim.setup.case.sph.scheme == Scheme::Implicit {
+        if sim.setup.params.scheme == Scheme::Implicit {
             sim.implicit = Some(Box::new(ImplicitSolver::new()));
         }
         sim.rebuild(true);
@@ -269,7 +247,7 @@ impl<const D: usize> Simulation<D> {
         let maxd = |a: &[Vector<D>], b: &[Vector<D>]| {
             a.par_iter()
                 .zip(b.par_iter())
-                .with_max_len(crate::forces::STREAM_CHUNK)
+                .with_max_len(crate::base::parallel::STREAM_CHUNK)
                 .map(|(x, y)| dom.displacement(x, y).norm_squared())
                 .reduce(|| 0.0, f64::max)
                 .sqrt()
@@ -288,7 +266,18 @@ impl<const D: usize> Simulation<D> {
     pub fn update_sigma_n(&mut self) {
         if self.setup.rheology.uses_sigma_n() {
             let mut out = std::mem::take(&mut self.sigma_n);
-            crate::forces::sigma_n::compute(self, self.setup.case.sph.sigma_n, &mut out);
+            let s = &self.setup;
+            let input = crate::forces::sigma_n::SigmaNInput {
+                fluid: &s.fluid,
+                gravity: s.gravity,
+                domain: &s.domain,
+                dx: s.dx,
+                rho0_kg_m3: s.eos.rho0_kg_m3,
+                kernel: &s.kernel,
+                neighbours: &self.nl_ff,
+                derived: &self.derived,
+            };
+            crate::forces::sigma_n::compute(&input, s.params.sigma_n, &mut out);
             self.sigma_n = out;
         }
     }
@@ -312,31 +301,18 @@ impl<const D: usize> Simulation<D> {
     /// for tests and diagnostics that set a state and read the rates.
     pub fn evaluate(&mut self) {
         let s = &self.setup;
-        let ctx = ForceContext {
-            kernel: &s.kernel,
-            eos: &s.eos,
-            rheology: &s.rheology,
-            domain: &s.domain,
-            gravity: s.gravity,
-            alpha: s.case.sph.alpha,
-            xsph_epsilon: s.case.sph.xsph_epsilon,
-            repulsive: s.repulsive,
-            wall_conditions: &s.wall_conditions,
-            dx: s.dx,
-            viscous: s.case.sph.viscous_operator,
-            dt_s: if self.dt_s > 0.0 {
-                self.dt_s
-            } else {
-                f64::INFINITY
-            },
-            viscous_explicit: self.implicit.is_none(),
-            pressure_explicit: !self.pressure_implicit(),
-            wall_projection: s.case.sph.wall_pressure_projection,
-            gradient_correction: s.case.sph.shear_rate_correction,
-            density_diffusion: s.case.sph.density_diffusion,
-            viscosity_mean: s.case.sph.viscosity_mean,
-            artificial_pressure: s.artificial_pressure,
+        let dt_s = if self.dt_s > 0.0 {
+            self.dt_s
+        } else {
+            f64::INFINITY
         };
+        let ctx = force_context(
+            s,
+            s.params.viscous_operator,
+            dt_s,
+            self.implicit.is_none(),
+            !self.pressure_implicit(),
+        );
         let sc = &mut self.scratch;
         sc.resize(s.fluid.len(), self.nl_ff.pairs());
         gather_strain_neighbours(&s.fluid, &mut sc.strain);
@@ -385,16 +361,16 @@ impl<const D: usize> Simulation<D> {
     /// Whether the pressure is integrated implicitly (`scheme = "implicit"` with
     /// `sph.implicit.pressure = "implicit"`).
     pub fn pressure_implicit(&self) -> bool {
-        self.setup.case.sph.scheme == Scheme::Implicit
-            && self.setup.case.sph.implicit.pressure == PressureScheme::Implicit
+        self.setup.params.scheme == Scheme::Implicit
+            && self.setup.params.implicit.pressure == PressureScheme::Implicit
     }
 
     pub(crate) fn dt_from(&self, lim: &Limits) -> (f64, DtLimit) {
-        let (dt, mut which) = choose(lim, self.setup.case.sph.cfl);
+        let (dt, mut which) = choose(lim, self.setup.params.cfl);
         if which == DtLimit::Courant && self.pressure_implicit() {
             which = DtLimit::Velocity;
         }
-        match self.setup.case.sph.max_dt_s {
+        match self.setup.params.max_dt_s {
             Some(cap) if dt > cap => (cap, DtLimit::Max),
             _ => (dt, which),
         }
@@ -404,7 +380,7 @@ impl<const D: usize> Simulation<D> {
         let s = &self.setup;
         let mut l = limits(
             s.kernel.smoothing_length(),
-            s.case.sph.viscous_dt_factor,
+            s.params.viscous_dt_factor,
             &self.acc,
             &self.derived,
             &s.fluid.rho,
@@ -434,7 +410,7 @@ impl<const D: usize> Simulation<D> {
             // The artificial viscosity of Eq. 12 stays explicit: it acts as a kinematic
             // viscosity alpha h c / 8 (Monaghan 2005), so the diffusion limit 0.125 h^2 / nu
             // gives h / (alpha c).
-            let alpha = s.case.sph.alpha;
+            let alpha = s.params.alpha;
             if cmax > 0.0 {
                 if alpha > 0.0 {
                     l.viscous_s = l.viscous_s.min(h / (alpha * cmax));
@@ -442,7 +418,7 @@ impl<const D: usize> Simulation<D> {
                 // The acoustic Courant number c dt / h: backward Euler damps the pressure waves
                 // it resolves poorly, and the L-flow departs from the explicit run when it
                 // exceeds about 0.5 (docs/equations.md section 13).
-                l.acoustic_s = s.case.sph.implicit.acoustic_courant * h / cmax;
+                l.acoustic_s = s.params.implicit.acoustic_courant * h / cmax;
             }
         }
         l
@@ -567,7 +543,7 @@ impl<const D: usize> Simulation<D> {
         self.time_s = t0 + dt;
         self.step += 1;
         self.move_walls(self.time_s);
-        if failed.is_none() && self.setup.case.sph.shifting > 0.0 {
+        if failed.is_none() && self.setup.params.shifting > 0.0 {
             self.shift_particles(dt);
         }
         let health = match failed {
@@ -601,7 +577,7 @@ impl<const D: usize> Simulation<D> {
             &s.walls,
             &self.nl_ff,
             &self.nl_fw,
-            s.case.sph.shifting,
+            s.params.shifting,
             dt,
             &mut self.shift,
         );
@@ -662,7 +638,7 @@ impl<const D: usize> Simulation<D> {
         };
         let bad = (0..f.len())
             .into_par_iter()
-            .with_max_len(crate::forces::STREAM_CHUNK)
+            .with_max_len(crate::base::parallel::STREAM_CHUNK)
             .find_first(|&i| {
                 !finite(i) || !(lo..=hi).contains(&(f.rho[i] / rho0)) || !dom.contains(&f.x[i])
             });
@@ -683,4 +659,37 @@ impl<const D: usize> Simulation<D> {
 
 pub mod explicit;
 pub mod implicit;
+pub mod params;
 pub mod timestep;
+
+/// The force context of a force evaluation: the setup's models and parameters, with the
+/// viscous operator, the time step and which of viscosity and pressure are explicit.
+pub(crate) fn force_context<const D: usize>(
+    s: &Setup<D>,
+    viscous: crate::forces::ViscousOperator,
+    dt_s: f64,
+    viscous_explicit: bool,
+    pressure_explicit: bool,
+) -> ForceContext<'_, D> {
+    ForceContext {
+        kernel: &s.kernel,
+        eos: &s.eos,
+        rheology: &s.rheology,
+        domain: &s.domain,
+        gravity: s.gravity,
+        alpha: s.params.alpha,
+        xsph_epsilon: s.params.xsph_epsilon,
+        repulsive: s.repulsive,
+        wall_conditions: &s.wall_conditions,
+        dx: s.dx,
+        viscous,
+        dt_s,
+        viscous_explicit,
+        pressure_explicit,
+        wall_projection: s.params.wall_pressure_projection,
+        gradient_correction: s.params.shear_rate_correction,
+        density_diffusion: s.params.density_diffusion,
+        viscosity_mean: s.params.viscosity_mean,
+        artificial_pressure: s.artificial_pressure,
+    }
+}

@@ -73,7 +73,7 @@ pub fn limits<const D: usize>(
         .par_iter()
         .zip(derived.par_iter())
         .zip(rho.par_iter())
-        .with_max_len(crate::forces::STREAM_CHUNK)
+        .with_max_len(crate::base::parallel::STREAM_CHUNK)
         .map(|((a, d), &r)| {
             let ratio = if d.viscosity > 0.0 {
                 d.viscosity / r

@@ -10,8 +10,8 @@
 //! is tested in `tests/robustness.rs`). `PROPTEST_CASES` raises the counts for a longer run.
 
 use proptest::prelude::*;
-use rheosph_engine::case::Case;
 use rheosph_engine::base::dim::from_slice;
+use rheosph_engine::case::Case;
 use rheosph_engine::setup::checks::estimate_fluid_particles;
 use rheosph_engine::setup::{dimension_of, Setup};
 use std::path::Path;

@@ -2,8 +2,8 @@
 //! the overburden rho g d (validation.md section 1: Table 2's sigma_n behaves like one).
 
 use rheosph_engine::case::Case;
-use rheosph_engine::run::build;
 use rheosph_engine::forces::sigma_n::SigmaNMode;
+use rheosph_engine::run::build;
 use std::path::Path;
 
 fn column(mode: &str) -> Case {

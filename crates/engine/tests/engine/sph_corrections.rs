@@ -2,8 +2,8 @@
 //! properties (docs/equations.md "Kernel-gradient correction of the shear rate" and "Density
 //! diffusion"; docs/case-format.md `max_dt_s`).
 
-use rheosph_engine::case::Case;
 use rheosph_engine::base::dim::Vector;
+use rheosph_engine::case::Case;
 use rheosph_engine::run::build;
 use rheosph_engine::solver::Simulation;
 use std::path::Path;

@@ -10,7 +10,8 @@ fn bin() -> Command {
 
 fn case_text() -> String {
     std::fs::read_to_string(
-        PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")).join("cases/hydrostatic_2d.toml"),
+        PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+            .join("cases/hydrostatic_2d.toml"),
     )
     .expect("case")
 }
@@ -91,7 +92,10 @@ fn several_problems_are_reported_at_once() {
 fn check_prints_counts_and_first_dt() {
     let out = bin()
         .arg("check")
-        .arg(PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")).join("cases/hydrostatic_2d.toml"))
+        .arg(
+            PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+                .join("cases/hydrostatic_2d.toml"),
+        )
         .output()
         .expect("run");
     assert!(out.status.success());

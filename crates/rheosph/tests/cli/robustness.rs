@@ -423,13 +423,16 @@ fn check_resume(tag: &str, text: &str, every: f64, half_t: f64, end_t: f64, rows
         &"2",
     ]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
-    let mid = rheosph_engine::io::checkpoint::read(&half.join("checkpoint/latest.bin")).expect("mid");
+    let mid =
+        rheosph_engine::io::checkpoint::read(&half.join("checkpoint/latest.bin")).expect("mid");
     assert!((mid.sim.time_s - half_t).abs() < 1e-9, "{}", mid.sim.time_s);
     let o = run(&[&"run", &"--resume", &half, &"--quiet", &"--threads", &"1"]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     assert_same_outputs(&full, &half);
-    let a = rheosph_engine::io::checkpoint::read(&full.join("checkpoint/latest.bin")).expect("full");
-    let b = rheosph_engine::io::checkpoint::read(&half.join("checkpoint/latest.bin")).expect("half");
+    let a =
+        rheosph_engine::io::checkpoint::read(&full.join("checkpoint/latest.bin")).expect("full");
+    let b =
+        rheosph_engine::io::checkpoint::read(&half.join("checkpoint/latest.bin")).expect("half");
     assert!((a.sim.time_s - end_t).abs() < 1e-9, "{}", a.sim.time_s);
     assert!(a.sim == b.sim, "final solver states differ");
     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
@@ -537,7 +540,8 @@ fn sigterm_writes_a_checkpoint_and_resume_completes() {
         err.contains("interrupted") && err.contains("--resume"),
         "{err}"
     );
-    let ck = rheosph_engine::io::checkpoint::read(&out.join("checkpoint/latest.bin")).expect("checkpoint");
+    let ck = rheosph_engine::io::checkpoint::read(&out.join("checkpoint/latest.bin"))
+        .expect("checkpoint");
     assert!(
         ck.sim.time_s > 0.0 && ck.sim.time_s < 2.0,
         "{}",

@@ -262,7 +262,10 @@ pub struct LflowStop {
 }
 
 impl rheosph_engine::run::RunObserver for LflowStop {
-    fn output(&mut self, obs: &rheosph_engine::run::Observation<'_>) -> rheosph_engine::run::Control {
+    fn output(
+        &mut self,
+        obs: &rheosph_engine::run::Observation<'_>,
+    ) -> rheosph_engine::run::Control {
         use rheosph_engine::run::Control;
         let m = &self.measure;
         if !m.stop_when_arrested {

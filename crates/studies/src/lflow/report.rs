@@ -4,10 +4,10 @@
 //! `DIR/report.md` with the table of final flow distances and stop times, the check of the
 //! paper's findings, and the PNG plots (Figs. 7-12 of the paper).
 
-use rheosph_engine::io::atomic::write_atomic;
-use crate::plot::{FieldPlot, LinePlot, Series, Style};
 use crate::case_file::CaseFile;
+use crate::plot::{FieldPlot, LinePlot, Series, Style};
 use crate::runs::run_case_file;
+use rheosph_engine::io::atomic::write_atomic;
 use rheosph_engine::run::{Control, OnOutput, RunOptions, RunSummary, Snapshot};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};

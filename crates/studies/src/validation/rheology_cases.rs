@@ -18,8 +18,8 @@
 //!   `rho g h / (8 mu)` (plane-strain extension, Trouton viscosity `4 mu`), the check of the
 //!   viscous traction at a free surface.
 
-use rheosph_engine::case::Case;
 use rheosph_engine::base::kernel::Kernel;
+use rheosph_engine::case::Case;
 use rheosph_engine::measure;
 use rheosph_engine::model::rheology::Rheology;
 use rheosph_engine::run::build;

@@ -11,14 +11,14 @@
 //! - `dam_break_2d` (2.4): the front against Martin & Moyce (1952), unshifted and shifted;
 //! - `dam_break_3d`: runs to its end time without diverging, mass conserved.
 
-use rheosph_engine::case::Case;
-use rheosph_engine::io::atomic::write_atomic;
 use crate::plot::{LinePlot, Series, Style};
-use rheosph_engine::run::{run_case, RunOptions, RunSummary};
 use crate::validation::closed_form::{
     front_errors, hydrostatic_errors, martin_moyce, poiseuille_exact, profile_l2_errors,
     read_probe, read_timeseries, settled_kinetic_energy_ratio,
 };
+use rheosph_engine::case::Case;
+use rheosph_engine::io::atomic::write_atomic;
+use rheosph_engine::run::{run_case, RunOptions, RunSummary};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 

@@ -4,11 +4,13 @@
 use crate::common;
 
 use common::{load, out_dir, run};
-use rheosph_engine::case::{Case, Scheme};
 use rheosph_engine::base::dim::Vector;
+use rheosph_engine::case::{Case, Scheme};
 use rheosph_engine::run::build;
 use rheosph_engine::solver::Simulation;
-use rheosph_studies::validation::closed_form::{poiseuille_exact, profile_l2_errors, read_probe, read_timeseries};
+use rheosph_studies::validation::closed_form::{
+    poiseuille_exact, profile_l2_errors, read_probe, read_timeseries,
+};
 use std::path::Path;
 
 fn implicit(mut case: Case) -> Case {

@@ -8,7 +8,9 @@ use common::{load, out_dir, run};
 use rheosph_engine::case::{Case, PressureScheme, Scheme};
 use rheosph_engine::run::build;
 use rheosph_engine::solver::Simulation;
-use rheosph_studies::validation::closed_form::{poiseuille_exact, profile_l2_errors, read_probe, read_timeseries};
+use rheosph_studies::validation::closed_form::{
+    poiseuille_exact, profile_l2_errors, read_probe, read_timeseries,
+};
 use std::path::Path;
 
 fn implicit_pressure(mut case: Case) -> Case {

@@ -371,7 +371,8 @@ fn shuffled_newtonian_film_needs_shifting() {
     case.material.tau0_pa = Some(0.0);
     let exact = 1000.0 * 0.75 * 0.02 * 0.02 / (2.0 * 2.0);
     case.sph.shifting = 2.0;
-    let r = rheosph_studies::validation::rheology_cases::bingham_film_shuffled(&case, 0.2).expect("run");
+    let r = rheosph_studies::validation::rheology_cases::bingham_film_shuffled(&case, 0.2)
+        .expect("run");
     assert!(
         (r.exact_m_s - exact).abs() < 1e-4 * exact,
         "{}",
@@ -384,7 +385,8 @@ fn shuffled_newtonian_film_needs_shifting() {
         "with shifting: surface speed off by {e:+.4}"
     );
     case.sph.shifting = 0.0;
-    let r = rheosph_studies::validation::rheology_cases::bingham_film_shuffled(&case, 0.2).expect("run");
+    let r = rheosph_studies::validation::rheology_cases::bingham_film_shuffled(&case, 0.2)
+        .expect("run");
     let e = r.surface_speed_m_s / exact - 1.0;
     eprintln!("no shifting: {e:+.4}");
     assert!(
@@ -426,7 +428,8 @@ fn explore_bingham_film() {
         case.sph.scheme = rheosph_engine::case::Scheme::ExplicitWcsph;
     }
     let jitter = std::env::var("JITTER").map_or(0.0, |v| v.parse().expect("JITTER"));
-    let r = rheosph_studies::validation::rheology_cases::bingham_film_shuffled(&case, jitter).expect("run");
+    let r = rheosph_studies::validation::rheology_cases::bingham_film_shuffled(&case, jitter)
+        .expect("run");
     eprintln!(
         "dx {} m: surface speed {:.4e} m/s, exact {:.4e} m/s ({:+.1} %)",
         case.dx_m,

@@ -7,8 +7,8 @@
 use crate::common;
 
 use common::load;
-use rheosph_engine::case::{Case, Scheme};
 use rheosph_engine::base::dim::{Tensor, Vector};
+use rheosph_engine::case::{Case, Scheme};
 use rheosph_engine::forces::{transpose_stress, ViscousOperator};
 use rheosph_engine::run::build;
 use rheosph_studies::validation::rheology_cases::{viscous_sheet, SheetSample};

@@ -339,3 +339,19 @@ mod tests {
         assert_eq!(errs[1].to_string(), "material.tau0_pa = -2.5: must be >= 0");
     }
 }
+
+/// The reading of sigma_n, the normal stress on the shear plane of the pressure-dependent
+/// rheology (VGM, Eqs. 17-18); computed per particle by `forces::sigma_n`.
+#[derive(Clone, Copy, Debug, PartialEq, Default, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SigmaNMode {
+    /// rho0 |g| times the depth below the free surface above the particle.
+    #[default]
+    Overburden,
+    /// The smoothed compressive pressure, clamped at >= 0.
+    Pressure,
+    /// One value (Pa) for every particle, as in a rheometer under a set normal load (simple
+    /// shear tests); `sigma_n = { uniform_pa = 1000.0 }`.
+    #[serde(rename = "uniform_pa")]
+    UniformPa(f64),
+}

@@ -212,3 +212,48 @@ mod tests {
         assert!((a[0] + 0.52).abs() < 1e-9, "{a:?}");
     }
 }
+
+/// The wall particle Murata's law acts from, for one fluid particle: of the Murata wall
+/// particles it sees whose wall surface is less than 1.5 dx away (`d_i = r . n - depth`), the
+/// nearest one (by the distance between the particles); the law applies when that particle's
+/// wall surface is less than dx away (the fluid particle is in the first row). One rule for the
+/// explicit momentum pass and the implicit stick/slip impulse.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NearestSlipWall {
+    best: Option<(f64, usize, f64)>,
+}
+
+impl NearestSlipWall {
+    /// Offers wall particle `w`, a Murata wall particle, at squared distance `r2` whose wall
+    /// surface is `d_i` away from the fluid particle (m).
+    #[inline]
+    pub fn offer(&mut self, w: usize, r2: f64, d_i: f64, dx: f64) {
+        if d_i < dx + 0.5 * dx && self.best.is_none_or(|(b, _, _)| r2 < b) {
+            self.best = Some((r2, w, d_i));
+        }
+    }
+
+    /// The wall particle and the wall distance `d_i` (m) if the law applies.
+    #[inline]
+    pub fn contact(&self, dx: f64) -> Option<(usize, f64)> {
+        self.best
+            .and_then(|(_, w, d_i)| (d_i < dx).then_some((w, d_i)))
+    }
+}
+
+#[cfg(test)]
+mod nearest_tests {
+    use super::NearestSlipWall;
+
+    #[test]
+    fn nearest_within_one_and_a_half_dx_applies_within_dx() {
+        let dx = 0.01;
+        let mut n = NearestSlipWall::default();
+        n.offer(1, 4e-4, 0.012, dx); // within 1.5 dx, not within dx
+        assert_eq!(n.contact(dx), None);
+        n.offer(2, 1e-4, 0.005, dx); // nearer and within dx
+        n.offer(3, 2e-4, 0.001, dx); // farther: not taken
+        n.offer(4, 1e-5, 0.02, dx); // beyond 1.5 dx: not taken
+        assert_eq!(n.contact(dx), Some((2, 0.005)));
+    }
+}

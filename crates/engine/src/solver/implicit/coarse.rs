@@ -318,8 +318,8 @@ impl<const D: usize> CoarseSpace<D> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::solver::implicit::cg::{pcg, BlockOperator, CgScratch};
     use crate::particles::neighbours::{CellGrid, Domain};
+    use crate::solver::implicit::cg::{pcg, BlockOperator, CgScratch};
 
     /// A lattice of 30 x 8 particles with symmetric couplings `k` (scaled by `stiff`) over
     /// lists of radius 1.5 dx, mass 1: the matrix `A = M + K` of the viscous solve's form.

@@ -28,12 +28,12 @@ pub mod viscosity;
 
 use crate::base::dim::{Tensor, Vector};
 use crate::base::kernel::{CubicSpline, Kernel};
+use crate::forces::{continuity_change, ForceContext};
+use crate::model::walls::slip::{murata_acceleration, NearestSlipWall};
+use crate::model::walls::WallCondition;
 use crate::particles::neighbours::{Domain, NeighbourList};
 use crate::particles::Walls;
-use crate::forces::{continuity_change, ForceContext};
 use crate::solver::{Divergence, Simulation};
-use crate::model::walls::slip::murata_acceleration;
-use crate::model::walls::WallCondition;
 use cg::{dist2, dot, pcg, CgScratch};
 use rayon::prelude::*;
 use viscosity::{
@@ -41,12 +41,7 @@ use viscosity::{
     ViscousSystem, NO_WALL,
 };
 
-const MIN_CHUNK: usize = 64;
-/// Largest run of particles per rayon job in the implicit per-particle passes: pieces small
-/// enough that neither thread waits long for the other's last one (as
-/// `forces::MAX_CHUNK`; smaller here, for the L-flow's 2418 particles: 1 s of
-/// `cases/lflow/series1_vgm.toml` on 2 threads 16.56 / 16.20 s -> 16.17 / 15.77 s).
-pub(crate) const MAX_CHUNK: usize = 256;
+use crate::base::parallel::{IMPLICIT_MAX_CHUNK as MAX_CHUNK, MIN_CHUNK};
 
 /// Edge of the coarse level's aggregates over h (about 15 particles in 2D at h = 1.3 dx). On
 /// the paper's L-flow (first 3 s, 2 threads) 2h gave 7.3 CG iterations per step and 70.3 s,
@@ -286,7 +281,7 @@ impl<const D: usize> Simulation<D> {
                 .for_each(|(i, (vs, mw))| {
                     let mut v = s.fluid.v[i];
                     *mw = NO_WALL;
-                    let mut nearest: Option<(f64, usize, f64)> = None;
+                    let mut nearest = NearestSlipWall::default();
                     let wbase = nl_fw.offset(i);
                     for (k, &w) in nl_fw.of(i).iter().enumerate() {
                         let q = wbase + k;
@@ -297,15 +292,12 @@ impl<const D: usize> Simulation<D> {
                         if let WallCondition::Murata { .. } = conds[walls.wall[w] as usize] {
                             let r = s.domain.displacement(&s.fluid.x[i], &walls.x[w]);
                             let d_i = r.dot(&walls.normal[w]) - walls.depth[w];
-                            let r2 = r.norm_squared();
-                            if d_i < dx + 0.5 * dx && nearest.is_none_or(|(b, _, _)| r2 < b) {
-                                nearest = Some((r2, w, d_i));
-                            }
+                            nearest.offer(w, r.norm_squared(), d_i, dx);
                         }
                     }
-                    if let Some((_, w, d_i)) = nearest {
-                        if let (WallCondition::Murata { tau_sy_pa, .. }, true) =
-                            (conds[walls.wall[w] as usize], d_i < dx)
+                    if let Some((w, _)) = nearest.contact(dx) {
+                        if let WallCondition::Murata { tau_sy_pa, .. } =
+                            conds[walls.wall[w] as usize]
                         {
                             *mw = w as u32;
                             let nrm = walls.normal[w];
@@ -325,7 +317,7 @@ impl<const D: usize> Simulation<D> {
                 });
         }
         // Backward Euler on the viscous force with Picard passes on the viscosity.
-        let cfg = &s.case.sph.implicit;
+        let cfg = &s.params.implicit;
         sv.v_iter.clear();
         if start_from_v_n && self.start.v.len() == n {
             // After the implicit pressure `v*` carries the whole inviscid kick of the step
@@ -358,7 +350,7 @@ impl<const D: usize> Simulation<D> {
             sv.coarse_seen = self.rebuilds;
         }
         let transpose =
-            s.case.sph.viscous_operator == crate::forces::ViscousOperator::LaplacianTranspose;
+            s.params.viscous_operator == crate::forces::ViscousOperator::LaplacianTranspose;
         let mut pass = 0usize;
         let mut have_prev = false;
         loop {
@@ -408,7 +400,7 @@ impl<const D: usize> Simulation<D> {
                 ff: &sv.ff,
                 fw: &sv.fw,
                 eta: &sv.eta,
-                mean: s.case.sph.viscosity_mean,
+                mean: s.params.viscosity_mean,
                 murata: &sv.murata,
                 v_star: &sv.v_star,
                 dt,
@@ -595,7 +587,7 @@ impl<const D: usize> Simulation<D> {
         let zeros = vec![Vector::<D>::zeros(); n];
         let no_murata = vec![NO_WALL; n];
         let transpose =
-            s.case.sph.viscous_operator == crate::forces::ViscousOperator::LaplacianTranspose;
+            s.params.viscous_operator == crate::forces::ViscousOperator::LaplacianTranspose;
         let stored = StoredGradients {
             g_ff: &sv.g_ff,
             g_fw: &sv.g_fw,
@@ -611,7 +603,7 @@ impl<const D: usize> Simulation<D> {
             ff: &sv.ff,
             fw: &sv.fw,
             eta: &eta,
-            mean: s.case.sph.viscosity_mean,
+            mean: s.params.viscosity_mean,
             murata: &no_murata,
             v_star: &zeros,
             dt: 1.0,
@@ -673,30 +665,17 @@ fn anderson_step<const D: usize>(sv: &mut ImplicitSolver<D>, have_prev: bool) {
     sv.g_prev.copy_from_slice(&sv.v_new);
 }
 
-/// The force context of the implicit scheme's rheology passes.
+/// The force context of the implicit scheme's rheology passes: the Laplacian alone, viscosity
+/// implicit, pressure explicit (the implicit pressure has its own pass).
 pub(crate) fn force_context<const D: usize>(
     s: &crate::setup::Setup<D>,
     dt: f64,
 ) -> ForceContext<'_, D> {
-    ForceContext {
-        kernel: &s.kernel,
-        eos: &s.eos,
-        rheology: &s.rheology,
-        domain: &s.domain,
-        gravity: s.gravity,
-        alpha: s.case.sph.alpha,
-        xsph_epsilon: s.case.sph.xsph_epsilon,
-        repulsive: s.repulsive,
-        wall_conditions: &s.wall_conditions,
-        dx: s.dx,
-        viscous: crate::forces::ViscousOperator::Laplacian,
-        dt_s: dt,
-        viscous_explicit: false,
-        pressure_explicit: true,
-        wall_projection: s.case.sph.wall_pressure_projection,
-        gradient_correction: s.case.sph.shear_rate_correction,
-        density_diffusion: s.case.sph.density_diffusion,
-        viscosity_mean: s.case.sph.viscosity_mean,
-        artificial_pressure: s.artificial_pressure,
-    }
+    crate::solver::force_context(
+        s,
+        crate::forces::ViscousOperator::Laplacian,
+        dt,
+        false,
+        true,
+    )
 }

@@ -28,14 +28,13 @@ use super::cg::dot_scalar as dot;
 use super::{force_context, ImplicitSolver};
 use crate::base::dim::Vector;
 use crate::base::kernel::Kernel;
+use crate::forces::{wall_pressure_direction, ForceContext};
 use crate::particles::neighbours::NeighbourList;
 use crate::particles::{Fluid, Walls};
-use crate::forces::{wall_pressure_direction, ForceContext};
 use crate::solver::{Divergence, Simulation};
 use rayon::prelude::*;
 
-const MIN_CHUNK: usize = 64;
-use super::MAX_CHUNK;
+use crate::base::parallel::{IMPLICIT_MAX_CHUNK as MAX_CHUNK, MIN_CHUNK};
 
 /// What a pressure solve achieved.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
@@ -593,7 +592,7 @@ impl<const D: usize> Simulation<D> {
                 .enumerate()
                 .for_each(|(i, d)| *d = der[i].drho_diffusion);
         }
-        let cfg = self.setup.case.sph.implicit.clone();
+        let cfg = self.setup.params.implicit.clone();
         let outcome = {
             let s = &self.setup;
             let ctx = force_context(s, dt);

@@ -20,20 +20,19 @@
 use super::cg::BlockOperator;
 use super::PairGeometry;
 use crate::base::dim::{deviator, shear_rate_invariant, sym, Tensor, Vector};
-use crate::particles::neighbours::NeighbourList;
-use crate::particles::{Fluid, Walls};
 use crate::forces::{
     laplacian_weight, transpose_stress, velocity_gradient, wall_laplacian_weight, ForceContext,
     ViscosityMean,
 };
 use crate::model::walls::WallCondition;
+use crate::particles::neighbours::NeighbourList;
+use crate::particles::{Fluid, Walls};
 use rayon::prelude::*;
 
 /// Marks a particle without a Murata wall next to it.
 pub const NO_WALL: u32 = u32::MAX;
 
-const MIN_CHUNK: usize = 64;
-use super::MAX_CHUNK;
+use crate::base::parallel::{IMPLICIT_MAX_CHUNK as MAX_CHUNK, MIN_CHUNK};
 
 /// The assembled system: per-pair weights `dt k_ij`, per-particle diagonal blocks and their
 /// inverses, and the right-hand side.
