@@ -1,0 +1,86 @@
+//! The wall particles' pressure and density (Adami et al. 2012), extrapolated from the fluid
+//! with the body force and the wall's acceleration.
+
+use super::ForceContext;
+use crate::base::dim::Vector;
+use crate::base::kernel::Kernel;
+use crate::base::parallel::{FORCE_MAX_CHUNK as MAX_CHUNK, MIN_CHUNK};
+use crate::particles::neighbours::NeighbourList;
+use crate::particles::{Derived, Fluid, Walls};
+use rayon::prelude::*;
+
+/// Wall pressure (Adami, Hu & Adams 2012, Eq. 27): each wall particle takes the
+/// Shepard-weighted pressure of its fluid neighbours plus the hydrostatic increment to its
+/// position, `p_w = [sum_f p_f W_wf + (g - a_w) . sum_f rho_f (x_w - x_f) W_wf] / sum_f W_wf`,
+/// and the density of that pressure (Eq. 11 inverted). Walls move at constant velocity, so
+/// `a_w = 0`. Writes `(p_w, rho_w)` per wall particle.
+pub fn wall_pressure<const D: usize>(
+    ctx: &ForceContext<'_, D>,
+    fluid: &Fluid<D>,
+    derived: &[Derived<D>],
+    walls: &Walls<D>,
+    nl_wf: &NeighbourList,
+    out: &mut [(f64, f64)],
+) {
+    let rc2 = ctx.kernel.support_radius().powi(2);
+    out.par_iter_mut()
+        .with_min_len(MIN_CHUNK)
+        .with_max_len(MAX_CHUNK)
+        .enumerate()
+        .for_each(|(w, o)| {
+            let xw = walls.x[w];
+            let mut sw = 0.0;
+            let mut sp = 0.0;
+            let mut sr = Vector::<D>::zeros();
+            for &f in nl_wf.of(w) {
+                let f = f as usize;
+                let r = ctx.domain.displacement(&xw, &fluid.x[f]);
+                let r2 = r.norm_squared();
+                if r2 >= rc2 {
+                    continue;
+                }
+                let wk = ctx.kernel.w(r2.sqrt());
+                sw += wk;
+                sp += derived[f].p * wk;
+                sr += r * (fluid.rho[f] * wk);
+            }
+            *o = if sw > 0.0 {
+                let p = (sp + ctx.gravity.dot(&sr)) / sw;
+                (p, ctx.eos.density(p))
+            } else {
+                (0.0, ctx.eos.rho0_kg_m3)
+            };
+        });
+}
+
+/// The part of the kernel gradient `gw` (fluid particle at offset `r = x_i - x_w` from a wall
+/// particle with normal `n`) that carries the wall pressure force of Eq. 10: its projection on
+/// the plane spanned by `n` and gravity `g` for a particle in front of the wall particle
+/// (`r . n > |r| / 2`), all of `gw` beside or behind it (the edges and corners of blocks, as
+/// for the repulsion). With `g` along `n` (a floor) or `g = 0` it is the projection on `n`.
+///
+/// The wall particles complete the kernel of a fluid particle next to the wall. Along
+/// gravity this completion is the hydrostatic support the particle needs (without it the
+/// particles along a side wall sink). Along the wall and across gravity it is the along-wall
+/// pressure gradient, whose sum over the wall is a net force that a flat wall cannot exert (its
+/// pressure acts along its normal): under a heap whose depth falls towards its front the
+/// Shepard wall pressure pushed a plug sliding on the floor forward, `~ h rho g dH` per unit
+/// width, and on the L-flow it ran away (docs/equations.md "Wall pressure").
+#[inline]
+pub fn wall_pressure_direction<const D: usize>(
+    gw: &Vector<D>,
+    r: &Vector<D>,
+    n: &Vector<D>,
+    gravity: &Vector<D>,
+) -> Vector<D> {
+    if r.dot(n) <= 0.5 * r.norm() {
+        return *gw;
+    }
+    let mut out = n * n.dot(gw);
+    let t = gravity - n * n.dot(gravity);
+    let t2 = t.norm_squared();
+    if t2 > 1e-12 * gravity.norm_squared() && t2 > 0.0 {
+        out += t * (t.dot(gw) / t2);
+    }
+    out
+}
