@@ -960,10 +960,9 @@ fn momentum_as<const D: usize, const PERIODIC: bool>(
             }
             if let (Some((_, w, d_i)), true) = (nearest_slip, ctx.viscous_explicit) {
                 if d_i < ctx.dx {
-                    if let WallCondition::Murata {
-                        tau_sy_pa,
-                        eta_s_pa_s_per_m,
-                    } = ctx.wall_conditions[walls.wall[w] as usize]
+                    // Eq. 20 in the wall's slip law (walls::slip: delta from d_i).
+                    if let Some((tau_sy_pa, k_s)) =
+                        ctx.wall_conditions[walls.wall[w] as usize].murata_law(d_i, half_dx)
                     {
                         let n = walls.normal[w];
                         let rel = vi - walls.v[w];
@@ -971,7 +970,7 @@ fn momentum_as<const D: usize, const PERIODIC: bool>(
                         let a_t = a - n * a.dot(&n);
                         a += murata_acceleration(
                             tau_sy_pa,
-                            eta_s_pa_s_per_m,
+                            k_s,
                             &u_t,
                             &a_t,
                             contact_area / fluid.mass[i],

@@ -337,6 +337,10 @@ impl<const D: usize> Setup<D> {
                 (None, 1000.0, None)
             }
         };
+        // sigma_n modes that need the material (stress_state::SigmaNMode::check).
+        if let Some(msg) = rheology.as_ref().and_then(|r| sph.sigma_n.check(r)) {
+            pr.push("sph.sigma_n", msg);
+        }
         if case.fluid.is_empty() {
             pr.push(
                 "fluid",
@@ -445,14 +449,11 @@ impl<const D: usize> Setup<D> {
             }
             let condition = match w.condition {
                 WallCondition::MurataMaterial => match slip_preset {
-                    Some(sp) => WallCondition::Murata {
-                        tau_sy_pa: sp.tau_sy_pa,
-                        eta_s_pa_s_per_m: sp.eta_s_pa_s_per_m,
-                    },
+                    Some(sp) => sp.condition(),
                     None => {
                         pr.push(
                             &format!("walls[{k}].condition"),
-                            "= \"murata-material\": the material has no slip parameters (give `material.tau_sy_pa` and `material.eta_s_pa_s_per_m`, or a preset)",
+                            "= \"murata-material\": the material has no slip parameters (give `material.tau_sy_pa` and `material.eta_s_pa_s_per_m` (or `eta_s_pa_s`), or a preset)",
                         );
                         WallCondition::FreeSlip
                     }

@@ -12,10 +12,20 @@
 //!   stress; it carries the dynamic part of the pressure too.
 //! - `{ uniform_pa = S }`: the same sigma_n = S everywhere (a rheometer's imposed normal load;
 //!   used by the simple-shear validation).
+//! - `table2`: Table 2's constant, the material's reference `sigma_n_pa` (2412, 2372 and
+//!   2300 Pa for the presets) everywhere; refused for a material without one.
+//! - `overburden-surcharge`: `overburden` plus Table 2's apparent surcharge
+//!   [`TABLE2_SURCHARGE_PA`] = 252 Pa: Table 2's sigma_n is `rho g 0.100 m + 252 Pa` for all three
+//!   series (2412 - 2159.8, 2372 - 2119.8, 2300 - 2047.2 = 252.2, 252.2, 252.8 Pa; validation.md
+//!   section 1), as if the rheometer's 100 mm sample carried a 252 Pa load on top.
 
 use crate::kernel::Kernel;
 use crate::sim::Simulation;
 use rayon::prelude::*;
+
+/// Table 2's sigma_n less the overburden of the rheometer's 100 mm sample (Pa), the mean of the
+/// three series rounded (module docs).
+pub const TABLE2_SURCHARGE_PA: f64 = 252.0;
 
 /// How sigma_n is found per particle.
 #[derive(Clone, Copy, Debug, PartialEq, Default, serde::Deserialize, serde::Serialize)]
@@ -30,6 +40,30 @@ pub enum SigmaNMode {
     /// shear tests); `sigma_n = { uniform_pa = 1000.0 }`.
     #[serde(rename = "uniform_pa")]
     UniformPa(f64),
+    /// Table 2's constant: the material's reference sigma_n everywhere.
+    Table2,
+    /// The overburden plus [`TABLE2_SURCHARGE_PA`].
+    OverburdenSurcharge,
+}
+
+impl SigmaNMode {
+    /// The constant of `table2` for this material (the VGM reference sigma_n), if any.
+    pub fn table2_pa(rheology: &crate::rheology::Rheology) -> Option<f64> {
+        match rheology {
+            crate::rheology::Rheology::Vgm(v) => v.sigma_n_ref_pa,
+            _ => None,
+        }
+    }
+
+    /// A problem of this mode with the material, for the case check.
+    pub fn check(&self, rheology: &crate::rheology::Rheology) -> Option<String> {
+        (*self == SigmaNMode::Table2
+            && rheology.uses_sigma_n()
+            && Self::table2_pa(rheology).is_none())
+        .then(|| {
+            "= \"table2\": the material has no Table 2 sigma_n (give a preset, or material.sigma_n_pa with tau_f_pa)".into()
+        })
+    }
 }
 
 /// Computes sigma_n (Pa) for every fluid particle into `out`.
@@ -39,10 +73,19 @@ pub fn compute<const D: usize>(sim: &Simulation<D>, mode: SigmaNMode, out: &mut 
     out.resize(f.len(), 0.0);
     match mode {
         SigmaNMode::UniformPa(v) => out.iter_mut().for_each(|o| *o = v),
-        SigmaNMode::Overburden => {
+        SigmaNMode::Table2 => {
+            let v = SigmaNMode::table2_pa(&s.rheology).unwrap_or(0.0);
+            out.iter_mut().for_each(|o| *o = v)
+        }
+        SigmaNMode::Overburden | SigmaNMode::OverburdenSurcharge => {
             let g = s.gravity.norm();
             if g == 0.0 || f.is_empty() {
-                out.iter_mut().for_each(|v| *v = 0.0);
+                let v0 = if mode == SigmaNMode::OverburdenSurcharge {
+                    TABLE2_SURCHARGE_PA
+                } else {
+                    0.0
+                };
+                out.iter_mut().for_each(|v| *v = v0);
                 return;
             }
             let up = -s.gravity / g;
@@ -87,6 +130,9 @@ pub fn compute<const D: usize>(sim: &Simulation<D>, mode: SigmaNMode, out: &mut 
                 let depth = top[column(i)] - f.x[i].dot(&up) + 0.5 * dx;
                 *o = rho_g * depth.max(0.0);
             });
+            if mode == SigmaNMode::OverburdenSurcharge {
+                out.iter_mut().for_each(|o| *o += TABLE2_SURCHARGE_PA);
+            }
         }
         SigmaNMode::Pressure => {
             let k = &s.kernel;

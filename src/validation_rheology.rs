@@ -9,7 +9,8 @@
 //!   (validation.md 2.5);
 //! - [`gate_release`]: the gate holds the material until it rises, and nothing passes through
 //!   it or the walls;
-//! - [`slip_block`]: a layer on a Murata wall (Eq. 20) slides at `(tau_drive - tau_sy)/eta_s`
+//! - [`slip_block`]: a layer on a Murata wall (Eq. 20) slides at `(tau_drive - tau_sy)/eta_s` (Pa s/m
+//!   law) or `(tau_drive - tau_sy) delta/eta_s` (Pa s law)
 //!   or sticks;
 //! - [`couette_vgm`]: simple shear of a VGM material at a constant rate: the shear stress follows
 //!   Eq. 17 with the contact angle decaying with the accumulated strain (Eq. 26 as read in
@@ -350,8 +351,12 @@ pub fn gate_release(case: &Case, gate: usize, box_: usize) -> Result<GateRelease
 pub struct SlipBlock {
     /// Driving shear stress on the wall, rho F_x H (Pa).
     pub tau_drive_pa: f64,
-    /// Expected slip velocity max(0, tau_drive - tau_sy)/eta_s (m/s).
+    /// Expected slip velocity max(0, tau_drive - tau_sy)/k_s (m/s), k_s = eta_s (Pa s/m law)
+    /// or eta_s/delta (Pa s law).
     pub v_expected_m_s: f64,
+    /// The Pa s law's delta (m): the case's slip layer, or the mean wall distance (floored at
+    /// dx/2) of the row next to the wall at the end; None for the Pa s/m law.
+    pub delta_m: Option<f64>,
     /// Slip velocity at the end: mean x-velocity of the row next to the wall (m/s).
     pub v_slip_m_s: f64,
     /// Largest |slip velocity| over the run (m/s).
@@ -364,11 +369,13 @@ pub struct SlipBlock {
 /// with an x component) to the end time.
 pub fn slip_block<const D: usize>(case: &Case) -> Result<SlipBlock, String> {
     let mut sim = build::<D>(case, Path::new("validation.toml")).map_err(|e| e.to_string())?;
-    let (tau_sy, eta_s) = match sim.setup.wall_conditions.first() {
+    let (tau_sy, eta_s, law, layer) = match sim.setup.wall_conditions.first() {
         Some(crate::walls::WallCondition::Murata {
             tau_sy_pa,
-            eta_s_pa_s_per_m,
-        }) => (*tau_sy_pa, *eta_s_pa_s_per_m),
+            eta_s,
+            slip_law,
+            slip_layer_m,
+        }) => (*tau_sy_pa, *eta_s, *slip_law, *slip_layer_m),
         _ => return Err("wall 0 must be a murata wall".into()),
     };
     // The wall-normal axis: the largest component of the floor's normal.
@@ -379,8 +386,9 @@ pub fn slip_block<const D: usize>(case: &Case) -> Result<SlipBlock, String> {
     let block = case.fluid.first().ok_or("no fluid block")?;
     let hgt = block.max_m[up] - block.min_m[up];
     let tau_drive_pa = sim.setup.eos.rho0_kg_m3 * case.gravity_m_s2[0] * hgt;
-    let v_expected_m_s = ((tau_drive_pa.abs() - tau_sy).max(0.0) / eta_s) * tau_drive_pa.signum();
     let dx = sim.setup.dx;
+    // The floor surface along `up`: behind the first wall particle by its depth.
+    let surface = sim.setup.walls.x[0][up] + sim.setup.walls.depth[0] * n0[up].signum();
     let slip = |sim: &Simulation<D>| {
         let f = &sim.setup.fluid;
         let (s, n) = (0..f.len())
@@ -398,9 +406,24 @@ pub fn slip_block<const D: usize>(case: &Case) -> Result<SlipBlock, String> {
         vmax = vmax.max(v.abs());
         history.push((t, v));
     }
+    let delta_m = match law {
+        crate::walls::slip::SlipLaw::PaSPerM => None,
+        crate::walls::slip::SlipLaw::PaSOverDelta => Some(layer.unwrap_or_else(|| {
+            let f = &sim.setup.fluid;
+            let (s, n) = (0..f.len())
+                .filter(|&i| f.x[i][up] < dx)
+                .fold((0.0, 0usize), |(s, n), i| {
+                    (s + (f.x[i][up] - surface).max(0.5 * dx), n + 1)
+                });
+            s / n.max(1) as f64
+        })),
+    };
+    let k_s = eta_s / delta_m.unwrap_or(1.0);
+    let v_expected_m_s = ((tau_drive_pa.abs() - tau_sy).max(0.0) / k_s) * tau_drive_pa.signum();
     Ok(SlipBlock {
         tau_drive_pa,
         v_expected_m_s,
+        delta_m,
         v_slip_m_s: history.last().map_or(0.0, |h| h.1),
         v_slip_max_m_s: vmax,
         history,

@@ -5,8 +5,10 @@ mod common;
 
 use common::load;
 use rheosph::validation_rheology::{
-    arrest, bingham_poiseuille, couette_vgm, gate_release, slip_block,
+    arrest, bingham_poiseuille, couette_vgm, gate_release, slip_block, SlipBlock,
 };
+use rheosph::walls::slip::SlipLaw;
+use rheosph::walls::WallCondition;
 
 /// Eq. 20 closed form: the terminal slip velocity within 3 % (the slip-block tests' tolerance).
 fn assert_terminal_slip(r: &rheosph::validation_rheology::SlipBlock) {
@@ -58,6 +60,51 @@ fn slip_block_terminal_velocity() {
     let r = slip_block::<2>(&case).expect("run");
     eprintln!("{r:?}");
     assert_terminal_slip(&r);
+}
+
+/// The slip block with Eq. 20 as printed (`slip_law = "pa-s-over-delta"`, eta_s in Pa s):
+/// `v = (tau_drive - tau_sy) delta / eta_s` (closed form) within the Pa s/m test's 3 %.
+fn slip_block_pa_s(slip_layer_m: Option<f64>, eta_s: f64, implicit: bool) -> SlipBlock {
+    let mut case = load("slip_block_2d.toml");
+    case.dx_m = 0.01;
+    case.walls[0].condition = WallCondition::Murata {
+        tau_sy_pa: 100.0,
+        eta_s,
+        slip_law: SlipLaw::PaSOverDelta,
+        slip_layer_m,
+    };
+    if implicit {
+        case.sph.scheme = rheosph::case::Scheme::Implicit;
+    }
+    let r = slip_block::<2>(&case).expect("run");
+    eprintln!("{:?} {:?} {:?}", r.delta_m, r.v_slip_m_s, r.v_expected_m_s);
+    assert_terminal_slip(&r);
+    r
+}
+
+/// Pa s law with the SPH delta (the first row's wall distance, dx/2 = 5 mm at dx = 10 mm):
+/// eta_s = 5 Pa s gives eta_s/delta = 1000 Pa s/m, the Pa s/m case's 0.1 m/s; the delta the
+/// closed form uses is the measured mean wall distance of the first row, which must be dx/2
+/// within 2 % (the layer stays in place).
+#[test]
+fn slip_block_pa_s_over_delta_sph_delta() {
+    let r = slip_block_pa_s(None, 5.0, false);
+    let d = r.delta_m.expect("delta");
+    assert!((d - 0.005).abs() < 0.02 * 0.005, "delta {d}");
+}
+
+/// Pa s law with a physical slip layer, delta = 2 mm, eta_s = 2 Pa s: 0.1 m/s.
+#[test]
+fn slip_block_pa_s_over_delta_slip_layer() {
+    let r = slip_block_pa_s(Some(0.002), 2.0, false);
+    assert_eq!(r.delta_m, Some(0.002));
+}
+
+/// The implicit scheme's Murata drag (backward Euler) with the Pa s law and the SPH delta:
+/// the same closed form and tolerance.
+#[test]
+fn slip_block_pa_s_over_delta_implicit() {
+    slip_block_pa_s(None, 5.0, true);
 }
 
 /// The slip block in 3D (periodic in x and z, dx = 10 mm): the same closed form and tolerance.

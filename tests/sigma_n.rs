@@ -75,3 +75,49 @@ fn pressure_mode_follows_the_hydrostatic_pressure() {
     }
     assert!(checked > 100);
 }
+
+/// `table2`: Table 2's constant sigma_n of series 1, 2412 Pa, at every particle (exact).
+#[test]
+fn table2_is_the_constant_of_table2() {
+    let sim = build::<2>(&column("table2"), Path::new("column.toml")).expect("builds");
+    assert_eq!(sim.setup.case.sph.sigma_n, SigmaNMode::Table2);
+    assert!(sim.sigma_n.iter().all(|&s| s == 2412.0));
+}
+
+/// `overburden-surcharge`: the overburden plus Table 2's apparent surcharge 252 Pa (Table 2's
+/// sigma_n = rho g 0.1 m + 252 Pa, validation.md section 1): 2159.8 + 252 Pa at the bottom row;
+/// 1e-9 relative, as the overburden test.
+#[test]
+fn overburden_surcharge_adds_252_pa() {
+    let sim =
+        build::<2>(&column("overburden-surcharge"), Path::new("column.toml")).expect("builds");
+    let rho_g = 2201.6 * 9.81;
+    for (i, x) in sim.setup.fluid.x.iter().enumerate() {
+        let exact = rho_g * (0.0975 - x[1] + 0.0025) + 252.0;
+        assert!(
+            (sim.sigma_n[i] - exact).abs() <= 1e-9 * rho_g,
+            "y = {}: {} vs {exact}",
+            x[1],
+            sim.sigma_n[i]
+        );
+    }
+}
+
+/// `table2` needs Table 2's sigma_n: refused for a VGM material without the reference pair.
+#[test]
+fn table2_needs_a_reference_sigma_n() {
+    let mut case = column("table2");
+    case.material.preset = None;
+    case.material.density_kg_m3 = Some(2201.6);
+    case.material.gamma_dot_f_s = Some(0.2);
+    case.material.eta_pa_s = Some(772.0);
+    case.material.c_w1_pa = Some(400.0);
+    case.material.phi_rad = Some(0.157);
+    case.material.theta_f_rad = Some(0.284);
+    case.material.kappa = Some(2.2);
+    let e = build::<2>(&case, Path::new("column.toml"))
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(e.contains("sph.sigma_n"), "{e}");
+}

@@ -303,13 +303,19 @@ pub fn assemble<const D: usize>(sys: &mut ViscousSystem<D>, inp: &AssembleInputs
             let mw = inp.murata[i];
             if mw != NO_WALL {
                 let w = mw as usize;
-                if let WallCondition::Murata {
-                    eta_s_pa_s_per_m, ..
-                } = inp.conditions[walls.wall[w] as usize]
+                // The particle's wall distance to its Murata wall particle (the pair's d_i,
+                // floored at dx/2), the delta of slip_law = "pa-s-over-delta" (walls::slip).
+                let d_i = inp
+                    .nl_fw
+                    .of(i)
+                    .iter()
+                    .position(|&x| x as usize == w)
+                    .map_or(0.5 * inp.dx, |q| fw.d_i[wbase + q]);
+                if let Some((_, k_s)) =
+                    inp.conditions[walls.wall[w] as usize].murata_law(d_i, 0.5 * inp.dx)
                 {
                     let nrm = walls.normal[w];
-                    let pt = (Tensor::<D>::identity() - nrm * nrm.transpose())
-                        * (dt * eta_s_pa_s_per_m * area);
+                    let pt = (Tensor::<D>::identity() - nrm * nrm.transpose()) * (dt * k_s * area);
                     diag += pt;
                     rhs += pt * walls.v[w];
                 }

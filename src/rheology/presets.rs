@@ -4,8 +4,11 @@
 //! from a preset and overrides it key by key.
 //!
 //! Densities are the sums of Table 1's unit masses (validation.md: 2201.6, 2160.9, 2086.8 kg/m^3).
-//! The slip viscosity eta_s of Eq. 20 is in Pa*s/m (stress per slip velocity; Table 2 prints Pa*s,
-//! see validation.md). Table 2 gives no beta for Eq. 15: a Bingham model still needs `beta_s`.
+//! The slip viscosity eta_s of Eq. 20: Table 2 prints 100, 40 and 5 Pa*s. The presets carry these
+//! numbers; `slip_law` says in which unit they are read: `"pa-s-per-m"` (default, the reading used
+//! so far: Pa*s/m, stress per slip velocity, key `eta_s_pa_s_per_m`) or `"pa-s-over-delta"` (as
+//! printed: Pa*s over the slip-layer thickness delta, key `eta_s_pa_s`; walls::slip).
+//! Table 2 gives no beta for Eq. 15: a Bingham model still needs `beta_s`.
 //!
 //! # Resolution rules of [`MaterialConfig::build`]
 //! 1. `model` is required; `preset` is optional and fills density, the VGM keys (including the
@@ -19,20 +22,42 @@
 //!    gamma_dot_f_s, eta_pa_s, c_w1_pa, phi_rad, theta_f_rad, kappa, tau_f_pa, sigma_n_pa). A key
 //!    written in the table that the chosen model does not read is an error (a preset's unused keys
 //!    are not). With a preset, herschel-bulkley takes Table 2's Bingham tau0 as its tau0.
-//! 5. `tau_sy_pa` and `eta_s_pa_s_per_m` come together or not at all; both absent gives no slip.
+//! 5. `tau_sy_pa` and the eta_s key of `slip_law` (`eta_s_pa_s_per_m` for `"pa-s-per-m"`, the
+//!    default; `eta_s_pa_s` for `"pa-s-over-delta"`) come together or not at all; both absent gives
+//!    no slip. The other law's key is an error; a preset fills the key of the chosen law with
+//!    Table 2's number. `slip_layer_m` (optional, > 0 m) only with `"pa-s-over-delta"`.
 //! 6. Every missing required key and every bad value is reported, all at once.
 
 use super::herschel_bulkley::DEFAULT_GAMMA_DOT_MIN_S;
+use super::vgm::{Failure, FailureSigmaN, FailureSwitch, ShearClock, Unloading, VgmOptions};
 use super::{check_ge0, check_gt0, Bingham, HerschelBulkley, Newtonian, ParamError, Rheology, Vgm};
+use crate::walls::slip::SlipLaw;
 use serde::{Deserialize, Serialize};
 
-/// Wall-slip parameters of Eq. 20, tau_s = eta_s v + tau_sy (Table 2's boundary model).
+/// Wall-slip parameters of Eq. 20 (Table 2's boundary model): tau_s = tau_sy + eta_s v_s
+/// (`slip_law = "pa-s-per-m"`) or tau_sy + eta_s v_s / delta (`"pa-s-over-delta"`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SlipPreset {
     /// Slip yield stress tau_sy (Pa).
     pub tau_sy_pa: f64,
-    /// Slip viscosity eta_s (Pa*s/m: stress per slip velocity).
-    pub eta_s_pa_s_per_m: f64,
+    /// Slip viscosity eta_s (Pa*s/m or Pa*s, by `slip_law`).
+    pub eta_s: f64,
+    /// How eta_s is read.
+    pub slip_law: SlipLaw,
+    /// Slip-layer thickness delta (m) of `"pa-s-over-delta"`; None: the particle's wall distance.
+    pub slip_layer_m: Option<f64>,
+}
+
+impl SlipPreset {
+    /// The wall condition of these parameters.
+    pub fn condition(&self) -> crate::walls::WallCondition {
+        crate::walls::WallCondition::Murata {
+            tau_sy_pa: self.tau_sy_pa,
+            eta_s: self.eta_s,
+            slip_law: self.slip_law,
+            slip_layer_m: self.slip_layer_m,
+        }
+    }
 }
 
 /// One mortar series of Tables 1 and 2.
@@ -53,6 +78,7 @@ pub struct SeriesData {
     pub tau0_pa: f64,
     pub eta_b_pa_s: f64,
     pub tau_sy_pa: f64,
+    /// Table 2's eta_s number (printed in Pa*s; read by `slip_law`).
     pub eta_s_pa_s_per_m: f64,
 }
 
@@ -141,6 +167,7 @@ impl Preset {
             kappa: d.kappa,
             tau_f_ref_pa: Some(d.tau_f_pa),
             sigma_n_ref_pa: Some(d.sigma_n_pa),
+            options: VgmOptions::default(),
         }
     }
 
@@ -154,12 +181,14 @@ impl Preset {
         }
     }
 
-    /// The slip parameters of Table 2 (Eq. 20).
+    /// The slip parameters of Table 2 (Eq. 20) read with the default law (Pa*s/m).
     pub fn slip(self) -> SlipPreset {
         let d = self.data();
         SlipPreset {
             tau_sy_pa: d.tau_sy_pa,
-            eta_s_pa_s_per_m: d.eta_s_pa_s_per_m,
+            eta_s: d.eta_s_pa_s_per_m,
+            slip_law: SlipLaw::PaSPerM,
+            slip_layer_m: None,
         }
     }
 
@@ -221,6 +250,7 @@ impl ModelKind {
                 "kappa",
                 "tau_f_pa",
                 "sigma_n_pa",
+                "plug_m_s",
             ],
         }
     }
@@ -271,6 +301,29 @@ pub struct MaterialConfig {
     pub tau_sy_pa: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub eta_s_pa_s_per_m: Option<f64>,
+    /// Eq. 20's reading: "pa-s-per-m" (default) or "pa-s-over-delta".
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slip_law: Option<SlipLaw>,
+    /// eta_s in Pa*s, for `slip_law = "pa-s-over-delta"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eta_s_pa_s: Option<f64>,
+    /// Slip-layer thickness delta (m) for `"pa-s-over-delta"` (default: the wall distance).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slip_layer_m: Option<f64>,
+    /// VGM reading variants (rheology::vgm module docs); vgm only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub failure_switch: Option<FailureSwitch>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unloading: Option<Unloading>,
+    /// Papanastasiou exponent m (s) of `unloading = "regularised-plug"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plug_m_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub failure: Option<Failure>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub failure_sigma_n: Option<FailureSigmaN>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shear_clock: Option<ShearClock>,
 }
 
 const MODEL_EXPECTED: &str = "one of \"newtonian\", \"bingham\", \"herschel-bulkley\", \"vgm\"";
@@ -293,13 +346,16 @@ fn expected(key: &str) -> &'static str {
         "kappa" => "a number >= 0 (dimensionless), or a preset",
         "tau_sy_pa" => "a number >= 0 (Pa), given together with eta_s_pa_s_per_m",
         "eta_s_pa_s_per_m" => "a number >= 0 (Pa*s/m), given together with tau_sy_pa",
+        "eta_s_pa_s" => {
+            "a number >= 0 (Pa*s), given together with tau_sy_pa (slip_law = \"pa-s-over-delta\")"
+        }
         _ => "a number",
     }
 }
 
 impl MaterialConfig {
     /// The numeric keys with their values, in declaration order.
-    fn numeric(&self) -> [(&'static str, Option<f64>); 18] {
+    fn numeric(&self) -> [(&'static str, Option<f64>); 21] {
         [
             ("density_kg_m3", self.density_kg_m3),
             ("mu_pa_s", self.mu_pa_s),
@@ -319,7 +375,37 @@ impl MaterialConfig {
             ("sigma_n_pa", self.sigma_n_pa),
             ("tau_sy_pa", self.tau_sy_pa),
             ("eta_s_pa_s_per_m", self.eta_s_pa_s_per_m),
+            ("eta_s_pa_s", self.eta_s_pa_s),
+            ("slip_layer_m", self.slip_layer_m),
+            ("plug_m_s", self.plug_m_s),
         ]
+    }
+
+    /// The VGM variant keys that are given (their names), for models that do not read them.
+    fn vgm_option_keys(&self) -> Vec<&'static str> {
+        [
+            ("failure_switch", self.failure_switch.is_some()),
+            ("unloading", self.unloading.is_some()),
+            ("failure", self.failure.is_some()),
+            ("failure_sigma_n", self.failure_sigma_n.is_some()),
+            ("shear_clock", self.shear_clock.is_some()),
+        ]
+        .into_iter()
+        .filter_map(|(k, given)| given.then_some(k))
+        .collect()
+    }
+
+    /// The VGM variants of this table (defaults where not given).
+    fn vgm_options(&self) -> VgmOptions {
+        let d = VgmOptions::default();
+        VgmOptions {
+            failure_switch: self.failure_switch.unwrap_or(d.failure_switch),
+            unloading: self.unloading.unwrap_or(d.unloading),
+            plug_m_s: self.plug_m_s.unwrap_or(d.plug_m_s),
+            failure: self.failure.unwrap_or(d.failure),
+            failure_sigma_n: self.failure_sigma_n.unwrap_or(d.failure_sigma_n),
+            shear_clock: self.shear_clock.unwrap_or(d.shear_clock),
+        }
     }
 
     /// This table with its preset applied: the preset's values where the table has none
@@ -359,7 +445,23 @@ impl MaterialConfig {
             tau_f_pa: or(self.tau_f_pa, p_tau_f),
             sigma_n_pa: or(self.sigma_n_pa, p_sigma_n),
             tau_sy_pa: or(self.tau_sy_pa, p.tau_sy_pa),
-            eta_s_pa_s_per_m: or(self.eta_s_pa_s_per_m, p.eta_s_pa_s_per_m),
+            // Table 2's eta_s number goes to the key of the chosen law (rule 5).
+            eta_s_pa_s_per_m: match self.slip_law.unwrap_or_default() {
+                SlipLaw::PaSPerM => or(self.eta_s_pa_s_per_m, p.eta_s_pa_s_per_m),
+                SlipLaw::PaSOverDelta => self.eta_s_pa_s_per_m,
+            },
+            slip_law: self.slip_law,
+            eta_s_pa_s: match self.slip_law.unwrap_or_default() {
+                SlipLaw::PaSPerM => self.eta_s_pa_s,
+                SlipLaw::PaSOverDelta => or(self.eta_s_pa_s, p.eta_s_pa_s_per_m),
+            },
+            slip_layer_m: self.slip_layer_m,
+            failure_switch: self.failure_switch,
+            unloading: self.unloading,
+            plug_m_s: self.plug_m_s,
+            failure: self.failure,
+            failure_sigma_n: self.failure_sigma_n,
+            shear_clock: self.shear_clock,
         }
     }
 
@@ -394,7 +496,14 @@ impl MaterialConfig {
             Some(kind) => {
                 // keys written in the table that this model does not read
                 for (key, v) in self.numeric() {
-                    let common = matches!(key, "density_kg_m3" | "tau_sy_pa" | "eta_s_pa_s_per_m");
+                    let common = matches!(
+                        key,
+                        "density_kg_m3"
+                            | "tau_sy_pa"
+                            | "eta_s_pa_s_per_m"
+                            | "eta_s_pa_s"
+                            | "slip_layer_m"
+                    );
                     if let Some(v) = v {
                         if !common && !kind.keys().contains(&key) {
                             errs.push(ParamError::new(
@@ -406,6 +515,26 @@ impl MaterialConfig {
                                 ),
                             ));
                         }
+                    }
+                }
+                if kind != ModelKind::Vgm {
+                    for key in self.vgm_option_keys() {
+                        errs.push(ParamError::new(
+                            format!("material.{key}"),
+                            f64::NAN,
+                            format!(
+                                "is a variant of model \"vgm\", not of \"{}\" (remove it)",
+                                kind.name()
+                            ),
+                        ));
+                    }
+                } else if let Some(m) = c.plug_m_s {
+                    if c.unloading != Some(Unloading::RegularisedPlug) {
+                        errs.push(ParamError::new(
+                            "material.plug_m_s",
+                            m,
+                            "needs unloading = \"regularised-plug\"",
+                        ));
                     }
                 }
                 let rheology = match kind {
@@ -433,26 +562,65 @@ impl MaterialConfig {
                         kappa: req("kappa", c.kappa, &mut errs),
                         tau_f_ref_pa: c.tau_f_pa,
                         sigma_n_ref_pa: c.sigma_n_pa,
+                        options: c.vgm_options(),
                     }),
                 };
                 Some(rheology)
             }
         };
 
-        let slip = match (c.tau_sy_pa, c.eta_s_pa_s_per_m) {
+        let slip_law = c.slip_law.unwrap_or_default();
+        let (eta_key, eta_given, other_key, other) = match slip_law {
+            SlipLaw::PaSPerM => (
+                "eta_s_pa_s_per_m",
+                c.eta_s_pa_s_per_m,
+                "eta_s_pa_s",
+                c.eta_s_pa_s,
+            ),
+            SlipLaw::PaSOverDelta => (
+                "eta_s_pa_s",
+                c.eta_s_pa_s,
+                "eta_s_pa_s_per_m",
+                c.eta_s_pa_s_per_m,
+            ),
+        };
+        if let Some(v) = other {
+            errs.push(ParamError::new(
+                format!("material.{other_key}"),
+                v,
+                format!(
+                    "is not the eta_s key of slip_law = \"{}\" (give {eta_key})",
+                    slip_law.name()
+                ),
+            ));
+        }
+        if let Some(d) = c.slip_layer_m {
+            if slip_law != SlipLaw::PaSOverDelta {
+                errs.push(ParamError::new(
+                    "material.slip_layer_m",
+                    d,
+                    "needs slip_law = \"pa-s-over-delta\"",
+                ));
+            } else {
+                check_gt0(&mut errs, "material.slip_layer_m", d);
+            }
+        }
+        let slip = match (c.tau_sy_pa, eta_given) {
             (None, None) => None,
             (tau_sy, eta_s) => {
                 let tau_sy = req("tau_sy_pa", tau_sy, &mut errs);
-                let eta_s = req("eta_s_pa_s_per_m", eta_s, &mut errs);
+                let eta_s = req(eta_key, eta_s, &mut errs);
                 if c.tau_sy_pa.is_some() {
                     check_ge0(&mut errs, "material.tau_sy_pa", tau_sy);
                 }
-                if c.eta_s_pa_s_per_m.is_some() {
-                    check_ge0(&mut errs, "material.eta_s_pa_s_per_m", eta_s);
+                if eta_given.is_some() {
+                    check_ge0(&mut errs, &format!("material.{eta_key}"), eta_s);
                 }
                 Some(SlipPreset {
                     tau_sy_pa: tau_sy,
-                    eta_s_pa_s_per_m: eta_s,
+                    eta_s,
+                    slip_law,
+                    slip_layer_m: c.slip_layer_m,
                 })
             }
         };
@@ -554,7 +722,9 @@ mod tests {
             slip,
             Some(SlipPreset {
                 tau_sy_pa: 2.0,
-                eta_s_pa_s_per_m: 100.0
+                eta_s: 100.0,
+                slip_law: SlipLaw::PaSPerM,
+                slip_layer_m: None,
             })
         );
         // an override of a strength parameter drops the preset's reference pair
@@ -684,6 +854,75 @@ mod tests {
         let resolved = cfg.resolved();
         assert_eq!(resolved.tau0_pa, Some(1254.0));
         assert_eq!(resolved.k_pa_sn, Some(3.0));
+    }
+
+    /// `slip_law = "pa-s-over-delta"`: the preset's Table 2 eta_s (100, 40, 5) is read in Pa*s
+    /// under the key `eta_s_pa_s`; the other law's key and a slip layer without that law are
+    /// refused.
+    #[test]
+    fn slip_law_reads_table2_eta_s_in_pa_s() {
+        let cfg = parse("[material]\nmodel = \"vgm\"\npreset = \"series2\"\nslip_law = \"pa-s-over-delta\"\nslip_layer_m = 0.0032\n");
+        let (_, _, slip) = cfg.build().unwrap();
+        assert_eq!(
+            slip,
+            Some(SlipPreset {
+                tau_sy_pa: 1.0,
+                eta_s: 40.0,
+                slip_law: SlipLaw::PaSOverDelta,
+                slip_layer_m: Some(0.0032),
+            })
+        );
+        let cfg = parse("[material]\nmodel = \"vgm\"\npreset = \"series1\"\nslip_law = \"pa-s-over-delta\"\neta_s_pa_s = 7.0\n");
+        assert_eq!(cfg.build().unwrap().2.unwrap().eta_s, 7.0);
+        let cfg = parse("[material]\nmodel = \"vgm\"\npreset = \"series1\"\nslip_law = \"pa-s-over-delta\"\neta_s_pa_s_per_m = 7.0\n");
+        assert_eq!(cfg.build().unwrap_err()[0].key, "material.eta_s_pa_s_per_m");
+        let cfg =
+            parse("[material]\nmodel = \"vgm\"\npreset = \"series1\"\nslip_layer_m = 0.003\n");
+        assert_eq!(cfg.build().unwrap_err()[0].key, "material.slip_layer_m");
+        let cfg = parse("[material]\nmodel = \"newtonian\"\ndensity_kg_m3 = 1000.0\nmu_pa_s = 1.0\nslip_law = \"pa-s-over-delta\"\ntau_sy_pa = 1.0\n");
+        assert_eq!(
+            err_strings(&cfg),
+            ["material.eta_s_pa_s: missing; expected a number >= 0 (Pa*s), given together with tau_sy_pa (slip_law = \"pa-s-over-delta\")"]
+        );
+    }
+
+    /// The VGM variant keys: read into the model's options (defaults otherwise), refused for
+    /// other models, `plug_m_s` only with the regularised plug.
+    #[test]
+    fn vgm_variant_keys() {
+        use crate::rheology::vgm::*;
+        let (m, _, _) = parse("[material]\nmodel = \"vgm\"\npreset = \"series1\"\n")
+            .build()
+            .unwrap();
+        let Rheology::Vgm(v) = m else { panic!() };
+        assert_eq!(v.options, VgmOptions::default());
+        let cfg = parse(
+            "[material]\nmodel = \"vgm\"\npreset = \"series1\"\nfailure_switch = \"stress\"\nunloading = \"regularised-plug\"\nplug_m_s = 20.0\nfailure = \"irreversible\"\nfailure_sigma_n = \"table2\"\nshear_clock = \"failed-time\"\n",
+        );
+        let (m, _, _) = cfg.build().unwrap();
+        let Rheology::Vgm(v) = m else { panic!() };
+        assert_eq!(
+            v.options,
+            VgmOptions {
+                failure_switch: FailureSwitch::Stress,
+                unloading: Unloading::RegularisedPlug,
+                plug_m_s: 20.0,
+                failure: Failure::Irreversible,
+                failure_sigma_n: FailureSigmaN::Table2,
+                shear_clock: ShearClock::FailedTime,
+            }
+        );
+        let text = toml::to_string(&cfg).unwrap();
+        assert_eq!(toml::from_str::<MaterialConfig>(&text).unwrap(), cfg);
+        let cfg = parse("[material]\nmodel = \"bingham\"\npreset = \"series1\"\nbeta_s = 10.0\nunloading = \"regularised-plug\"\n");
+        assert_eq!(cfg.build().unwrap_err()[0].key, "material.unloading");
+        let cfg = parse("[material]\nmodel = \"vgm\"\npreset = \"series1\"\nplug_m_s = 20.0\n");
+        assert_eq!(cfg.build().unwrap_err()[0].key, "material.plug_m_s");
+        let cfg = parse("[material]\nmodel = \"vgm\"\npreset = \"series1\"\nunloading = \"regularised-plug\"\nplug_m_s = 0.0\n");
+        assert_eq!(cfg.build().unwrap_err()[0].key, "material.plug_m_s");
+        assert!(
+            toml::from_str::<Case>("[material]\nmodel = \"vgm\"\nunloading = \"plug\"\n").is_err()
+        );
     }
 
     /// End-to-end: a built vgm series1 particle at Table 2's sigma_n fails and softens.

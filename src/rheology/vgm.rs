@@ -41,10 +41,118 @@
 //! * [`Vgm::max_viscosity`]`(sigma_n_max) = tau_f(sigma_n_max) / gamma_dot_f`.
 //!
 //! Table 2's `tau_f` and `sigma_n` are a reference measurement only ([`Vgm::tau_f_ref_pa`],
-//! [`Vgm::sigma_n_ref_pa`]): they are checked against Eq. 18 (1 %) and never enter the physics.
+//! [`Vgm::sigma_n_ref_pa`]): they are checked against Eq. 18 (1 %) and never enter the physics,
+//! except under `failure_sigma_n = "table2"` below.
+//!
+//! # Variants ([`VgmOptions`], `[material]` keys of model "vgm"; defaults give the above)
+//! * `failure_switch`: `"min"` (default, the intersection gd_x above) or `"stress"`: the paper's
+//!   test `tau >= tau_f` applied to the Eq. 19 trial stress, yielded iff `eta_pre gd >= Y`
+//!   (at `gd = gamma_dot_f` before the first failure), with the stress jump `eta_t gd` there;
+//!   the apparent viscosity then reaches `eta_pre + eta_t`.
+//! * `unloading`: `"pre-failure-line"` (default, above) or `"regularised-plug"`: once failed, the
+//!   particle stays on Eq. 17 with a Papanastasiou plug, `tau = Y (1 - exp(-m gd)) + eta_t gd`,
+//!   `m = plug_m_s` (default [`DEFAULT_PLUG_M_S`] = 10 s, the `beta_s` of the shipped L-flow
+//!   Bingham cases), never returning to Eq. 19 (failure is then irreversible).
+//! * `failure`: `"reversible"` (default) or `"irreversible"`: once failed, the particle stays
+//!   failed (`failed` never clears) and on Eq. 17, bounded at low shear by the largest viscosity
+//!   of the switch, `tau = min(eta_cap gd, Y + eta_t gd)` with `eta_cap = eta_pre` (`"min"`:
+//!   the same stress as the default, only the failed flag differs) or `eta_pre + eta_t`
+//!   (`"stress"`: continuous, no return to Eq. 19 at `eta_pre gd < Y`). With the plug, the plug.
+//! * `failure_sigma_n`: `"local"` (default) or `"table2"`, the hybrid reading of issue 18: the
+//!   failure limit and the Eq. 19 slope from Table 2's tau_f (`tau_f_pa`, measured at Table 2's
+//!   sigma_n), `eta_pre = tau_f_T2 / gamma_dot_f`, `Y = tau_f_T2` until the first failure; after
+//!   it `Y = tau_f*` of Eq. 17/26 with the local sigma_n.
+//! * `shear_clock`: `"since-first-failure"` (default, Gamma counts all strain since the first
+//!   failure) or `"failed-time"`: theta decays only in steps the particle ends failed, Eq. 17's
+//!   `t - t_f` counting only time in the failed state.
 
 use super::{check_ge0, check_gt0, result, MaterialState, ParamError, Response};
+use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_2;
+
+/// Default Papanastasiou exponent m (s) of `unloading = "regularised-plug"`: the `beta_s` of the
+/// shipped L-flow Bingham cases (cases/lflow/series*_bingham.toml), so that both models
+/// regularise their yield stress alike.
+pub const DEFAULT_PLUG_M_S: f64 = 10.0;
+
+/// `failure_switch`: how a particle on Eq. 19 goes onto Eq. 17 (module docs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FailureSwitch {
+    /// The lower of the two lines (bi-viscosity), continuous.
+    #[default]
+    Min,
+    /// The Eq. 19 trial stress reaches the yield stress, `eta_pre gd >= Y`.
+    Stress,
+}
+
+/// `unloading`: what a failed particle does at low shear rate (module docs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Unloading {
+    /// Back on the Eq. 19 line when the switch says so.
+    #[default]
+    PreFailureLine,
+    /// Eq. 17 with a Papanastasiou plug, for good.
+    RegularisedPlug,
+}
+
+/// `failure`: whether the failed state can be left (module docs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Failure {
+    #[default]
+    Reversible,
+    Irreversible,
+}
+
+/// `failure_sigma_n`: the sigma_n of the failure limit and the Eq. 19 slope (module docs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FailureSigmaN {
+    /// Eq. 18 with the particle's sigma_n.
+    #[default]
+    Local,
+    /// Table 2's tau_f (the reference `tau_f_pa`).
+    Table2,
+}
+
+/// `shear_clock`: which strain decays theta (module docs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ShearClock {
+    /// All strain since the first failure.
+    #[default]
+    SinceFirstFailure,
+    /// Only strain in steps the particle is failed.
+    FailedTime,
+}
+
+/// The reading variants of the VGM model; `Default` is the reading described first in the
+/// module docs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VgmOptions {
+    pub failure_switch: FailureSwitch,
+    pub unloading: Unloading,
+    /// Papanastasiou exponent m (s) of the regularised plug, > 0.
+    pub plug_m_s: f64,
+    pub failure: Failure,
+    pub failure_sigma_n: FailureSigmaN,
+    pub shear_clock: ShearClock,
+}
+
+impl Default for VgmOptions {
+    fn default() -> Self {
+        VgmOptions {
+            failure_switch: FailureSwitch::Min,
+            unloading: Unloading::PreFailureLine,
+            plug_m_s: DEFAULT_PLUG_M_S,
+            failure: Failure::Reversible,
+            failure_sigma_n: FailureSigmaN::Local,
+            shear_clock: ShearClock::SinceFirstFailure,
+        }
+    }
+}
 
 /// Relative tolerance of the self-consistency check of the reference (tau_f, sigma_n) pair against
 /// Eq. 18. Table 2 itself is consistent to 0.07 % (rounding of its printed digits).
@@ -69,6 +177,8 @@ pub struct Vgm {
     pub tau_f_ref_pa: Option<f64>,
     /// Reference measurement: the sigma_n (Pa) of that tau_f (Table 2). Not physics.
     pub sigma_n_ref_pa: Option<f64>,
+    /// Reading variants (module docs).
+    pub options: VgmOptions,
 }
 
 #[inline]
@@ -100,10 +210,20 @@ impl Vgm {
         self.eta_pa_s / theta_rad.cos()
     }
 
-    /// Eq. 19: slope of the pre-failure line tau_f(sigma_n) / gamma_dot_f (Pa*s).
+    /// The failure limit: Eq. 18 at the local sigma_n, or Table 2's tau_f under
+    /// `failure_sigma_n = "table2"`.
+    #[inline]
+    pub fn failure_limit(&self, sigma_n_pa: f64) -> f64 {
+        match (self.options.failure_sigma_n, self.tau_f_ref_pa) {
+            (FailureSigmaN::Table2, Some(t)) => t,
+            _ => self.tau_f(sigma_n_pa),
+        }
+    }
+
+    /// Eq. 19: slope of the pre-failure line, failure limit / gamma_dot_f (Pa*s).
     #[inline]
     pub fn pre_failure_viscosity(&self, sigma_n_pa: f64) -> f64 {
-        self.tau_f(sigma_n_pa) / self.gamma_dot_f_s
+        self.failure_limit(sigma_n_pa) / self.gamma_dot_f_s
     }
 
     /// Contact angle after an accumulated post-failure shear strain Gamma: theta_f exp(-kappa Gamma).
@@ -111,12 +231,20 @@ impl Vgm {
         self.theta_f_rad * (-self.kappa * strain.abs()).exp()
     }
 
-    /// Shear rate at which the yielded line meets the pre-failure line, Y / (eta_pre - eta_t):
-    /// the particle is yielded above it.
+    /// Shear rate above which a particle on the pre-failure line is yielded: where the yielded
+    /// line meets the pre-failure line, Y / (eta_pre - eta_t) (`"min"`), or where the Eq. 19
+    /// stress reaches Y, Y / eta_pre (`"stress"`).
     pub fn switch_shear_rate(&self, sigma_n_pa: f64, state: &MaterialState) -> f64 {
         let theta = self.current_theta(state);
-        self.yield_stress(sigma_n_pa, theta)
-            / (self.pre_failure_viscosity(sigma_n_pa) - self.eta_t(theta))
+        let y = if state.ever_failed {
+            self.yield_stress(sigma_n_pa, theta)
+        } else {
+            self.failure_limit(sigma_n_pa)
+        };
+        match self.options.failure_switch {
+            FailureSwitch::Min => y / (self.pre_failure_viscosity(sigma_n_pa) - self.eta_t(theta)),
+            FailureSwitch::Stress => y / self.pre_failure_viscosity(sigma_n_pa),
+        }
     }
 
     #[inline]
@@ -135,7 +263,11 @@ impl Vgm {
     pub fn response(&self, gamma_dot: f64, sigma_n_pa: f64, state: &MaterialState) -> Response {
         let gd = gamma_dot.abs();
         let sigma = clamp_sigma(sigma_n_pa);
-        let tau_f = sigma * (self.theta_f_rad + self.phi_rad).tan() + self.c_w1_pa;
+        let opt = &self.options;
+        let tau_f = match (opt.failure_sigma_n, self.tau_f_ref_pa) {
+            (FailureSigmaN::Table2, Some(t)) => t,
+            _ => sigma * (self.theta_f_rad + self.phi_rad).tan() + self.c_w1_pa,
+        };
         let eta_pre = tau_f / self.gamma_dot_f_s;
         let (theta, y) = if state.ever_failed {
             let th = state.theta_rad;
@@ -146,8 +278,41 @@ impl Vgm {
         let eta_t = self.eta_pa_s / theta.cos();
         let tau_pre = eta_pre * gd;
         let tau_yield = y + eta_t * gd;
-        // gd > 0 is implied when Y >= 0, tested anyway so that gd = 0 never divides
-        if gd > 0.0 && tau_yield < tau_pre {
+        if state.ever_failed && opt.unloading == Unloading::RegularisedPlug {
+            // Eq. 17 with a Papanastasiou plug: Y (1 - exp(-m gd)) + eta_t gd.
+            let m = opt.plug_m_s;
+            let plug = -(-m * gd).exp_m1();
+            let tau = y * plug + eta_t * gd;
+            let viscosity = if gd > 0.0 { tau / gd } else { y * m + eta_t };
+            return Response {
+                viscosity_pa_s: viscosity,
+                tau_pa: tau,
+                yield_stress_pa: y,
+                eta_t_pa_s: eta_t,
+                yielded: true,
+            };
+        }
+        if state.ever_failed && opt.failure == Failure::Irreversible {
+            // Eq. 17 for good, bounded at low shear by the switch's largest viscosity.
+            let cap = match opt.failure_switch {
+                FailureSwitch::Min => eta_pre,
+                FailureSwitch::Stress => eta_pre + eta_t,
+            };
+            let on_line = gd > 0.0 && tau_yield < cap * gd;
+            return Response {
+                viscosity_pa_s: if on_line { tau_yield / gd } else { cap },
+                tau_pa: if on_line { tau_yield } else { cap * gd },
+                yield_stress_pa: y,
+                eta_t_pa_s: eta_t,
+                yielded: true,
+            };
+        }
+        let yielded = match opt.failure_switch {
+            // gd > 0 is implied when Y >= 0, tested anyway so that gd = 0 never divides
+            FailureSwitch::Min => gd > 0.0 && tau_yield < tau_pre,
+            FailureSwitch::Stress => gd > 0.0 && tau_pre >= y,
+        };
+        if yielded {
             Response {
                 viscosity_pa_s: tau_yield / gd,
                 tau_pa: tau_yield,
@@ -175,14 +340,31 @@ impl Vgm {
             state.ever_failed = true;
             state.theta_rad = self.theta_f_rad;
         }
-        if state.ever_failed {
+        let clock_runs = match self.options.shear_clock {
+            ShearClock::SinceFirstFailure => state.ever_failed,
+            ShearClock::FailedTime => state.failed,
+        };
+        if clock_runs {
             state.theta_rad *= (-self.kappa * gamma_dot.abs() * dt_s).exp();
         }
     }
 
-    /// tau_f(sigma_n_max) / gamma_dot_f: the pre-failure slope bounds both branches.
+    /// Bound of the apparent viscosity for 0 <= sigma_n <= sigma_n_max: the pre-failure slope
+    /// eta_pre (`"min"`), eta_pre + eta_t(theta_f) (`"stress"`), and with the plug at least its
+    /// slope at rest m tau_f(sigma_n_max) + eta_t(theta_f).
     pub fn max_viscosity(&self, sigma_n_max_pa: f64) -> f64 {
-        self.pre_failure_viscosity(sigma_n_max_pa)
+        let eta_pre = self.pre_failure_viscosity(sigma_n_max_pa);
+        let eta_t_f = self.eta_t(self.theta_f_rad);
+        let base = match self.options.failure_switch {
+            FailureSwitch::Min => eta_pre,
+            FailureSwitch::Stress => eta_pre + eta_t_f,
+        };
+        match self.options.unloading {
+            Unloading::PreFailureLine => base,
+            Unloading::RegularisedPlug => {
+                base.max(self.options.plug_m_s * self.tau_f(sigma_n_max_pa) + eta_t_f)
+            }
+        }
     }
 
     /// Relative mismatch |Eq. 18 at sigma_n_ref - tau_f_ref| / tau_f_ref, when both are given.
@@ -219,6 +401,21 @@ impl Vgm {
             }
             ok
         };
+        let m = self.options.plug_m_s;
+        if !(m > 0.0 && m.is_finite()) {
+            errs.push(ParamError::new(
+                "material.plug_m_s",
+                m,
+                "must be finite and > 0 (s)",
+            ));
+        }
+        if self.options.failure_sigma_n == FailureSigmaN::Table2 && self.tau_f_ref_pa.is_none() {
+            errs.push(ParamError::new(
+                "material.failure_sigma_n",
+                f64::NAN,
+                "\"table2\" needs Table 2's tau_f_pa (a preset, or tau_f_pa with sigma_n_pa)",
+            ));
+        }
         if gd_ok && eta_ok && c_ok && angles_ok {
             let eta_pre0 = self.c_w1_pa / self.gamma_dot_f_s;
             let eta_t_f = self.eta_t(self.theta_f_rad);
@@ -577,5 +774,320 @@ mod tests {
             ..base
         };
         assert_eq!(none.validate(), Ok(()));
+    }
+
+    fn with(m: Vgm, f: impl FnOnce(&mut VgmOptions)) -> Vgm {
+        let mut v = m;
+        f(&mut v.options);
+        v
+    }
+
+    /// Fails a fresh particle (gd = 2 1/s for 0.5 s: Gamma = 1 after failure) and returns it.
+    fn failed_after_unit_strain(m: &Vgm, sn: f64) -> MaterialState {
+        let mut s = fresh(m);
+        drive(m, &mut s, 2.0, sn, 1e-3, 500);
+        assert!(s.failed && s.ever_failed);
+        s
+    }
+
+    /// The stress on a log grid of gd in [1e-6, 1e3] 1/s (and gd = 0) for a fixed state.
+    fn curve(m: &Vgm, sn: f64, s: &MaterialState) -> Vec<(f64, Response)> {
+        let mut out = vec![(0.0, m.response(0.0, sn, s))];
+        for k in 0..=900 {
+            let gd = 10f64.powf(-6.0 + 9.0 * k as f64 / 900.0);
+            out.push((gd, m.response(gd, sn, s)));
+        }
+        out
+    }
+
+    /// Non-decreasing stress along the curve (Fig. 2: the stress grows with the shear rate on
+    /// every branch; exact, no slack) and tau = eta_app gd (1e-12 relative).
+    fn assert_monotone(c: &[(f64, Response)], what: &str) {
+        for w in c.windows(2) {
+            assert!(
+                w[1].1.tau_pa >= w[0].1.tau_pa,
+                "{what}: not monotone at gd = {}",
+                w[1].0
+            );
+        }
+        for (gd, r) in c {
+            let tau = r.viscosity_pa_s * gd;
+            assert!(
+                (r.tau_pa - tau).abs() <= 1e-12 * tau.max(1.0),
+                "{what}: gd = {gd}"
+            );
+        }
+    }
+
+    /// Variant `unloading = "regularised-plug"` (Eq. 17 with a Papanastasiou plug, as Eq. 15 /
+    /// Fig. 2(a) for Bingham): once failed, tau = tau_f* (1 - exp(-m gd)) + eta_t gd at every
+    /// shear rate (1e-9 Pa): 0 at rest, slope m tau_f* + eta_t there, monotone, the Eq. 17
+    /// line tau_f* + eta_t gd beyond gd = 10/m (within tau_f* e^-10), never back on Eq. 19
+    /// (the particle stays failed while unloading); the plateau tau_f* -> sigma_n tan(phi) +
+    /// C_w1 (validation.md's last column, 0.01 Pa). At the first failure (gd just above gd_x)
+    /// the stress drops from tau_f + eta_t gd to tau_f (1 - exp(-m gd)) + eta_t gd (1e-9 Pa).
+    #[test]
+    fn variant_regularised_plug_curve() {
+        for (p, row) in SERIES.iter().zip(TABLE) {
+            let m = with(p.vgm(), |o| o.unloading = Unloading::RegularisedPlug);
+            assert_eq!(m.validate(), Ok(()));
+            let sn = p.data().sigma_n_pa;
+            let mm = m.options.plug_m_s;
+            assert_eq!(mm, DEFAULT_PLUG_M_S);
+            // first failure
+            let gd_x = m.switch_shear_rate(sn, &fresh(&m)) * (1.0 + 1e-6);
+            let before = m.response(gd_x, sn, &fresh(&m));
+            let mut s = fresh(&m);
+            m.advance(&mut s, gd_x, sn, 0.0);
+            let after = m.response(gd_x, sn, &s);
+            let tau_f = m.tau_f(sn);
+            let eta_t = m.eta_t(m.theta_f_rad);
+            assert!(
+                (before.tau_pa - (tau_f + eta_t * gd_x)).abs() < 1e-9,
+                "{p:?}"
+            );
+            let plug = tau_f * (1.0 - (-mm * gd_x).exp()) + eta_t * gd_x;
+            assert!((after.tau_pa - plug).abs() < 1e-9, "{p:?}");
+            // the curve of a particle after Gamma = 1
+            let s = failed_after_unit_strain(&m, sn);
+            let y = row[1];
+            let eta_t = row[2];
+            let c = curve(&m, sn, &s);
+            assert_monotone(&c, "plug");
+            for (gd, r) in &c {
+                assert!(r.yielded);
+                let exact = r.yield_stress_pa * (1.0 - (-mm * gd).exp()) + r.eta_t_pa_s * gd;
+                assert!(
+                    (r.tau_pa - exact).abs() < 1e-9 * exact.max(1.0),
+                    "{p:?} gd = {gd}"
+                );
+                if *gd >= 10.0 / mm {
+                    let line = r.yield_stress_pa + r.eta_t_pa_s * gd;
+                    assert!((line - r.tau_pa) <= r.yield_stress_pa * (-10.0f64).exp() * 1.0001);
+                }
+            }
+            assert_eq!(c[0].1.tau_pa, 0.0);
+            let r0 = &c[0].1;
+            assert!((r0.viscosity_pa_s - (mm * r0.yield_stress_pa + r0.eta_t_pa_s)).abs() < 1e-9);
+            assert!((r0.yield_stress_pa - y).abs() < TOL && (r0.eta_t_pa_s - eta_t).abs() < TOL);
+            eprintln!(
+                "{p:?}: first-failure drop {:.1} Pa ({:.1} % of tau_f), plug slope at rest {:.0} Pa s",
+                before.tau_pa - after.tau_pa,
+                100.0 * (before.tau_pa - after.tau_pa) / tau_f,
+                r0.viscosity_pa_s
+            );
+            // unloading keeps it failed, on the plug
+            let mut s2 = s;
+            drive(&m, &mut s2, 0.01, sn, 1e-3, 1000);
+            assert!(s2.failed, "{p:?}");
+            // plateau
+            drive(&m, &mut s2, 10.0, sn, 0.1, 2000);
+            assert!((m.response(1.0, sn, &s2).yield_stress_pa - row[3]).abs() < TOL);
+            assert!(m.max_viscosity(sn) >= mm * m.tau_f(sn) + m.eta_t(m.theta_f_rad));
+        }
+    }
+
+    /// Variant `failure_switch = "stress"` (the paper's test tau >= tau_f on the Eq. 19 trial
+    /// stress): a fresh particle is on Eq. 19 up to gamma_dot_f (tau -> tau_f from below) and
+    /// on Eq. 17 from there (tau_f + eta_t gamma_dot_f): the stress jumps by eta_t gamma_dot_f
+    /// (10 %, 18 %, 24 % of tau_f for No. 1-3, 1e-6 relative); the stress is monotone and the
+    /// viscosity stays below max_viscosity = eta_pre + eta_t(theta_f). A failed particle returns
+    /// to Eq. 19 below tau_f*/eta_pre (reversible).
+    #[test]
+    fn variant_stress_switch_curve() {
+        for (p, jump) in SERIES.iter().zip([0.10, 0.18, 0.24]) {
+            let m = with(p.vgm(), |o| o.failure_switch = FailureSwitch::Stress);
+            let sn = p.data().sigma_n_pa;
+            let s = fresh(&m);
+            let (tau_f, gd_f) = (m.tau_f(sn), m.gamma_dot_f_s);
+            assert!((m.switch_shear_rate(sn, &s) - gd_f).abs() < 1e-12);
+            let below = m.response(gd_f * (1.0 - 1e-9), sn, &s);
+            let above = m.response(gd_f * (1.0 + 1e-9), sn, &s);
+            assert!(!below.yielded && above.yielded, "{p:?}");
+            assert!((below.tau_pa - tau_f).abs() < 1e-6 * tau_f);
+            let eta_t = m.eta_t(m.theta_f_rad);
+            assert!((above.tau_pa - (tau_f + eta_t * gd_f)).abs() < 1e-6 * tau_f);
+            let rel = (above.tau_pa - below.tau_pa) / tau_f;
+            assert!((rel - jump).abs() < 0.01, "{p:?}: jump {rel}");
+            eprintln!(
+                "{p:?}: stress-switch jump {:.1} Pa = {:.3} tau_f",
+                above.tau_pa - below.tau_pa,
+                rel
+            );
+            let bound = m.max_viscosity(sn);
+            assert!((bound - (m.pre_failure_viscosity(sn) + eta_t)).abs() < 1e-9);
+            let c = curve(&m, sn, &s);
+            assert_monotone(&c, "stress switch");
+            assert!(c
+                .iter()
+                .all(|(_, r)| r.viscosity_pa_s <= bound * (1.0 + 1e-12)));
+            // a failed particle unloads to Eq. 19 below tau_f*/eta_pre
+            let f = failed_after_unit_strain(&m, sn);
+            let gd_s = m.switch_shear_rate(sn, &f);
+            let y = m.yield_stress(sn, f.theta_rad);
+            assert!((gd_s - y / m.pre_failure_viscosity(sn)).abs() < 1e-12);
+            assert!(!m.response(0.99 * gd_s, sn, &f).yielded);
+            assert!(m.response(1.01 * gd_s, sn, &f).yielded);
+            assert_monotone(&curve(&m, sn, &f), "stress switch, failed");
+        }
+    }
+
+    /// Variant `failure = "irreversible"`: once failed the particle stays failed. With the min
+    /// switch its stress is today's (exactly: Eq. 17 capped at the Eq. 19 slope is the min
+    /// form); with the stress switch it is min((eta_pre + eta_t) gd, tau_f* + eta_t gd):
+    /// continuous at gd = tau_f*/eta_pre (1e-9 relative), monotone, never back on Eq. 19.
+    #[test]
+    fn variant_irreversible_failure() {
+        for p in SERIES {
+            let sn = p.data().sigma_n_pa;
+            let base = p.vgm();
+            let m = with(base, |o| o.failure = Failure::Irreversible);
+            let mut s = failed_after_unit_strain(&m, sn);
+            let mut s0 = failed_after_unit_strain(&base, sn);
+            drive(&m, &mut s, 0.05, sn, 1e-3, 1000);
+            drive(&base, &mut s0, 0.05, sn, 1e-3, 1000);
+            assert!(s.failed && !s0.failed, "{p:?}");
+            assert_eq!(s.theta_rad, s0.theta_rad);
+            for (gd, r) in curve(&m, sn, &s) {
+                let r0 = base.response(gd, sn, &s0);
+                assert_eq!((r.tau_pa, r.viscosity_pa_s), (r0.tau_pa, r0.viscosity_pa_s));
+                assert!(r.yielded);
+            }
+            let ms = with(m, |o| o.failure_switch = FailureSwitch::Stress);
+            let f = failed_after_unit_strain(&ms, sn);
+            let y = ms.yield_stress(sn, f.theta_rad);
+            let (eta_pre, eta_t) = (ms.pre_failure_viscosity(sn), ms.eta_t(f.theta_rad));
+            let gd_c = y / eta_pre;
+            let lo = ms.response(gd_c * (1.0 - 1e-9), sn, &f);
+            let hi = ms.response(gd_c * (1.0 + 1e-9), sn, &f);
+            assert!((hi.tau_pa - lo.tau_pa).abs() < 1e-8 * y, "{p:?}");
+            let r = ms.response(0.5 * gd_c, sn, &f);
+            assert!(r.yielded);
+            assert!((r.tau_pa - (eta_pre + eta_t) * 0.5 * gd_c).abs() < 1e-9 * y);
+            let c = curve(&ms, sn, &f);
+            assert_monotone(&c, "irreversible, stress");
+            let bound = ms.max_viscosity(sn);
+            assert!(c
+                .iter()
+                .all(|(_, r)| r.viscosity_pa_s <= bound * (1.0 + 1e-12)));
+        }
+    }
+
+    /// Variant `failure_sigma_n = "table2"` (the hybrid reading): at any local sigma_n the fresh
+    /// particle's failure limit is Table 2's tau_f and its Eq. 19 slope tau_f/gamma_dot_f
+    /// (7690, 3161, 1888 Pa*s within 0.5 %); the switch (min form) is continuous (1e-8
+    /// relative); after failure tau_f* uses the local sigma_n: at Table 2's sigma_n and
+    /// Gamma = 1 it is validation.md's 860.04, 342.55, 229.99 Pa (0.01 Pa), at sigma_n = 1000 Pa
+    /// and theta = theta_f the local Eq. 18, 872.00, 326.81, 182.26 Pa. Without Table 2's
+    /// tau_f the variant is refused.
+    #[test]
+    fn variant_table2_failure_limit() {
+        for ((p, row), slope) in SERIES.iter().zip(TABLE).zip([7690.0, 3161.0, 1888.0]) {
+            let m = with(p.vgm(), |o| o.failure_sigma_n = FailureSigmaN::Table2);
+            assert_eq!(m.validate(), Ok(()));
+            let t2 = p.data().tau_f_pa;
+            for sn in [0.0, 500.0, 1000.0, 5000.0] {
+                let s = fresh(&m);
+                assert_eq!(m.failure_limit(sn), t2);
+                let eta_pre = m.pre_failure_viscosity(sn);
+                assert!((eta_pre - slope).abs() < 0.005 * slope);
+                let r = m.response(0.5 * m.gamma_dot_f_s, sn, &s);
+                assert!(!r.yielded);
+                assert_eq!(r.yield_stress_pa, t2);
+                let gd_x = m.switch_shear_rate(sn, &s);
+                let lo = m.response(gd_x * (1.0 - 1e-9), sn, &s);
+                let hi = m.response(gd_x * (1.0 + 1e-9), sn, &s);
+                assert!(!lo.yielded && hi.yielded);
+                assert!((hi.tau_pa - lo.tau_pa).abs() < 1e-8 * t2);
+                assert_monotone(&curve(&m, sn, &s), "table2");
+            }
+            let sn = p.data().sigma_n_pa;
+            let f = failed_after_unit_strain(&m, sn);
+            assert!((m.response(2.0, sn, &f).yield_stress_pa - row[1]).abs() < TOL);
+            let mut f1 = fresh(&m);
+            m.advance(&mut f1, 2.0, 1000.0, 0.0);
+            assert!(f1.ever_failed);
+            assert!((m.response(2.0, 1000.0, &f1).yield_stress_pa - row[0]).abs() < TOL);
+            assert_monotone(&curve(&m, 1000.0, &f1), "table2, failed");
+            let none = Vgm {
+                tau_f_ref_pa: None,
+                sigma_n_ref_pa: None,
+                ..m
+            };
+            assert_eq!(
+                none.validate().unwrap_err()[0].key,
+                "material.failure_sigma_n"
+            );
+        }
+    }
+
+    /// Variant `shear_clock = "failed-time"` (Eq. 17's t - t_f counting only time in the failed
+    /// state): a particle failed for Gamma = 1 and then unloaded onto Eq. 19 keeps
+    /// theta_f exp(-1) (1e-12), so its tau_f* stays validation.md's Gamma = 1 value (0.01 Pa);
+    /// today's clock decays it further, to theta_f exp(-1.05).
+    #[test]
+    fn variant_failed_time_clock() {
+        for (p, row) in SERIES.iter().zip(TABLE) {
+            let sn = p.data().sigma_n_pa;
+            let m = with(p.vgm(), |o| o.shear_clock = ShearClock::FailedTime);
+            let mut s = failed_after_unit_strain(&m, sn);
+            assert!((s.theta_rad - m.theta_after_strain(1.0)).abs() < 1e-12);
+            drive(&m, &mut s, 0.05, sn, 1e-3, 1000);
+            assert!(!s.failed);
+            assert!(
+                (s.theta_rad - m.theta_after_strain(1.0)).abs() < 1e-12,
+                "{p:?}"
+            );
+            assert!((m.yield_stress(sn, s.theta_rad) - row[1]).abs() < TOL);
+            let base = p.vgm();
+            let mut s0 = failed_after_unit_strain(&base, sn);
+            drive(&base, &mut s0, 0.05, sn, 1e-3, 1000);
+            assert!((s0.theta_rad - base.theta_after_strain(1.05)).abs() < 1e-12);
+            // the curve itself is today's (the clock changes only the state)
+            for (gd, r) in curve(&m, sn, &s) {
+                assert_eq!(r, base.response(gd, sn, &s));
+            }
+        }
+    }
+
+    /// Every combination of the variants: tau = eta_app gd, and eta_app <= max_viscosity over a
+    /// sweep that fails and softens the particle (sigma_n in [0, 5000] Pa; 1e-12 relative).
+    #[test]
+    fn variants_bounded_by_max_viscosity() {
+        let sigma_max = 5000.0;
+        for p in SERIES {
+            for sw in [FailureSwitch::Min, FailureSwitch::Stress] {
+                for un in [Unloading::PreFailureLine, Unloading::RegularisedPlug] {
+                    for fa in [Failure::Reversible, Failure::Irreversible] {
+                        for fs in [FailureSigmaN::Local, FailureSigmaN::Table2] {
+                            let m = with(p.vgm(), |o| {
+                                o.failure_switch = sw;
+                                o.unloading = un;
+                                o.failure = fa;
+                                o.failure_sigma_n = fs;
+                            });
+                            let bound = m.max_viscosity(sigma_max);
+                            let mut st = fresh(&m);
+                            for k in 0..=300 {
+                                let gd = 10f64.powf(-6.0 + 9.0 * k as f64 / 300.0);
+                                for j in 0..=10 {
+                                    let sn = sigma_max * j as f64 / 10.0;
+                                    let r = m.response(gd, sn, &st);
+                                    assert!(r.viscosity_pa_s.is_finite() && r.viscosity_pa_s > 0.0);
+                                    assert!(
+                                        r.viscosity_pa_s <= bound * (1.0 + 1e-12),
+                                        "{:?} gd={gd} sn={sn}",
+                                        m.options
+                                    );
+                                    let tau = r.viscosity_pa_s * gd;
+                                    assert!((r.tau_pa - tau).abs() <= 1e-12 * tau.max(1.0));
+                                }
+                                m.advance(&mut st, gd, sigma_max, 1e-3);
+                            }
+                        }
+                    }
+                }
+            }
+        }
     }
 }

@@ -10,18 +10,60 @@
 //!   that vanishes on the surface;
 //! - `free-slip`: only the normal part is reversed, the tangential part is copied (no shear);
 //! - `murata`: free-slip for the viscous coupling plus Murata's visco-plastic slip traction
-//!   (Eq. 20) `tau_s = eta_s v_s + tau_sy` on fluid particles next to the wall, opposing their
-//!   slip velocity `v_s` relative to the wall, with `eta_s` in Pa s/m (validation.md: Eq. 20
-//!   only balances in these units);
-//! - `murata-material`: `murata` with the `[material]` table's `tau_sy_pa` and
-//!   `eta_s_pa_s_per_m` (the presets carry Table 2's values).
+//!   (Eq. 20) on fluid particles next to the wall, opposing their slip velocity `v_s` relative
+//!   to the wall. Two readings of Eq. 20's eta_s ([`SlipLaw`]):
+//!   - `slip_law = "pa-s-per-m"` (default, the reading used so far): `tau_s = tau_sy + eta_s v_s`
+//!     with eta_s in Pa s/m (stress per slip velocity), key `eta_s_Pa_s_per_m`;
+//!   - `slip_law = "pa-s-over-delta"` (Eq. 20 as printed, eta_s in Pa s, "the plastic viscosity
+//!     of slippage"): `tau_s = tau_sy + eta_s v_s / delta`, key `eta_s_Pa_s`, with `delta` the
+//!     slip-layer thickness: `slip_layer_m` if given, else the SPH reading, the particle's
+//!     distance to the wall surface `d_i = max(r_iw . n_w - depth_w, dx/2)` measured from its
+//!     nearest wall particle `w` of that wall (the particle the traction is applied through;
+//!     the same `d_i` and dx/2 floor as the ghost velocity), so `dx/2 <= delta < dx` for the
+//!     particles the law acts on (about dx/2 for the first row).
+//! - `murata-material`: `murata` with the `[material]` table's `tau_sy_pa`, `slip_law`,
+//!   `eta_s_pa_s_per_m` or `eta_s_pa_s`, and `slip_layer_m` (the presets carry Table 2's eta_s
+//!   numbers, 100, 40 and 5, read in the unit of the law).
 
 use crate::dim::Vector;
 use serde::Deserialize;
 
+/// How Eq. 20's eta_s turns a slip velocity into a stress (module docs).
+#[derive(Clone, Copy, Debug, Deserialize, serde::Serialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum SlipLaw {
+    /// `tau_s = tau_sy + eta_s v_s`, eta_s in Pa s/m (stress per slip velocity).
+    #[default]
+    PaSPerM,
+    /// `tau_s = tau_sy + eta_s v_s / delta`, eta_s in Pa s, delta the slip-layer thickness.
+    PaSOverDelta,
+}
+
+impl SlipLaw {
+    /// The case-file spelling.
+    pub fn name(self) -> &'static str {
+        match self {
+            SlipLaw::PaSPerM => "pa-s-per-m",
+            SlipLaw::PaSOverDelta => "pa-s-over-delta",
+        }
+    }
+
+    /// The key that gives eta_s under this law (wall table spelling).
+    pub fn eta_key(self) -> &'static str {
+        match self {
+            SlipLaw::PaSPerM => "eta_s_Pa_s_per_m",
+            SlipLaw::PaSOverDelta => "eta_s_Pa_s",
+        }
+    }
+
+    fn is_default(&self) -> bool {
+        *self == SlipLaw::PaSPerM
+    }
+}
+
 /// The tangential condition of one wall.
 #[derive(Clone, Copy, Debug, Deserialize, serde::Serialize, PartialEq, Default)]
-#[serde(rename_all = "kebab-case")]
+#[serde(try_from = "WallConditionSpec", into = "WallConditionSpec")]
 pub enum WallCondition {
     /// Fluid sticks to the wall.
     #[default]
@@ -31,15 +73,146 @@ pub enum WallCondition {
     /// Murata's visco-plastic slip law, Eq. 20.
     Murata {
         /// Slip yield stress tau_sy (Pa).
-        #[serde(rename = "tau_sy_Pa", alias = "tau_sy_pa")]
         tau_sy_pa: f64,
-        /// Slip viscosity eta_s (Pa s/m).
-        #[serde(rename = "eta_s_Pa_s_per_m", alias = "eta_s_pa_s_per_m")]
-        eta_s_pa_s_per_m: f64,
+        /// Slip viscosity eta_s: Pa s/m under [`SlipLaw::PaSPerM`], Pa s under
+        /// [`SlipLaw::PaSOverDelta`].
+        eta_s: f64,
+        /// How eta_s is read.
+        slip_law: SlipLaw,
+        /// Slip-layer thickness delta (m) of [`SlipLaw::PaSOverDelta`]; None: the particle's
+        /// wall distance (module docs).
+        slip_layer_m: Option<f64>,
     },
-    /// Murata's law with the material's `tau_sy_pa` / `eta_s_pa_s_per_m` (a preset's Table 2
-    /// values): resolved into [`WallCondition::Murata`] when the case is set up.
+    /// Murata's law with the material's slip keys (a preset's Table 2 values): resolved into
+    /// [`WallCondition::Murata`] when the case is set up.
     MurataMaterial,
+}
+
+/// The case-file form of a Murata wall: `eta_s` under the key of its law.
+#[derive(Clone, Copy, Debug, Deserialize, serde::Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MurataSpec {
+    #[serde(rename = "tau_sy_Pa", alias = "tau_sy_pa")]
+    tau_sy_pa: f64,
+    #[serde(
+        rename = "eta_s_Pa_s_per_m",
+        alias = "eta_s_pa_s_per_m",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    eta_s_pa_s_per_m: Option<f64>,
+    #[serde(
+        rename = "eta_s_Pa_s",
+        alias = "eta_s_pa_s",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    eta_s_pa_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "SlipLaw::is_default")]
+    slip_law: SlipLaw,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    slip_layer_m: Option<f64>,
+}
+
+/// The case-file form of [`WallCondition`].
+#[derive(Clone, Copy, Debug, Deserialize, serde::Serialize, PartialEq)]
+#[serde(rename_all = "kebab-case")]
+pub enum WallConditionSpec {
+    NoSlip,
+    FreeSlip,
+    Murata(MurataSpec),
+    MurataMaterial,
+}
+
+impl TryFrom<WallConditionSpec> for WallCondition {
+    type Error = String;
+    fn try_from(s: WallConditionSpec) -> Result<Self, String> {
+        Ok(match s {
+            WallConditionSpec::NoSlip => WallCondition::NoSlip,
+            WallConditionSpec::FreeSlip => WallCondition::FreeSlip,
+            WallConditionSpec::MurataMaterial => WallCondition::MurataMaterial,
+            WallConditionSpec::Murata(m) => {
+                let (given, other) = match m.slip_law {
+                    SlipLaw::PaSPerM => (m.eta_s_pa_s_per_m, m.eta_s_pa_s),
+                    SlipLaw::PaSOverDelta => (m.eta_s_pa_s, m.eta_s_pa_s_per_m),
+                };
+                let law = m.slip_law;
+                if other.is_some() {
+                    let wrong = match law {
+                        SlipLaw::PaSPerM => SlipLaw::PaSOverDelta,
+                        SlipLaw::PaSOverDelta => SlipLaw::PaSPerM,
+                    };
+                    return Err(format!(
+                        "murata: `{}` is the eta_s of slip_law = \"{}\"; with slip_law = \"{}\" give `{}`",
+                        wrong.eta_key(),
+                        wrong.name(),
+                        law.name(),
+                        law.eta_key()
+                    ));
+                }
+                let Some(eta_s) = given else {
+                    return Err(format!(
+                        "murata: missing `{}` (eta_s of slip_law = \"{}\")",
+                        law.eta_key(),
+                        law.name()
+                    ));
+                };
+                if m.slip_layer_m.is_some() && law != SlipLaw::PaSOverDelta {
+                    return Err(
+                        "murata: `slip_layer_m` needs slip_law = \"pa-s-over-delta\"".into(),
+                    );
+                }
+                WallCondition::Murata {
+                    tau_sy_pa: m.tau_sy_pa,
+                    eta_s,
+                    slip_law: law,
+                    slip_layer_m: m.slip_layer_m,
+                }
+            }
+        })
+    }
+}
+
+impl From<WallCondition> for WallConditionSpec {
+    fn from(c: WallCondition) -> Self {
+        match c {
+            WallCondition::NoSlip => WallConditionSpec::NoSlip,
+            WallCondition::FreeSlip => WallConditionSpec::FreeSlip,
+            WallCondition::MurataMaterial => WallConditionSpec::MurataMaterial,
+            WallCondition::Murata {
+                tau_sy_pa,
+                eta_s,
+                slip_law,
+                slip_layer_m,
+            } => {
+                let per_m = slip_law == SlipLaw::PaSPerM;
+                WallConditionSpec::Murata(MurataSpec {
+                    tau_sy_pa,
+                    eta_s_pa_s_per_m: per_m.then_some(eta_s),
+                    eta_s_pa_s: (!per_m).then_some(eta_s),
+                    slip_law,
+                    slip_layer_m,
+                })
+            }
+        }
+    }
+}
+
+/// Eq. 20's resistance per slip velocity, `tau_s = tau_sy + k v_s` (Pa s/m): `eta_s` under
+/// [`SlipLaw::PaSPerM`]; `eta_s / delta` under [`SlipLaw::PaSOverDelta`] with `delta` the
+/// given slip layer or the particle's wall distance `d_i` floored at `dx/2` (module docs).
+#[inline]
+pub fn slip_drag(
+    eta_s: f64,
+    slip_law: SlipLaw,
+    slip_layer_m: Option<f64>,
+    d_i: f64,
+    half_dx: f64,
+) -> f64 {
+    match slip_law {
+        SlipLaw::PaSPerM => eta_s,
+        SlipLaw::PaSOverDelta => eta_s / slip_layer_m.unwrap_or(d_i.max(half_dx)),
+    }
 }
 
 impl WallCondition {
@@ -88,11 +261,32 @@ impl WallCondition {
         }
     }
 
+    /// Eq. 20's (tau_sy (Pa), resistance per slip velocity (Pa s/m)) for a fluid particle at
+    /// distance `d_i` from the surface of this wall ([`slip_drag`]); None for the other
+    /// conditions.
+    #[inline]
+    pub fn murata_law(&self, d_i: f64, half_dx: f64) -> Option<(f64, f64)> {
+        match *self {
+            WallCondition::Murata {
+                tau_sy_pa,
+                eta_s,
+                slip_law,
+                slip_layer_m,
+            } => Some((
+                tau_sy_pa,
+                slip_drag(eta_s, slip_law, slip_layer_m, d_i, half_dx),
+            )),
+            _ => None,
+        }
+    }
+
     /// Checks the parameters; (key suffix, message) on error.
     pub fn validate(&self) -> Result<(), (String, String)> {
         if let WallCondition::Murata {
             tau_sy_pa,
-            eta_s_pa_s_per_m,
+            eta_s,
+            slip_law,
+            slip_layer_m,
         } = *self
         {
             if !(tau_sy_pa >= 0.0 && tau_sy_pa.is_finite()) {
@@ -101,11 +295,23 @@ impl WallCondition {
                     format!("{tau_sy_pa}: must be >= 0 Pa"),
                 ));
             }
-            if !(eta_s_pa_s_per_m >= 0.0 && eta_s_pa_s_per_m.is_finite()) {
+            if !(eta_s >= 0.0 && eta_s.is_finite()) {
+                let unit = match slip_law {
+                    SlipLaw::PaSPerM => "Pa s/m",
+                    SlipLaw::PaSOverDelta => "Pa s",
+                };
                 return Err((
-                    "condition.murata.eta_s_Pa_s_per_m".into(),
-                    format!("{eta_s_pa_s_per_m}: must be >= 0 Pa s/m"),
+                    format!("condition.murata.{}", slip_law.eta_key()),
+                    format!("{eta_s}: must be >= 0 {unit}"),
                 ));
+            }
+            if let Some(d) = slip_layer_m {
+                if !(d > 0.0 && d.is_finite()) {
+                    return Err((
+                        "condition.murata.slip_layer_m".into(),
+                        format!("{d}: must be > 0 m"),
+                    ));
+                }
             }
         }
         Ok(())
@@ -186,7 +392,9 @@ mod tests {
             WallCondition::FreeSlip,
             WallCondition::Murata {
                 tau_sy_pa: 1.0,
-                eta_s_pa_s_per_m: 2.0,
+                eta_s: 2.0,
+                slip_law: SlipLaw::PaSPerM,
+                slip_layer_m: None,
             },
         ] {
             let g = c.ghost_velocity(&v_i, &v_w, &n, 0.7, 0.3);
@@ -210,5 +418,114 @@ mod tests {
         let v = V::new(0.5, 0.0);
         let a = murata_acceleration(tau_sy, eta_s, &v, &V::new(0.52, 0.0), am, 1e-3);
         assert!((a[0] + 0.52).abs() < 1e-9, "{a:?}");
+    }
+
+    /// Eq. 20 as printed, `tau_s = tau_sy + eta_s v_s / delta` (slip_law = "pa-s-over-delta"):
+    /// the resistance per slip velocity is eta_s / delta with delta the given slip layer, or
+    /// the wall distance d_i floored at dx/2; the default law is eta_s itself (Pa s/m). The
+    /// slipping particle's traction (per unit mass) is (tau_sy + eta_s v_s / delta) A / m
+    /// (exact up to rounding, 1e-12 relative).
+    #[test]
+    fn murata_pa_s_over_delta_law() {
+        let (tau_sy, eta_s, half_dx) = (2.0, 5.0, 0.005);
+        let law = |slip_law, slip_layer_m| WallCondition::Murata {
+            tau_sy_pa: tau_sy,
+            eta_s,
+            slip_law,
+            slip_layer_m,
+        };
+        let per_m = law(SlipLaw::PaSPerM, None);
+        let sph = law(SlipLaw::PaSOverDelta, None);
+        let layer = law(SlipLaw::PaSOverDelta, Some(0.002));
+        assert_eq!(per_m.murata_law(0.004, half_dx), Some((tau_sy, eta_s)));
+        // SPH delta: d_i = 7 mm, and 4 mm floored at dx/2 = 5 mm
+        assert_eq!(
+            sph.murata_law(0.007, half_dx),
+            Some((tau_sy, eta_s / 0.007))
+        );
+        assert_eq!(
+            sph.murata_law(0.004, half_dx),
+            Some((tau_sy, eta_s / 0.005))
+        );
+        // physical delta: independent of d_i
+        assert_eq!(
+            layer.murata_law(0.007, half_dx),
+            Some((tau_sy, eta_s / 0.002))
+        );
+        assert_eq!(WallCondition::FreeSlip.murata_law(0.004, half_dx), None);
+        // the traction of a particle slipping at v_s under a strong drive
+        let (am, v_s) = (0.01, 0.3);
+        for (c, d_i, delta) in [
+            (sph, 0.007, 0.007),
+            (sph, 0.004, 0.005),
+            (layer, 0.007, 0.002),
+        ] {
+            let (ty, k) = c.murata_law(d_i, half_dx).unwrap();
+            let a = murata_acceleration(ty, k, &V::new(v_s, 0.0), &V::new(1e3, 0.0), am, 1e-3);
+            let expected = (tau_sy + eta_s * v_s / delta) * am;
+            assert!(
+                (a[0] + expected).abs() < 1e-12 * expected,
+                "{a:?} vs {expected}"
+            );
+            assert_eq!(a[1], 0.0);
+        }
+    }
+
+    /// The case-file forms: the default law keeps today's table (and its serialised form,
+    /// so case hashes do not change); the Pa s law reads `eta_s_Pa_s`; a key of the other law,
+    /// a missing eta_s or a slip layer without the Pa s law is refused.
+    #[test]
+    fn murata_case_file_forms() {
+        #[derive(Deserialize, serde::Serialize)]
+        struct W {
+            condition: WallCondition,
+        }
+        let parse = |t: &str| toml::from_str::<W>(t).map(|w| w.condition);
+        let old = parse("condition = { murata = { tau_sy_Pa = 2.0, eta_s_Pa_s_per_m = 100.0 } }")
+            .unwrap();
+        assert_eq!(
+            old,
+            WallCondition::Murata {
+                tau_sy_pa: 2.0,
+                eta_s: 100.0,
+                slip_law: SlipLaw::PaSPerM,
+                slip_layer_m: None
+            }
+        );
+        assert_eq!(
+            serde_json::to_string(&W { condition: old }).unwrap(),
+            r#"{"condition":{"murata":{"tau_sy_Pa":2.0,"eta_s_Pa_s_per_m":100.0}}}"#
+        );
+        let new = parse(
+            "condition = { murata = { tau_sy_Pa = 2.0, eta_s_Pa_s = 100.0, slip_law = \"pa-s-over-delta\", slip_layer_m = 0.003 } }",
+        )
+        .unwrap();
+        assert_eq!(
+            new,
+            WallCondition::Murata {
+                tau_sy_pa: 2.0,
+                eta_s: 100.0,
+                slip_law: SlipLaw::PaSOverDelta,
+                slip_layer_m: Some(0.003)
+            }
+        );
+        let back = toml::to_string(&W { condition: new }).unwrap();
+        assert_eq!(parse(&back).unwrap(), new);
+        for bad in [
+            "condition = { murata = { tau_sy_Pa = 2.0, eta_s_Pa_s = 100.0 } }",
+            "condition = { murata = { tau_sy_Pa = 2.0, eta_s_Pa_s_per_m = 1.0, slip_law = \"pa-s-over-delta\" } }",
+            "condition = { murata = { tau_sy_Pa = 2.0, slip_law = \"pa-s-over-delta\" } }",
+            "condition = { murata = { tau_sy_Pa = 2.0, eta_s_Pa_s_per_m = 1.0, slip_layer_m = 0.1 } }",
+        ] {
+            assert!(parse(bad).is_err(), "{bad}");
+        }
+        assert_eq!(
+            parse("condition = \"murata-material\"").unwrap(),
+            WallCondition::MurataMaterial
+        );
+        assert_eq!(
+            parse("condition = \"free-slip\"").unwrap(),
+            WallCondition::FreeSlip
+        );
     }
 }
