@@ -169,9 +169,12 @@ pub fn run_lflow(opts: &LflowOptions) -> Result<Vec<LflowRun>, String> {
             *d,
             started.elapsed().as_secs_f64(),
             summary.final_flow_distance_m,
-            summary
-                .flow_stop_time_s
-                .map_or("not reached".to_string(), |t| format!("at {t:.2} s"))
+            match (summary.flow_stop_time_s, summary.flowed) {
+                (Some(t), _) => format!("at {t:.2} s"),
+                (None, true) => "not reached".to_string(),
+                (None, false) =>
+                    "not reached (it never flowed faster than the stop speed)".to_string(),
+            }
         );
         Ok(LflowRun {
             name: name.clone(),
@@ -568,8 +571,11 @@ fn write_report(opts: &LflowOptions, runs: &[LflowRun], wall_s: f64) -> Result<(
             s.fluid_particles,
             s.final_flow_distance_m,
             if end { "**yes**" } else { "no" },
-            s.flow_stop_time_s
-                .map_or("not reached".into(), |t| format!("{t:.2}")),
+            match (s.flow_stop_time_s, s.flowed) {
+                (Some(t), _) => format!("{t:.2}"),
+                (None, true) => "not reached".into(),
+                (None, false) => "never flowed".into(),
+            },
             s.final_time_s,
             s.steps,
             s.wall_time_s

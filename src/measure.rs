@@ -23,12 +23,16 @@ pub struct FlowStop {
     /// The criterion is armed from this time on (s): the later of the flow-velocity window
     /// and the time the gate stops rising.
     pub armed_from_s: f64,
+    /// The flow velocity reached the stop speed at an earlier output: a stop means the flow
+    /// slowed below the criterion after it had flowed.
+    pub flowed: bool,
 }
 
 impl FlowStop {
     /// Whether an output at `time_s` with this flow distance and velocity is the flow stop.
     pub fn is_met(&self, time_s: f64, flow_distance_m: f64, flow_velocity_m_s: f64) -> bool {
-        flow_distance_m > self.started_m
+        self.flowed
+            && flow_distance_m > self.started_m
             && time_s >= self.armed_from_s - 1e-9
             && flow_velocity_m_s.abs() < self.stop_speed_m_s
     }
@@ -235,14 +239,16 @@ pub fn failed_means<const D: usize>(sim: &Simulation<D>, speed_m_s: f64) -> (f64
 mod tests {
     use super::FlowStop;
 
-    /// The criterion of docs/equations.md section 11: started (distance > 2 dx), armed (the
-    /// gate has stopped), and slower than the stop speed, each needed.
+    /// The criterion of docs/equations.md section 11: flowed (faster than the stop speed at an
+    /// earlier output), started (distance > 2 dx), armed (the gate has stopped), and slower
+    /// than the stop speed, each needed.
     #[test]
     fn flow_stop_needs_start_gate_and_slow_front() {
         let c = FlowStop {
             stop_speed_m_s: 0.015,
             started_m: 0.0064,
             armed_from_s: 2.5,
+            flowed: true,
         };
         // Series 1 VGM of session 6: 6.6 mm past the gate at 0.010 m/s, gate still rising.
         assert!(!c.is_met(2.10, 0.0066, 0.010));
@@ -250,5 +256,10 @@ mod tests {
         assert!(!c.is_met(3.0, 0.0060, 0.0));
         assert!(!c.is_met(3.0, 0.30, 0.015));
         assert!(c.is_met(3.0, 0.30, -0.0149));
+        // Series 1 VGM as shipped: 0.011 m past the gate, never faster than 0.015 m/s before
+        // the criterion armed at 2.50 s: not a stop (it then crept on to 0.093 m at 8 s).
+        let never = FlowStop { flowed: false, ..c };
+        assert!(!never.is_met(2.50, 0.011, 0.010));
+        assert!(!never.is_met(3.0, 0.30, -0.0149));
     }
 }

@@ -75,8 +75,12 @@ pub struct RunSummary {
     pub last: Row,
     /// When the flow stopped (s): the first output time after the flow started at which
     /// `flow_velocity_m_s` was below the stop speed (0.015 m/s, the paper's criterion; L-flow:
-    /// `lflow.stop_speed_m_s`). None if it never did.
+    /// `lflow.stop_speed_m_s`) after it had reached that speed at an earlier output. None if
+    /// it never did.
     pub flow_stop_time_s: Option<f64>,
+    /// Whether the flow velocity reached the stop speed at some output; false: the flow never
+    /// flowed (and so never stopped).
+    pub flowed: bool,
     /// `flow_distance_m` at the end of the run (m).
     pub final_flow_distance_m: f64,
     /// The case as read.
@@ -525,6 +529,7 @@ fn run_dim<const D: usize>(
         final_time_s: sim.time_s,
         last: rec.rows.last().cloned().unwrap_or_default(),
         flow_stop_time_s: rec.flow_stop_time_s,
+        flowed: rec.flowed(sim.setup.lflow.map_or(0.015, |l| l.stop_speed_m_s)),
         final_flow_distance_m: rec.rows.last().map_or(0.0, |r| r.flow_distance_m),
         case: case.clone(),
     };

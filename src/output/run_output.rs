@@ -218,6 +218,14 @@ impl Recorder {
         Ok(())
     }
 
+    /// Whether the flow velocity reached `stop_speed_m_s` at any output so far: a flow stop
+    /// needs it (measure::FlowStop); a run without it never flowed.
+    pub fn flowed(&self, stop_speed_m_s: f64) -> bool {
+        self.rows
+            .iter()
+            .any(|r| r.flow_velocity_m_s.abs() >= stop_speed_m_s)
+    }
+
     /// The next probe time after `t_s` among all probes (for landing steps on it).
     pub fn next_probe_time<const D: usize>(&self, sim: &Simulation<D>) -> Option<f64> {
         sim.setup
@@ -318,6 +326,8 @@ impl Recorder {
             stop_speed_m_s: stop_speed,
             started_m: 2.0 * dx,
             armed_from_s: window.max(armed_from_s),
+            // Earlier outputs (before the gate rises the flow distance, so the velocity, is 0).
+            flowed: self.flowed(stop_speed),
         };
         if self.flow_stop_time_s.is_none() && stop.is_met(t, flow_distance_m, flow_velocity_m_s) {
             self.flow_stop_time_s = Some(t);
