@@ -12,6 +12,12 @@
 //!   stress; it carries the dynamic part of the pressure too.
 //! - `{ uniform_pa = S }`: the same sigma_n = S everywhere (a rheometer's imposed normal load;
 //!   used by the simple-shear validation).
+//! - `table2`: Table 2's constant, the material's reference `sigma_n_pa` (2412, 2372 and
+//!   2300 Pa for the presets) everywhere; refused for a material without one.
+//! - `overburden-surcharge`: `overburden` plus Table 2's apparent surcharge
+//!   [`TABLE2_SURCHARGE_PA`] = 252 Pa: Table 2's sigma_n is `rho g 0.100 m + 252 Pa` for all three
+//!   series (2412 - 2159.8, 2372 - 2119.8, 2300 - 2047.2 = 252.2, 252.2, 252.8 Pa; validation.md
+//!   section 1), as if the rheometer's 100 mm sample carried a 252 Pa load on top.
 
 use crate::base::dim::Vector;
 use crate::base::kernel::{CubicSpline, Kernel};
@@ -19,7 +25,7 @@ use crate::particles::neighbours::{Domain, NeighbourList};
 use crate::particles::{Derived, Fluid};
 use rayon::prelude::*;
 
-pub use crate::model::rheology::SigmaNMode;
+pub use crate::model::rheology::{SigmaNMode, TABLE2_SURCHARGE_PA};
 
 /// What sigma_n is computed from: the fluid, the body force and, for the `pressure` reading,
 /// the neighbour lists and the pressures of the last force evaluation.
@@ -40,6 +46,8 @@ pub struct SigmaNInput<'a, const D: usize> {
     pub neighbours: &'a NeighbourList,
     /// Per-particle results of the last force evaluation (its pressures).
     pub derived: &'a [Derived<D>],
+    /// The `table2` constant of the material (Pa), if it has one.
+    pub table2_pa: Option<f64>,
 }
 
 /// Computes sigma_n (Pa) for every fluid particle into `out`.
@@ -48,10 +56,19 @@ pub fn compute<const D: usize>(s: &SigmaNInput<'_, D>, mode: SigmaNMode, out: &m
     out.resize(f.len(), 0.0);
     match mode {
         SigmaNMode::UniformPa(v) => out.iter_mut().for_each(|o| *o = v),
-        SigmaNMode::Overburden => {
+        SigmaNMode::Table2 => {
+            let v = s.table2_pa.unwrap_or(0.0);
+            out.iter_mut().for_each(|o| *o = v)
+        }
+        SigmaNMode::Overburden | SigmaNMode::OverburdenSurcharge => {
             let g = s.gravity.norm();
             if g == 0.0 || f.is_empty() {
-                out.iter_mut().for_each(|v| *v = 0.0);
+                let v0 = if mode == SigmaNMode::OverburdenSurcharge {
+                    TABLE2_SURCHARGE_PA
+                } else {
+                    0.0
+                };
+                out.iter_mut().for_each(|v| *v = v0);
                 return;
             }
             let up = -s.gravity / g;
@@ -96,6 +113,9 @@ pub fn compute<const D: usize>(s: &SigmaNInput<'_, D>, mode: SigmaNMode, out: &m
                 let depth = top[column(i)] - f.x[i].dot(&up) + 0.5 * dx;
                 *o = rho_g * depth.max(0.0);
             });
+            if mode == SigmaNMode::OverburdenSurcharge {
+                out.iter_mut().for_each(|o| *o += TABLE2_SURCHARGE_PA);
+            }
         }
         SigmaNMode::Pressure => {
             let k = s.kernel;

@@ -276,6 +276,7 @@ impl<const D: usize> Simulation<D> {
                 kernel: &s.kernel,
                 neighbours: &self.nl_ff,
                 derived: &self.derived,
+                table2_pa: crate::model::rheology::SigmaNMode::table2_pa(&s.rheology),
             };
             crate::forces::sigma_n::compute(&input, s.params.sigma_n, &mut out);
             self.sigma_n = out;

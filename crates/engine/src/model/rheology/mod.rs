@@ -340,6 +340,10 @@ mod tests {
     }
 }
 
+/// Table 2's sigma_n less the overburden of the rheometer's 100 mm sample (Pa), the mean of the
+/// three series rounded (`forces::sigma_n`).
+pub const TABLE2_SURCHARGE_PA: f64 = 252.0;
+
 /// The reading of sigma_n, the normal stress on the shear plane of the pressure-dependent
 /// rheology (VGM, Eqs. 17-18); computed per particle by `forces::sigma_n`.
 #[derive(Clone, Copy, Debug, PartialEq, Default, serde::Deserialize, serde::Serialize)]
@@ -354,4 +358,28 @@ pub enum SigmaNMode {
     /// shear tests); `sigma_n = { uniform_pa = 1000.0 }`.
     #[serde(rename = "uniform_pa")]
     UniformPa(f64),
+    /// Table 2's constant: the material's reference sigma_n everywhere.
+    Table2,
+    /// The overburden plus [`TABLE2_SURCHARGE_PA`].
+    OverburdenSurcharge,
+}
+
+impl SigmaNMode {
+    /// The constant of `table2` for this material (the VGM reference sigma_n), if any.
+    pub fn table2_pa(rheology: &Rheology) -> Option<f64> {
+        match rheology {
+            Rheology::Vgm(v) => v.sigma_n_ref_pa,
+            _ => None,
+        }
+    }
+
+    /// A problem of this mode with the material, for the case check.
+    pub fn check(&self, rheology: &Rheology) -> Option<String> {
+        (*self == SigmaNMode::Table2
+            && rheology.uses_sigma_n()
+            && Self::table2_pa(rheology).is_none())
+        .then(|| {
+            "= \"table2\": the material has no Table 2 sigma_n (give a preset, or material.sigma_n_pa with tau_f_pa)".into()
+        })
+    }
 }
