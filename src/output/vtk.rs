@@ -21,6 +21,26 @@
 //! by the little-endian values, and a `DataArray`'s `offset` attribute is the
 //! position of its byte count relative to the byte after the leading `_`.
 //!
+//! # Block order
+//!
+//! The appended blocks are stored in the *reverse* of the order in which their
+//! `DataArray` elements appear in the XML (`types`, `offsets`,
+//! `connectivity`, `Points`, the point-data fields from last to first,
+//! `TimeValue`), so the offsets decrease down the document. VTK, ParaView and
+//! pyvista read every array by its offset and do not care about the order.
+//! meshio (5.3.5) does: it converts the raw section to base64 in one pass over
+//! the blocks, and for the block at raw offset `i` it takes the *first*
+//! `DataArray` in document order whose `offset` attribute is the string `i`,
+//! then rewrites that attribute to the block's base64 position (about 4/3 of
+//! the raw one). An array already rewritten can thus carry the raw offset of a
+//! later block and steal it, silently: in the layout written before (time,
+//! Points, fields, cells), `pressure`'s base64 offset always equals
+//! `gamma_dot`'s raw offset, so meshio swapped the two. Blocks in document
+//! order still collide for some sizes (3 or 6 particles, every multiple of 3
+//! without `TimeValue`). In reverse order the arrays not yet converted come
+//! first in the document and their raw offsets differ from `i`, so the first
+//! match is always the block's own array, for any sizes and fields.
+//!
 //! All files are written atomically via [`super::atomic`], so a viewer never
 //! sees a truncated snapshot.
 
@@ -176,23 +196,27 @@ pub fn encode_vtu<W: Write>(
     let n = points.len();
     let n64 = n as u64;
 
-    // Appended blocks in write order: (payload bytes). Offsets follow from
-    // the sizes: each block is an 8-byte UInt64 count plus its payload.
+    // Offsets. The blocks are appended in the REVERSE of the order in which
+    // their DataArray elements appear in the XML (see the module docs, "Block
+    // order"): types, offsets, connectivity, Points, the fields from last to
+    // first, TimeValue. Each block is an 8-byte UInt64 count plus its payload.
     let mut offset: u64 = 0;
     let mut next_offset = |payload: u64| {
         let this = offset;
         offset += 8 + payload;
         this
     };
-    let time_off = time_s.map(|_| next_offset(8));
+    let types_off = next_offset(n64);
+    let offs_off = next_offset(n64 * 8);
+    let conn_off = next_offset(n64 * 8);
     let points_off = next_offset(n64 * 3 * 8);
-    let field_offs: Vec<u64> = fields
+    let mut field_offs: Vec<u64> = fields
         .iter()
+        .rev()
         .map(|f| next_offset(f.data.payload_bytes()))
         .collect();
-    let conn_off = next_offset(n64 * 8);
-    let offs_off = next_offset(n64 * 8);
-    let types_off = next_offset(n64);
+    field_offs.reverse();
+    let time_off = time_s.map(|_| next_offset(8));
 
     // ---- XML header -------------------------------------------------------
     let mut x = String::with_capacity(2048);
@@ -266,13 +290,15 @@ pub fn encode_vtu<W: Write>(
     w.write_all(x.as_bytes())?;
 
     // ---- Appended binary blocks (same order as the offsets above) --------
-    if let Some(t) = time_s {
-        w.write_all(&8u64.to_le_bytes())?;
-        w.write_all(&t.to_le_bytes())?;
-    }
+    w.write_all(&n64.to_le_bytes())?;
+    put_le(w, std::iter::repeat_n([VTK_VERTEX], n))?;
+    w.write_all(&(n64 * 8).to_le_bytes())?;
+    put_le(w, (1..=n64 as i64).map(i64::to_le_bytes))?;
+    w.write_all(&(n64 * 8).to_le_bytes())?;
+    put_le(w, (0..n64 as i64).map(i64::to_le_bytes))?;
     w.write_all(&(n64 * 3 * 8).to_le_bytes())?;
     put_le(w, points.as_flattened().iter().map(|v| v.to_le_bytes()))?;
-    for f in fields {
+    for f in fields.iter().rev() {
         w.write_all(&f.data.payload_bytes().to_le_bytes())?;
         match f.data {
             FieldData::Scalar(v) => put_le(w, v.iter().map(|x| x.to_le_bytes()))?,
@@ -280,12 +306,10 @@ pub fn encode_vtu<W: Write>(
             FieldData::Int(v) => put_le(w, v.iter().map(|x| x.to_le_bytes()))?,
         }
     }
-    w.write_all(&(n64 * 8).to_le_bytes())?;
-    put_le(w, (0..n64 as i64).map(i64::to_le_bytes))?;
-    w.write_all(&(n64 * 8).to_le_bytes())?;
-    put_le(w, (1..=n64 as i64).map(i64::to_le_bytes))?;
-    w.write_all(&n64.to_le_bytes())?;
-    put_le(w, std::iter::repeat_n([VTK_VERTEX], n))?;
+    if let Some(t) = time_s {
+        w.write_all(&8u64.to_le_bytes())?;
+        w.write_all(&t.to_le_bytes())?;
+    }
 
     w.write_all(b"\n  </AppendedData>\n</VTKFile>\n")?;
     w.flush()
@@ -368,6 +392,27 @@ fn xml_escape(s: &str) -> String {
     out
 }
 
+/// Significant decimal digits of a `.pvd` time (`f64::DIGITS`: every
+/// decimal of this many digits survives the trip through `f64` and back).
+const PVD_TIME_DIGITS: usize = f64::DIGITS as usize;
+
+/// The text of a `.pvd` time: `t` rounded to [`PVD_TIME_DIGITS`] significant
+/// digits, in Rust's shortest round-trip form (`{:?}`: `0.0`, `0.15`,
+/// `1e-7`). A time that already has at most 15 significant digits in its
+/// shortest form is written unchanged and parses back to exactly `t`; a time
+/// summed from steps (`0.15000000000000008`, an error of a few ulps) is
+/// written as the decimal it approximates (`0.15`), within 5e-15 relative.
+/// Non-finite times are written as Rust formats them.
+fn pvd_time_text(t: f64) -> String {
+    if !t.is_finite() {
+        return format!("{t:?}");
+    }
+    let rounded = format!("{t:.prec$e}", prec = PVD_TIME_DIGITS - 1)
+        .parse::<f64>()
+        .unwrap_or(t);
+    format!("{rounded:?}")
+}
+
 /// A ParaView `.pvd` collection: an ordered list of (time, file) entries,
 /// with file paths relative to the directory of the `.pvd` file.
 ///
@@ -406,8 +451,10 @@ impl PvdSeries {
 
     /// Renders the `.pvd` XML document.
     ///
-    /// Times are printed in Rust's shortest round-trip form, so they parse
-    /// back to exactly the pushed `f64`.
+    /// Each time is printed as `pvd_time_text` does it: the shortest round-trip
+    /// form of the time rounded to 15 significant digits, so that a time
+    /// summed from steps (`0.15000000000000008`) reads `0.15`. The `.vtu`
+    /// files keep the exact `f64` in `TimeValue`.
     ///
     /// # Errors
     /// [`io::ErrorKind::InvalidInput`] if any time is not finite.
@@ -418,15 +465,27 @@ impl PvdSeries {
             "<VTKFile type=\"Collection\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n",
         );
         x.push_str("  <Collection>\n");
-        for (t, file) in &self.entries {
+        // The previous entry's (time, written value), to keep increasing
+        // times increasing after the rounding.
+        let mut prev: Option<(f64, f64)> = None;
+        for &(t, ref file) in &self.entries {
             if !t.is_finite() {
                 return Err(invalid(format!(
                     "pvd time for {file:?} must be finite, got {t}"
                 )));
             }
+            let mut text = pvd_time_text(t);
+            let mut written = text.parse::<f64>().unwrap_or(t);
+            if let Some((prev_t, prev_written)) = prev {
+                if t > prev_t && written <= prev_written {
+                    text = format!("{t:?}");
+                    written = t;
+                }
+            }
+            prev = Some((t, written));
             let _ = writeln!(
                 x,
-                r#"    <DataSet timestep="{t:?}" group="" part="0" file="{}"/>"#,
+                r#"    <DataSet timestep="{text}" group="" part="0" file="{}"/>"#,
                 xml_escape(file)
             );
         }
@@ -555,8 +614,89 @@ mod tests {
         let (h, payload) = split(&bytes);
         assert!(!h.contains("FieldData"));
         assert!(!h.contains("Scalars="));
-        assert_eq!(offset_of(&h, "Points"), 0);
-        assert_eq!(f64s(block(payload, 0)), [0.0, 0.0, 0.0]);
+        // types (8 + 1 bytes), offsets (8 + 8), connectivity (8 + 8), Points.
+        assert_eq!(offset_of(&h, "types"), 0);
+        assert_eq!(offset_of(&h, "Points"), 41);
+        assert_eq!(f64s(block(payload, 41)), [0.0, 0.0, 0.0]);
+    }
+
+    /// The blocks follow the reverse of the XML order, each right after the
+    /// one before (the layout meshio reads right; see the module docs).
+    #[test]
+    fn blocks_are_in_reverse_document_order() {
+        let pts = [[0.0; 3]; 3];
+        let a = [1.0; 3];
+        let v = [[2.0; 3]; 3];
+        let k = [3; 3];
+        let fields = [
+            Field::scalar("a", &a),
+            Field::vector("v", &v),
+            Field::int("k", &k),
+        ];
+        for time in [Some(0.5), None] {
+            let bytes = encode(time, &pts, &fields);
+            let (h, payload) = split(&bytes);
+            let offsets: Vec<usize> = h
+                .lines()
+                .filter(|l| l.contains("<DataArray"))
+                .map(|l| {
+                    let name = l.split("Name=\"").nth(1).expect("name");
+                    offset_of(&h, &name[..name.find('"').expect("quote")])
+                })
+                .collect();
+            assert_eq!(offsets.len(), 7 + usize::from(time.is_some()));
+            assert_eq!(offsets.last(), Some(&0));
+            for pair in offsets.windows(2) {
+                let next_start = pair[1] + 8 + block(payload, pair[1]).len();
+                assert_eq!(pair[0], next_start, "{offsets:?}");
+            }
+            assert_eq!(
+                offsets[0] + 8 + block(payload, offsets[0]).len(),
+                payload.len()
+            );
+        }
+    }
+
+    #[test]
+    fn pvd_time_text_rounds_to_15_digits() {
+        // Source: Rust's `{:?}` of f64 is the shortest round-trip form; the
+        // expected texts are the decimals those times approximate.
+        let sum = (0..60).fold(0.0, |t: f64, _| t + 0.0025);
+        assert_eq!(format!("{sum:?}"), "0.15000000000000008");
+        assert_eq!(pvd_time_text(sum), "0.15");
+        assert_eq!(pvd_time_text(0.1 + 0.2), "0.3");
+        assert_eq!(pvd_time_text(0.0), "0.0");
+        assert_eq!(pvd_time_text(2.0), "2.0");
+        assert_eq!(pvd_time_text(1e-7), "1e-7");
+        assert_eq!(pvd_time_text(0.0275), "0.0275");
+        // Up to 15 significant digits: written unchanged, exact round trip.
+        for t in [0.123456789012345, 12345.6789012345, 1.5e-300, 9.99e300] {
+            assert_eq!(pvd_time_text(t), format!("{t:?}"));
+            assert_eq!(pvd_time_text(t).parse::<f64>(), Ok(t));
+        }
+        // 17 digits: rounded, within 5e-15 relative.
+        let t = 1.0 / 3.0;
+        assert_eq!(pvd_time_text(t), "0.333333333333333");
+    }
+
+    #[test]
+    fn pvd_times_stay_increasing_after_rounding() {
+        let a: f64 = 0.1;
+        let b = f64::from_bits(a.to_bits() + 1);
+        let mut s = PvdSeries::new();
+        s.push(a, "a.vtu");
+        s.push(b, "b.vtu");
+        let x = s.to_xml().expect("xml");
+        assert!(
+            x.contains(r#"timestep="0.1" group="" part="0" file="a.vtu""#),
+            "{x}"
+        );
+        assert!(
+            x.contains(&format!(
+                r#"timestep="{b:?}" group="" part="0" file="b.vtu""#
+            )),
+            "{x}"
+        );
     }
 
     #[test]
