@@ -230,6 +230,8 @@ mod reader {
         pub name: String,
         pub vtk_type: String,
         pub components: usize,
+        /// The `NumberOfComponents` attribute as written, if any.
+        pub components_attr: Option<String>,
         /// The `offset` attribute as written, and its value.
         pub offset_text: String,
         pub offset: usize,
@@ -375,7 +377,8 @@ mod reader {
             if t.get("format") != Some("appended") {
                 return Err(format!("{name}: format={:?}", t.get("format")));
             }
-            let components = match t.get("NumberOfComponents") {
+            let components_attr = t.get("NumberOfComponents").map(str::to_string);
+            let components = match components_attr {
                 Some(_) => parse_usize(t, "NumberOfComponents")?,
                 None => 1,
             };
@@ -435,6 +438,7 @@ mod reader {
                 name,
                 vtk_type,
                 components,
+                components_attr,
                 offset_text,
                 offset,
                 block_bytes,
@@ -911,8 +915,14 @@ fn check_file(path: &Path, snap: &Snapshot, with_time: bool) -> Result<reader::V
 
 /// The layout every client reads right: the blocks tile the section from 0 without gaps or
 /// overlap, in the reverse of the document order, end at the section's last newline, and
-/// meshio's pass attaches every block to its own array.
+/// meshio's pass attaches every block to its own array; one-component arrays carry no
+/// `NumberOfComponents` (meshio would return them as `(n, 1)`, VTK as `(n,)`).
 fn check_layout(vtu: &reader::Vtu) -> Result<(), String> {
+    for a in &vtu.arrays {
+        if a.components == 1 && a.components_attr.is_some() {
+            return Err(format!("{}: explicit NumberOfComponents=\"1\"", a.name));
+        }
+    }
     let names: Vec<String> = vtu.arrays.iter().map(|a| a.name.clone()).collect();
     let texts: Vec<String> = vtu.arrays.iter().map(|a| a.offset_text.clone()).collect();
     let offsets: Vec<usize> = vtu.arrays.iter().map(|a| a.offset).collect();

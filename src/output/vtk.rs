@@ -41,6 +41,11 @@
 //! first in the document and their raw offsets differ from `i`, so the first
 //! match is always the block's own array, for any sizes and fields.
 //!
+//! One-component arrays carry no `NumberOfComponents` attribute (its default
+//! is 1), as in the files VTK itself writes: meshio reshapes an array with an
+//! explicit `NumberOfComponents="1"` to `(n, 1)`, where VTK and pyvista return
+//! `(n,)`.
+//!
 //! All files are written atomically via [`super::atomic`], so a viewer never
 //! sees a truncated snapshot.
 
@@ -252,12 +257,17 @@ pub fn encode_vtu<W: Write>(
     }
     let _ = writeln!(x, ">");
     for (f, off) in fields.iter().zip(&field_offs) {
+        // NumberOfComponents only when above its default of 1, as VTK's own
+        // writer does: meshio returns (n, 1) arrays for an explicit "1".
+        let comps = match f.data.components() {
+            1 => String::new(),
+            c => format!(r#" NumberOfComponents="{c}""#),
+        };
         let _ = writeln!(
             x,
-            r#"        <DataArray type="{}" Name="{}" NumberOfComponents="{}" format="appended" offset="{off}"/>"#,
+            r#"        <DataArray type="{}" Name="{}"{comps} format="appended" offset="{off}"/>"#,
             f.data.vtk_type(),
             xml_escape(f.name),
-            f.data.components(),
         );
     }
     let _ = writeln!(x, "      </PointData>");
@@ -270,15 +280,15 @@ pub fn encode_vtu<W: Write>(
     let _ = writeln!(x, "      <Cells>");
     let _ = writeln!(
         x,
-        r#"        <DataArray type="Int64" Name="connectivity" NumberOfComponents="1" format="appended" offset="{conn_off}"/>"#
+        r#"        <DataArray type="Int64" Name="connectivity" format="appended" offset="{conn_off}"/>"#
     );
     let _ = writeln!(
         x,
-        r#"        <DataArray type="Int64" Name="offsets" NumberOfComponents="1" format="appended" offset="{offs_off}"/>"#
+        r#"        <DataArray type="Int64" Name="offsets" format="appended" offset="{offs_off}"/>"#
     );
     let _ = writeln!(
         x,
-        r#"        <DataArray type="UInt8" Name="types" NumberOfComponents="1" format="appended" offset="{types_off}"/>"#
+        r#"        <DataArray type="UInt8" Name="types" format="appended" offset="{types_off}"/>"#
     );
     let _ = writeln!(x, "      </Cells>");
     let _ = writeln!(x, "    </Piece>");
@@ -570,7 +580,9 @@ mod tests {
         assert!(h.contains(r#"byte_order="LittleEndian""#));
         assert!(h.contains(r#"<Piece NumberOfPoints="3" NumberOfCells="3">"#));
         assert!(h.contains(r#"Scalars="pressure" Vectors="velocity""#));
-        assert!(h.contains(r#"type="Int32" Name="kind" NumberOfComponents="1""#));
+        assert!(h.contains(r#"<DataArray type="Int32" Name="kind" format="appended""#));
+        assert!(h.contains(r#"Name="velocity" NumberOfComponents="3""#));
+        assert!(!h.contains(r#"NumberOfComponents="1""#));
         assert!(!h.contains("ascii") && !h.contains("base64"));
 
         assert_eq!(f64s(block(payload, offset_of(&h, "TimeValue"))), [0.125]);
