@@ -204,7 +204,7 @@ pub enum Scheme {
     ExplicitWcsph,
     /// The same weakly compressible pressure, with the viscous force and the wall slip law
     /// integrated implicitly (backward Euler, conjugate gradient): no viscous time-step limit
-    /// (`src/implicit/`).
+    /// (`crates/engine/src/solver/implicit/`).
     Implicit,
 }
 

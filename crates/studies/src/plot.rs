@@ -3,8 +3,8 @@
 //! field (e.g. yield stress) with a viridis-like colour bar.
 //!
 //! Everything is rendered with `plotters`' bitmap backend and an embedded
-//! DejaVu Sans font (`assets/DejaVuSans.ttf`, licence in
-//! `assets/DejaVuSans-LICENSE.txt`), so no system font library is needed.
+//! DejaVu Sans font (`crates/studies/assets/DejaVuSans.ttf`, licence in
+//! `crates/studies/assets/DejaVuSans-LICENSE.txt`), so no system font library is needed.
 //! Axis ranges are chosen automatically (5 % margin) unless fixed, non-finite
 //! data are skipped, and empty or degenerate data (a single point, all-equal
 //! values) never panic: the range is widened instead. Files are written to a

@@ -55,7 +55,7 @@ pub struct ForceContext<'a, const D: usize> {
     /// Current time step (s), for Murata's stick constraint.
     pub dt_s: f64,
     /// Whether the momentum pass includes the viscous force and Murata's slip traction
-    /// (false: the implicit scheme applies them in its own solve, `src/implicit/`).
+    /// (false: the implicit scheme applies them in its own solve, `crates/engine/src/solver/implicit/`).
     pub viscous_explicit: bool,
     /// Whether the pressure force is part of the momentum pass (false with the implicit
     /// pressure, which applies it in its own solve; the artificial viscosity of Eq. 12 stays).

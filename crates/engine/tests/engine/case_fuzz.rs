@@ -7,7 +7,7 @@
 //! Bounded for the default suite: 2 x 200 random texts and 600 mutations (under a second
 //! in release). `Setup::new` fills the particles, so mutations that ask for more than 2e5 fluid
 //! particles or 1e6 wall lattice nodes are only parsed and estimated (the memory check itself
-//! is tested in `tests/robustness.rs`). `PROPTEST_CASES` raises the counts for a longer run.
+//! is tested in `crates/rheosph/tests/cli/robustness.rs`). `PROPTEST_CASES` raises the counts for a longer run.
 
 use proptest::prelude::*;
 use rheosph_engine::base::dim::from_slice;

@@ -1,4 +1,4 @@
-//! sigma_n per particle (src/stress_state.rs) on a column of series-1 mortar at rest, against
+//! sigma_n per particle (crates/engine/src/forces/sigma_n.rs) on a column of series-1 mortar at rest, against
 //! the overburden rho g d (validation.md section 1: Table 2's sigma_n behaves like one).
 
 use rheosph_engine::case::Case;

@@ -1,4 +1,4 @@
-//! The implicit scheme (`[sph] scheme = "implicit"`, src/implicit/) against closed forms and
+//! The implicit scheme (`[sph] scheme = "implicit"`, crates/engine/src/solver/implicit/) against closed forms and
 //! against the explicit scheme, coarse enough for the default suite.
 
 use crate::common;

@@ -1,4 +1,4 @@
-//! The implicit pressure (`[sph.implicit] pressure = "implicit"`, src/implicit/pressure.rs,
+//! The implicit pressure (`[sph.implicit] pressure = "implicit"`, crates/engine/src/solver/implicit/pressure.rs,
 //! docs/equations.md section 13) against closed forms, against the explicit scheme and against
 //! its own equation, coarse enough for the default suite.
 

@@ -213,7 +213,7 @@ fn vgm_gate_release_implicit_matches_explicit() {
 /// 0.2659 m in both. Backward Euler (session 4) over 0-3 s: 0.26 % at `c dt / h <= 0.5`, 2.2 %
 /// at 1, 4.3 % with the step set by the flow speed (and 32 % at 8 s). The test takes about
 /// 8 minutes on 1 thread (the two explicit runs):
-/// `cargo test --release --test lflow -- --ignored full_`.
+/// `cargo test --release --test studies -- --ignored lflow::full_`.
 #[test]
 #[ignore]
 fn full_lflow_implicit_matches_explicit() {

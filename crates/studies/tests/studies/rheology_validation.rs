@@ -291,7 +291,7 @@ fn mean_from_env(case: &mut rheosph_engine::case::Case) {
 /// (1: shear-rate correction on, 0: off), `IMPLICIT` (implicit viscosity, explicit pressure),
 /// `ACOUSTIC` (implicit viscosity and pressure at that acoustic Courant number) and `PROJ` from
 /// the environment; the shipped case otherwise, at dx = 5 mm.
-/// `ETA_B=20 IMPLICIT=1 cargo test --release --test rheology_validation explore_arrest -- --ignored --nocapture`
+/// `ETA_B=20 IMPLICIT=1 cargo test --release --test studies rheology_validation::explore_arrest -- --ignored --nocapture`
 #[test]
 #[ignore]
 fn explore_arrest() {
@@ -446,7 +446,7 @@ fn shuffled_newtonian_film_needs_shifting() {
 /// at `DX` (default 2.5 mm) to `END` (default 1 s) and prints the surface speed against
 /// [`bingham_film_surface_speed`]; also `BETA`, `TAU0`, `SHIFT` (sph.shifting), `JITTER` (shuffle
 /// by up to that many dx), `LAPL`, `STRESS` (viscous operator), `EXPL` (explicit scheme).
-/// `DX=0.00125 cargo test --release --test rheology_validation explore_bingham_film -- --ignored --nocapture`
+/// `DX=0.00125 cargo test --release --test studies rheology_validation::explore_bingham_film -- --ignored --nocapture`
 #[test]
 #[ignore]
 fn explore_bingham_film() {
