@@ -21,12 +21,19 @@
 //! and [`find_latest`] falls back to `previous.bin` when `latest.bin` is missing or damaged.
 //!
 //! [`Recorder`]: crate::io::run_output::Recorder
+//!
+//! Nothing can be forgotten: `capture` names every field of the structs it mirrors
+//! (`Fluid`, `Walls`, `Derived`, `MaterialState`, `Limits`) and `Simulation` names its own in
+//! `Simulation::checkpointed_reference`, all without `..`, so a field added to any of them does
+//! not compile until it is stored or marked as recomputed on resume. The stored state itself is
+//! the serde struct [`SimState`]; resumed runs are bit-identical to uninterrupted ones
+//! (`crates/rheosph/tests/cli/robustness.rs`).
 
 use crate::base::dim::{from_slice, Tensor, Vector};
 use crate::io::atomic::write_atomic;
 use crate::io::run_output::RecorderState;
 use crate::model::rheology::MaterialState;
-use crate::particles::Derived;
+use crate::particles::{Derived, Fluid, Walls};
 use crate::solver::timestep::{DtLimit, Limits};
 use crate::solver::Simulation;
 use serde::{Deserialize, Serialize};
@@ -193,22 +200,70 @@ pub fn capture<const D: usize>(
 ) -> Checkpoint {
     let s = &sim.setup;
     let f = &s.fluid;
+    // Every field of the structs a checkpoint mirrors is named (no `..`): a new field does not
+    // compile until it is stored here or said to be recomputed (Simulation's own fields:
+    // `Simulation::checkpointed_reference`).
+    let Fluid {
+        id,
+        x,
+        v,
+        rho,
+        mass,
+        state,
+    } = f;
+    let Walls {
+        x: walls_x,
+        v: walls_v,
+        // From the case (rebuilt with the same particles).
+        x0: _,
+        normal: _,
+        depth: _,
+        wall: _,
+    } = &s.walls;
     let mut derived = Vec::with_capacity(f.len() * (DERIVED_SCALARS + D * D));
     for d in &sim.derived {
+        let Derived {
+            p,
+            c,
+            gamma_dot,
+            viscosity,
+            drho,
+            mu_max,
+            p_over_rho2,
+            inv_rho,
+            tau,
+            // Recomputed within a step before they are read.
+            drho_diffusion: _,
+            t_hat: _,
+        } = d;
         derived.extend_from_slice(&[
-            d.p,
-            d.c,
-            d.gamma_dot,
-            d.viscosity,
-            d.drho,
-            d.mu_max,
-            d.p_over_rho2,
-            d.inv_rho,
+            *p,
+            *c,
+            *gamma_dot,
+            *viscosity,
+            *drho,
+            *mu_max,
+            *p_over_rho2,
+            *inv_rho,
         ]);
-        derived.extend(d.tau.iter().copied());
+        derived.extend(tau.iter().copied());
     }
-    let (x_ref, wx_ref) = sim.list_reference();
-    let l = &sim.last_limits;
+    let state_of = |i: usize| {
+        let MaterialState {
+            theta_rad,
+            failed,
+            ever_failed,
+        } = state[i];
+        (theta_rad, failed, ever_failed)
+    };
+    let (x_ref, wx_ref) = sim.checkpointed_reference();
+    let Limits {
+        force_s,
+        courant_s,
+        viscous_s,
+        // Not stored: it only names the limit of the implicit pressure's next step.
+        acoustic_s: _,
+    } = sim.last_limits;
     Checkpoint {
         case_hash: case_hash(case_as_given),
         case_json: serde_json::to_string(case_as_given).unwrap_or_default(),
@@ -221,23 +276,23 @@ pub fn capture<const D: usize>(
             dt_limit: limit_code(sim.dt_limit),
             natural_dt_s: sim.natural_dt.0,
             natural_dt_limit: limit_code(sim.natural_dt.1),
-            last_limits_s: [l.force_s, l.courant_s, l.viscous_s],
+            last_limits_s: [force_s, courant_s, viscous_s],
             force_evals: sim.force_evals,
             rebuilds: sim.rebuilds,
-            id: f.id.clone(),
-            x: flat(&f.x),
-            v: flat(&f.v),
-            rho: f.rho.clone(),
-            mass: f.mass.clone(),
-            theta_rad: f.state.iter().map(|s| s.theta_rad).collect(),
-            failed: f.state.iter().map(|s| s.failed).collect(),
-            ever_failed: f.state.iter().map(|s| s.ever_failed).collect(),
+            id: id.clone(),
+            x: flat(x),
+            v: flat(v),
+            rho: rho.clone(),
+            mass: mass.clone(),
+            theta_rad: (0..f.len()).map(|i| state_of(i).0).collect(),
+            failed: (0..f.len()).map(|i| state_of(i).1).collect(),
+            ever_failed: (0..f.len()).map(|i| state_of(i).2).collect(),
             sigma_n: sim.sigma_n.clone(),
             derived,
             x_ref: flat(x_ref),
             wx_ref: flat(wx_ref),
-            walls_x: flat(&s.walls.x),
-            walls_v: flat(&s.walls.v),
+            walls_x: flat(walls_x),
+            walls_v: flat(walls_v),
         },
         recorder,
         next_output_s,

@@ -216,6 +216,50 @@ impl<const D: usize> Simulation<D> {
         self.rebuilds += 1;
     }
 
+    /// Names every field of the solver state, for the checkpoint ([`crate::io::checkpoint`]):
+    /// the destructuring below has no `..`, so a field added to [`Simulation`] does not
+    /// compile until it is sorted here into what a checkpoint stores or what the next step
+    /// recomputes before reading it. Returns the Verlet reference positions (stored).
+    pub(crate) fn checkpointed_reference(&self) -> (&[Vector<D>], &[Vector<D>]) {
+        let Simulation {
+            // Stored: the particle arrays and wall positions (checkpoint::capture), the case.
+            setup: _,
+            // Stored: the last force evaluation's per-particle results, sigma_n, the clock.
+            derived: _,
+            sigma_n: _,
+            time_s: _,
+            step: _,
+            dt_s: _,
+            dt_limit: _,
+            natural_dt: _,
+            last_limits: _,
+            force_evals: _,
+            rebuilds: _,
+            // Stored: the Verlet reference the lists are rebuilt from.
+            x_ref,
+            wx_ref,
+            // Rebuilt on resume from the stored reference positions.
+            grid_f: _,
+            grid_w: _,
+            nl_ff: _,
+            nl_fw: _,
+            nl_wf: _,
+            // Recomputed by the first force evaluation of the next step before they are read.
+            acc: _,
+            xsph: _,
+            shift: _,
+            scratch: _,
+            wall_p: _,
+            start: _,
+            implicit: _,
+            // From the case.
+            list_radius: _,
+            skin: _,
+            bounds: _,
+        } = self;
+        (x_ref, wx_ref)
+    }
+
     /// The positions (fluid, walls) the neighbour lists were last built from: the Verlet
     /// reference of [`lists_stale`](Self::lists_stale). Stored in checkpoints.
     pub fn list_reference(&self) -> (&[Vector<D>], &[Vector<D>]) {
