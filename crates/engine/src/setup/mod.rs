@@ -9,7 +9,7 @@
 //!   square of the largest velocity, 5 g H for dam breaks), `r0 = dx`, `p1 = 12`, `p2 = 4`;
 //! - domain: the bounding box of fluid and walls enlarged by a quarter of its size plus 4 h.
 
-use crate::base::dim::{from_slice, Vector};
+use crate::base::dim::Vector;
 use crate::base::kernel::CubicSpline;
 use crate::case::{axis_index, Case, CaseError};
 use crate::forces::artificial_pressure::ArtificialPressure;
@@ -20,6 +20,7 @@ use crate::model::walls::repulsive::Repulsive;
 use crate::model::walls::{build_walls, WallCondition};
 use crate::particles::neighbours::Domain;
 use crate::particles::{Fluid, Walls};
+use checks::Problems;
 use std::path::Path;
 
 /// A resolved line probe.
@@ -75,30 +76,6 @@ pub struct Setup<const D: usize> {
     pub fluid_height_m: f64,
 }
 
-struct Problems {
-    list: Vec<String>,
-}
-
-impl Problems {
-    fn push(&mut self, key: &str, msg: impl AsRef<str>) {
-        self.list.push(format!("key `{key}` {}", msg.as_ref()));
-    }
-    fn range(&mut self, key: &str, v: f64, ok: bool, allowed: &str) {
-        if !ok || !v.is_finite() {
-            self.push(key, format!("= {v}: must be {allowed}"));
-        }
-    }
-    fn vector<const D: usize>(&mut self, key: &str, v: &[f64], unit: &str) -> Option<Vector<D>> {
-        match from_slice::<D>(v) {
-            Some(x) if x.iter().all(|c| c.is_finite()) => Some(x),
-            _ => {
-                self.push(key, format!("= {v:?}: must be {D} finite numbers ({unit})"));
-                None
-            }
-        }
-    }
-}
-
 /// Checks the dimension key; the caller dispatches on it.
 pub fn dimension_of(case: &Case, file: &Path) -> Result<usize, CaseError> {
     match case.dimension {
@@ -111,181 +88,16 @@ pub fn dimension_of(case: &Case, file: &Path) -> Result<usize, CaseError> {
 }
 
 impl<const D: usize> Setup<D> {
-    /// Validates and resolves a case; every problem found is reported.
+    /// Validates and resolves a case; every problem found is reported. The steps, in order:
+    /// the single keys ([`checks::key_ranges`]), the material, the fluid blocks, c0 and the
+    /// repulsive strength, the walls, the lattice fill, the domain, the probes; only then are
+    /// the problems returned, all at once (so the function reads as that list of steps).
     pub fn new(case: &Case, file: &Path) -> Result<Self, CaseError> {
         let mut pr = Problems { list: Vec::new() };
         let dx = case.dx_m;
-        pr.range("dx_m", dx, dx > 0.0, "> 0 m");
-        pr.range(
-            "h_over_dx",
-            case.h_over_dx,
-            (1.0..=2.5).contains(&case.h_over_dx),
-            "in [1.0, 2.5]",
-        );
-        pr.range(
-            "end_time_s",
-            case.end_time_s,
-            case.end_time_s > 0.0,
-            "> 0 s",
-        );
-        pr.range(
-            "output_interval_s",
-            case.output_interval_s,
-            case.output_interval_s > 0.0 && case.output_interval_s <= case.end_time_s.max(0.0),
-            "> 0 s and <= end_time_s",
-        );
-        for (k, m) in checks::health(&case.health) {
-            pr.push(&k, m);
-        }
+        checks::key_ranges::<D>(case, &mut pr);
         let sph = &case.sph;
-        pr.range(
-            "sph.alpha",
-            sph.alpha,
-            (0.0..=10.0).contains(&sph.alpha),
-            "in [0, 10]",
-        );
-        pr.range(
-            "sph.cfl",
-            sph.cfl,
-            sph.cfl > 0.0 && sph.cfl <= 1.0,
-            "in (0, 1]",
-        );
-        pr.range(
-            "sph.viscous_dt_factor",
-            sph.viscous_dt_factor,
-            sph.viscous_dt_factor > 0.0 && sph.viscous_dt_factor <= 0.5,
-            "in (0, 0.5]",
-        );
-        pr.range(
-            "sph.density_diffusion",
-            sph.density_diffusion,
-            (0.0..=1.0).contains(&sph.density_diffusion),
-            "in [0, 1] (0: off; 0.1 is usual)",
-        );
-        pr.range(
-            "sph.artificial_pressure",
-            sph.artificial_pressure,
-            (0.0..=0.5).contains(&sph.artificial_pressure),
-            "in [0, 0.5] (0: off; 0.05 is usual; 0.05-0.15 makes the lattice stable at h/dx = 1.3)",
-        );
-        pr.range(
-            "sph.shifting",
-            sph.shifting,
-            (0.0..=10.0).contains(&sph.shifting),
-            "in [0, 10] (0: off; 2 is usual)",
-        );
-        if let Some(m) = sph.max_dt_s {
-            pr.range("sph.max_dt_s", m, m.is_finite() && m > 0.0, "> 0 (s)");
-        }
-        pr.range(
-            "sph.xsph_epsilon",
-            sph.xsph_epsilon,
-            (0.0..=1.0).contains(&sph.xsph_epsilon),
-            "in [0, 1]",
-        );
-        pr.range(
-            "sph.skin_over_h",
-            sph.skin_over_h,
-            (0.0..=1.0).contains(&sph.skin_over_h),
-            "in [0, 1]",
-        );
-        if let crate::model::rheology::SigmaNMode::UniformPa(v) = sph.sigma_n {
-            pr.range(
-                "sph.sigma_n.uniform_pa",
-                v,
-                v >= 0.0 && v.is_finite(),
-                ">= 0 Pa",
-            );
-        }
-        let imp = &sph.implicit;
-        if sph.scheme == crate::case::Scheme::Implicit
-            && sph.viscous_operator == crate::forces::ViscousOperator::Stress
-        {
-            pr.push(
-                "sph.viscous_operator",
-                "= \"stress\": the implicit scheme needs \"laplacian\" or \"laplacian-transpose\"",
-            );
-        }
-        pr.range(
-            "sph.implicit.viscosity_tolerance",
-            imp.viscosity_tolerance,
-            imp.viscosity_tolerance >= 1e-14 && imp.viscosity_tolerance <= 0.1,
-            "in [1e-14, 0.1]",
-        );
-        if !(1..=1_000_000).contains(&imp.max_iterations) {
-            pr.push(
-                "sph.implicit.max_iterations",
-                format!("= {}: must be in 1..=1000000", imp.max_iterations),
-            );
-        }
-        if !(1..=100).contains(&imp.picard_iterations) {
-            pr.push(
-                "sph.implicit.picard_iterations",
-                format!("= {}: must be in 1..=100", imp.picard_iterations),
-            );
-        }
-        pr.range(
-            "sph.implicit.picard_tolerance",
-            imp.picard_tolerance,
-            imp.picard_tolerance > 0.0 && imp.picard_tolerance <= 1.0,
-            "in (0, 1]",
-        );
-        pr.range(
-            "sph.implicit.pressure_tolerance",
-            imp.pressure_tolerance,
-            imp.pressure_tolerance >= 1e-12 && imp.pressure_tolerance <= 1e-2,
-            "in [1e-12, 1e-2]",
-        );
-        pr.range(
-            "sph.implicit.acoustic_courant",
-            imp.acoustic_courant,
-            imp.acoustic_courant > 0.0 && imp.acoustic_courant <= 100.0,
-            "in (0, 100]",
-        );
-        pr.range(
-            "sph.implicit.pressure_theta",
-            imp.pressure_theta,
-            (0.5..=1.0).contains(&imp.pressure_theta),
-            "in [0.5, 1]",
-        );
-        // Options that act on the explicit pressure step only.
-        if sph.scheme == crate::case::Scheme::Implicit
-            && imp.pressure == crate::case::PressureScheme::Implicit
-        {
-            for (key, value, what) in [
-                ("sph.xsph_epsilon", sph.xsph_epsilon, "XSPH is"),
-                (
-                    "sph.artificial_pressure",
-                    sph.artificial_pressure,
-                    "the artificial pressure acts on the explicit pressure force and is",
-                ),
-            ] {
-                if value > 0.0 {
-                    pr.push(
-                        key,
-                        format!(
-                            "= {value}: {what} not available with sph.implicit.pressure = \"implicit\" (use 0)"
-                        ),
-                    );
-                }
-            }
-        }
         let rep = &sph.repulsive;
-        pr.range(
-            "sph.repulsive.r0_over_dx",
-            rep.r0_over_dx,
-            rep.r0_over_dx > 0.0 && rep.r0_over_dx <= 2.0,
-            "in (0, 2]",
-        );
-        if rep.p1 <= rep.p2 || rep.p2 < 1 {
-            pr.push(
-                "sph.repulsive.p1",
-                format!("= {}: must exceed p2 = {} >= 1", rep.p1, rep.p2),
-            );
-        }
-        if let Some(d) = rep.d_m2_s2 {
-            pr.range("sph.repulsive.d_m2_s2", d, d > 0.0, "> 0 m^2/s^2");
-        }
         let gravity = pr.vector::<D>("gravity_m_s2", &case.gravity_m_s2, "m/s^2");
         let flow_axis = axis_index(&case.flow_axis, D);
         if flow_axis.is_none() {
@@ -329,52 +141,7 @@ impl<const D: usize> Setup<D> {
                 "is empty: give at least one [[fluid]] block (an empty domain cannot run)",
             );
         }
-        // Fluid blocks.
-        let mut blocks = Vec::new();
-        let mut block_boxes = Vec::new();
-        for (b, f) in case.fluid.iter().enumerate() {
-            let lo = pr.vector::<D>(&format!("fluid[{b}].min_m"), &f.min_m, "m");
-            let hi = pr.vector::<D>(&format!("fluid[{b}].max_m"), &f.max_m, "m");
-            let vel = match &f.velocity_m_s {
-                Some(v) => pr.vector::<D>(&format!("fluid[{b}].velocity_m_s"), v, "m/s"),
-                None => Some(Vector::<D>::zeros()),
-            };
-            let mut grad = crate::base::dim::Tensor::<D>::zeros();
-            if let Some(rows) = &f.velocity_gradient_1_s {
-                let key = format!("fluid[{b}].velocity_gradient_1_s");
-                if rows.len() != D || rows.iter().any(|r| r.len() != D) {
-                    pr.push(
-                        &key,
-                        format!("= {rows:?}: must be {D} rows of {D} numbers (1/s)"),
-                    );
-                } else if rows.iter().flatten().any(|c| !c.is_finite()) {
-                    pr.push(&key, format!("= {rows:?}: must be finite numbers (1/s)"));
-                } else {
-                    for a in 0..D {
-                        for c in 0..D {
-                            grad[(a, c)] = rows[a][c];
-                        }
-                    }
-                }
-            }
-            if let (Some(lo), Some(hi), Some(vel)) = (lo, hi, vel) {
-                if (0..D).any(|k| hi[k] - lo[k] < dx) {
-                    pr.push(
-                        &format!("fluid[{b}].max_m"),
-                        format!(
-                            "= {:?}: must exceed min_m by at least dx on every axis",
-                            f.max_m
-                        ),
-                    );
-                } else {
-                    blocks.push((lo, hi, vel, grad));
-                    block_boxes.push((b, lo, hi));
-                }
-            }
-        }
-        for (k, m) in checks::blocks_inside_tanks::<D>(case, &block_boxes) {
-            pr.push(&k, m);
-        }
+        let (blocks, block_boxes) = fluid_blocks::<D>(case, dx, &mut pr);
         let g = gravity.unwrap_or_else(Vector::<D>::zeros);
         let gnorm = g.norm();
         let up = if gnorm > 0.0 {
@@ -423,207 +190,31 @@ impl<const D: usize> Setup<D> {
             .sph
             .wall_layers
             .unwrap_or(((2.0 * h / dx) - 1e-9).ceil() as usize);
-        let mut wall_conditions = Vec::new();
-        let mut wall_motion = Vec::new();
-        for (k, w) in case.walls.iter().enumerate() {
-            if let Err((key, msg)) = w.condition.validate() {
-                pr.push(&format!("walls[{k}].{key}"), format!("= {msg}"));
-            }
-            let condition = match w.condition {
-                WallCondition::MurataMaterial => match slip_preset {
-                    Some(sp) => sp.condition(),
-                    None => {
-                        pr.push(
-                            &format!("walls[{k}].condition"),
-                            "= \"murata-material\": the material has no slip parameters (give `material.tau_sy_pa` and `material.eta_s_pa_s_per_m` (or `eta_s_pa_s`), or a preset)",
-                        );
-                        WallCondition::FreeSlip
-                    }
-                },
-                c => c,
-            };
-            wall_conditions.push(condition);
-            if w.surface_velocity_m_s.is_some() && w.motion.is_some() {
-                pr.push(
-                    &format!("walls[{k}].surface_velocity_m_s"),
-                    "cannot be combined with `motion` (a moving wall's surface moves with it)",
-                );
-            }
-            match &w.motion {
-                None => wall_motion.push(None),
-                Some(m) => match m.resolve::<D>(&format!("walls[{k}].motion")) {
-                    Ok(m) => wall_motion.push(Some(m)),
-                    Err((key, msg)) => {
-                        pr.push(&key, format!("= {msg}"));
-                        wall_motion.push(None);
-                    }
-                },
-            }
-        }
-        let mut walls = Walls::<D>::default();
-        if dx > 0.0 && dx.is_finite() {
-            if let Some(origin) = lattice_origin {
-                match build_walls::<D>(&case.walls, dx, &origin, default_layers) {
-                    Ok(w) => {
-                        walls = w;
-                        // Surface velocities of fixed walls (conveyor, Couette plates).
-                        for (k, wc) in case.walls.iter().enumerate() {
-                            let Some(sv) = &wc.surface_velocity_m_s else {
-                                continue;
-                            };
-                            let key = format!("walls[{k}].surface_velocity_m_s");
-                            if let Some(u) = pr.vector::<D>(&key, sv, "m/s") {
-                                for i in 0..walls.len() {
-                                    if walls.wall[i] as usize == k {
-                                        walls.v[i] = u;
-                                    }
-                                }
-                            }
-                        }
-                    }
-                    Err(errs) => {
-                        for (key, msg) in errs {
-                            pr.push(&key, msg);
-                        }
-                    }
-                }
-            }
-        }
+        let (wall_conditions, wall_motion) =
+            wall_conditions_and_motion::<D>(case, slip_preset, &mut pr);
+        let walls = wall_particles::<D>(case, dx, lattice_origin, default_layers, &mut pr);
         // Fluid particles on the lattice.
         let eos = Tait::new(rho0, c0.max(1e-12));
-        let mut fluid = Fluid::<D>::default();
-        let rheology_ok = rheology.clone();
-        if let (Some(origin), true) = (lattice_origin, dx > 0.0 && dx.is_finite()) {
-            let vol = dx.powi(D as i32);
-            let estimate = checks::estimate_fluid_particles::<D>(case);
-            if let Some((k, m)) = checks::memory::<D>(case, estimate, walls.len() as f64) {
-                pr.push(&k, m);
-            } else {
-                for (lo, hi, vel, grad) in &blocks {
-                    let top = if gnorm > 0.0 {
-                        (0..D)
-                            .map(|k| {
-                                if up[k] > 0.0 {
-                                    hi[k] * up[k]
-                                } else {
-                                    lo[k] * up[k]
-                                }
-                            })
-                            .sum::<f64>()
-                    } else {
-                        0.0
-                    };
-                    let i0: Vec<i64> = (0..D)
-                        .map(|k| ((lo[k] - origin[k]) / dx - 0.5 - 1e-9).ceil() as i64)
-                        .collect();
-                    let i1: Vec<i64> = (0..D)
-                        .map(|k| ((hi[k] - origin[k]) / dx - 0.5 + 1e-9).floor() as i64)
-                        .collect();
-                    let n: Vec<i64> = (0..D).map(|k| (i1[k] - i0[k] + 1).max(0)).collect();
-                    let total: i64 = n.iter().product();
-                    let mut idx = vec![0i64; D];
-                    for _ in 0..total {
-                        let x = Vector::<D>::from_fn(|k, _| {
-                            origin[k] + ((i0[k] + idx[k]) as f64 + 0.5) * dx
-                        });
-                        for k in 0..D {
-                            idx[k] += 1;
-                            if idx[k] < n[k] {
-                                break;
-                            }
-                            idx[k] = 0;
-                        }
-                        let depth = (top - x.dot(&up)).max(0.0);
-                        let rho = if case.sph.hydrostatic_init && gnorm > 0.0 {
-                            eos.density(rho0 * gnorm * depth)
-                        } else {
-                            rho0
-                        };
-                        fluid.id.push(fluid.x.len() as u32);
-                        fluid.x.push(x);
-                        fluid.v.push(*vel + *grad * (x - *lo));
-                        fluid.rho.push(rho);
-                        fluid.mass.push(rho * vol);
-                        if let Some(r) = rheology_ok.as_ref() {
-                            fluid.state.push(r.initial_state());
-                        }
-                    }
-                }
-            }
-        }
+        let fluid = fill_blocks::<D>(
+            case,
+            &blocks,
+            LatticeFill {
+                origin: lattice_origin,
+                dx,
+                up,
+                gnorm,
+                rho0,
+                n_walls: walls.len(),
+            },
+            &eos,
+            rheology.as_ref(),
+            &mut pr,
+        );
         if !blocks.is_empty() && fluid.is_empty() && dx > 0.0 {
             pr.push("fluid", "holds no lattice node: blocks are smaller than dx");
         }
         // Domain.
-        let domain = match &case.domain {
-            Some(dc) => {
-                let lo = pr.vector::<D>("domain.min_m", &dc.min_m, "m");
-                let hi = pr.vector::<D>("domain.max_m", &dc.max_m, "m");
-                let mut periodic = [false; D];
-                for a in &dc.periodic {
-                    match axis_index(a, D) {
-                        Some(k) => periodic[k] = true,
-                        None => pr.push(
-                            "domain.periodic",
-                            format!(
-                                "= {a:?}: allowed axes are x, y{}",
-                                if D == 3 { ", z" } else { "" }
-                            ),
-                        ),
-                    }
-                }
-                match (lo, hi) {
-                    (Some(lo), Some(hi)) if (0..D).all(|k| hi[k] > lo[k]) => Domain {
-                        min: lo,
-                        max: hi,
-                        periodic,
-                    },
-                    (Some(_), Some(_)) => {
-                        pr.push(
-                            "domain.max_m",
-                            format!("= {:?}: must exceed domain.min_m on every axis", dc.max_m),
-                        );
-                        Domain {
-                            min: Vector::<D>::zeros(),
-                            max: Vector::<D>::from_element(1.0),
-                            periodic,
-                        }
-                    }
-                    _ => Domain {
-                        min: Vector::<D>::zeros(),
-                        max: Vector::<D>::from_element(1.0),
-                        periodic,
-                    },
-                }
-            }
-            None => {
-                let mut lo = Vector::<D>::from_element(f64::INFINITY);
-                let mut hi = Vector::<D>::from_element(f64::NEG_INFINITY);
-                for x in fluid.x.iter().chain(walls.x.iter()) {
-                    lo = lo.inf(x);
-                    hi = hi.sup(x);
-                }
-                for m in wall_motion.iter().flatten() {
-                    let far = m.displacement(f64::INFINITY);
-                    if far.iter().all(|c| c.is_finite()) {
-                        for x in walls.x.iter() {
-                            lo = lo.inf(&(x + far));
-                            hi = hi.sup(&(x + far));
-                        }
-                    }
-                }
-                if !(lo.iter().all(|c| c.is_finite())) {
-                    lo = Vector::<D>::zeros();
-                    hi = Vector::<D>::from_element(1.0);
-                }
-                let pad = (hi - lo) * 0.25 + Vector::<D>::from_element(4.0 * h);
-                Domain {
-                    min: lo - pad,
-                    max: hi + pad,
-                    periodic: [false; D],
-                }
-            }
-        };
+        let domain = domain_of::<D>(case, &fluid, &walls, &wall_motion, h, &mut pr);
         if case.domain.is_some() {
             for (k, m) in checks::blocks_inside_domain::<D>(&block_boxes, &domain) {
                 pr.push(&k, m);
@@ -643,52 +234,7 @@ impl<const D: usize> Setup<D> {
                 break;
             }
         }
-        // Probes.
-        let mut probes = Vec::new();
-        for (k, p) in case.probes.iter().enumerate() {
-            let a = pr.vector::<D>(&format!("probes[{k}].start_m"), &p.start_m, "m");
-            let b = pr.vector::<D>(&format!("probes[{k}].end_m"), &p.end_m, "m");
-            if !(2..=checks::MAX_PROBE_POINTS).contains(&p.points) {
-                pr.push(
-                    &format!("probes[{k}].points"),
-                    format!(
-                        "= {}: must be in [2, {}]",
-                        p.points,
-                        checks::MAX_PROBE_POINTS
-                    ),
-                );
-            }
-            if p.name.is_empty()
-                || !p
-                    .name
-                    .chars()
-                    .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
-            {
-                pr.push(
-                    &format!("probes[{k}].name"),
-                    format!("= {:?}: must be non-empty letters, digits, _ or -", p.name),
-                );
-            }
-            let mut times = p.times_s.clone();
-            if times.iter().any(|t| !t.is_finite() || *t < 0.0) {
-                pr.push(
-                    &format!("probes[{k}].times_s"),
-                    format!("= {times:?}: must be >= 0 s"),
-                );
-            }
-            times.sort_by(f64::total_cmp);
-            if let (Some(a), Some(b)) = (a, b) {
-                let n = p.points.clamp(2, checks::MAX_PROBE_POINTS);
-                let points = (0..n)
-                    .map(|i| a + (b - a) * (i as f64 / (n - 1) as f64))
-                    .collect();
-                probes.push(Probe {
-                    name: p.name.clone(),
-                    points,
-                    times_s: times,
-                });
-            }
-        }
+        let probes = probes::<D>(case, &mut pr);
         if !pr.list.is_empty() {
             return Err(CaseError {
                 file: file.to_path_buf(),
@@ -731,3 +277,373 @@ impl<const D: usize> Setup<D> {
 }
 
 pub mod checks;
+
+/// The simulation box: `[domain]` as given, or the bounding box of the fluid and the walls
+/// (over the whole travel of moving walls) enlarged by a quarter of its size plus 4 h.
+fn domain_of<const D: usize>(
+    case: &Case,
+    fluid: &Fluid<D>,
+    walls: &Walls<D>,
+    wall_motion: &[Option<Motion<D>>],
+    h: f64,
+    pr: &mut Problems,
+) -> Domain<D> {
+    match &case.domain {
+        Some(dc) => {
+            let lo = pr.vector::<D>("domain.min_m", &dc.min_m, "m");
+            let hi = pr.vector::<D>("domain.max_m", &dc.max_m, "m");
+            let mut periodic = [false; D];
+            for a in &dc.periodic {
+                match axis_index(a, D) {
+                    Some(k) => periodic[k] = true,
+                    None => pr.push(
+                        "domain.periodic",
+                        format!(
+                            "= {a:?}: allowed axes are x, y{}",
+                            if D == 3 { ", z" } else { "" }
+                        ),
+                    ),
+                }
+            }
+            match (lo, hi) {
+                (Some(lo), Some(hi)) if (0..D).all(|k| hi[k] > lo[k]) => Domain {
+                    min: lo,
+                    max: hi,
+                    periodic,
+                },
+                (Some(_), Some(_)) => {
+                    pr.push(
+                        "domain.max_m",
+                        format!("= {:?}: must exceed domain.min_m on every axis", dc.max_m),
+                    );
+                    Domain {
+                        min: Vector::<D>::zeros(),
+                        max: Vector::<D>::from_element(1.0),
+                        periodic,
+                    }
+                }
+                _ => Domain {
+                    min: Vector::<D>::zeros(),
+                    max: Vector::<D>::from_element(1.0),
+                    periodic,
+                },
+            }
+        }
+        None => {
+            let mut lo = Vector::<D>::from_element(f64::INFINITY);
+            let mut hi = Vector::<D>::from_element(f64::NEG_INFINITY);
+            for x in fluid.x.iter().chain(walls.x.iter()) {
+                lo = lo.inf(x);
+                hi = hi.sup(x);
+            }
+            for m in wall_motion.iter().flatten() {
+                let far = m.displacement(f64::INFINITY);
+                if far.iter().all(|c| c.is_finite()) {
+                    for x in walls.x.iter() {
+                        lo = lo.inf(&(x + far));
+                        hi = hi.sup(&(x + far));
+                    }
+                }
+            }
+            if !(lo.iter().all(|c| c.is_finite())) {
+                lo = Vector::<D>::zeros();
+                hi = Vector::<D>::from_element(1.0);
+            }
+            let pad = (hi - lo) * 0.25 + Vector::<D>::from_element(4.0 * h);
+            Domain {
+                min: lo - pad,
+                max: hi + pad,
+                periodic: [false; D],
+            }
+        }
+    }
+}
+
+/// Where and how the blocks are filled: the lattice origin and spacing, the upward direction
+/// and the gravity (for the hydrostatic initial density), rho0, and the number of wall
+/// particles (for the memory check).
+struct LatticeFill<const D: usize> {
+    origin: Option<Vector<D>>,
+    dx: f64,
+    up: Vector<D>,
+    gnorm: f64,
+    rho0: f64,
+    n_walls: usize,
+}
+
+/// The fluid particles: every block filled on the lattice (`origin + (i + 1/2) dx`), with the
+/// block's velocity field, the hydrostatic density if `sph.hydrostatic_init`, and the
+/// material's initial state.
+fn fill_blocks<const D: usize>(
+    case: &Case,
+    blocks: &[Block<D>],
+    lattice: LatticeFill<D>,
+    eos: &Tait,
+    rheology: Option<&Rheology>,
+    pr: &mut Problems,
+) -> Fluid<D> {
+    let LatticeFill {
+        origin: lattice_origin,
+        dx,
+        up,
+        gnorm,
+        rho0,
+        n_walls,
+    } = lattice;
+    let mut fluid = Fluid::<D>::default();
+    if let (Some(origin), true) = (lattice_origin, dx > 0.0 && dx.is_finite()) {
+        let vol = dx.powi(D as i32);
+        let estimate = checks::estimate_fluid_particles::<D>(case);
+        if let Some((k, m)) = checks::memory::<D>(case, estimate, n_walls as f64) {
+            pr.push(&k, m);
+        } else {
+            for (lo, hi, vel, grad) in blocks {
+                let top = if gnorm > 0.0 {
+                    (0..D)
+                        .map(|k| {
+                            if up[k] > 0.0 {
+                                hi[k] * up[k]
+                            } else {
+                                lo[k] * up[k]
+                            }
+                        })
+                        .sum::<f64>()
+                } else {
+                    0.0
+                };
+                let i0: Vec<i64> = (0..D)
+                    .map(|k| ((lo[k] - origin[k]) / dx - 0.5 - 1e-9).ceil() as i64)
+                    .collect();
+                let i1: Vec<i64> = (0..D)
+                    .map(|k| ((hi[k] - origin[k]) / dx - 0.5 + 1e-9).floor() as i64)
+                    .collect();
+                let n: Vec<i64> = (0..D).map(|k| (i1[k] - i0[k] + 1).max(0)).collect();
+                let total: i64 = n.iter().product();
+                let mut idx = vec![0i64; D];
+                for _ in 0..total {
+                    let x = Vector::<D>::from_fn(|k, _| {
+                        origin[k] + ((i0[k] + idx[k]) as f64 + 0.5) * dx
+                    });
+                    for k in 0..D {
+                        idx[k] += 1;
+                        if idx[k] < n[k] {
+                            break;
+                        }
+                        idx[k] = 0;
+                    }
+                    let depth = (top - x.dot(&up)).max(0.0);
+                    let rho = if case.sph.hydrostatic_init && gnorm > 0.0 {
+                        eos.density(rho0 * gnorm * depth)
+                    } else {
+                        rho0
+                    };
+                    fluid.id.push(fluid.x.len() as u32);
+                    fluid.x.push(x);
+                    fluid.v.push(*vel + *grad * (x - *lo));
+                    fluid.rho.push(rho);
+                    fluid.mass.push(rho * vol);
+                    if let Some(r) = rheology {
+                        fluid.state.push(r.initial_state());
+                    }
+                }
+            }
+        }
+    }
+    fluid
+}
+
+/// A fluid block as resolved: corners, initial velocity and velocity gradient.
+type Block<const D: usize> = (Vector<D>, Vector<D>, Vector<D>, crate::base::dim::Tensor<D>);
+
+/// The `[[fluid]]` blocks, checked: the resolved blocks and, for the placement checks, their
+/// boxes with their index.
+#[allow(clippy::type_complexity)]
+fn fluid_blocks<const D: usize>(
+    case: &Case,
+    dx: f64,
+    pr: &mut Problems,
+) -> (Vec<Block<D>>, Vec<(usize, Vector<D>, Vector<D>)>) {
+    let mut blocks = Vec::new();
+    let mut block_boxes = Vec::new();
+    for (b, f) in case.fluid.iter().enumerate() {
+        let lo = pr.vector::<D>(&format!("fluid[{b}].min_m"), &f.min_m, "m");
+        let hi = pr.vector::<D>(&format!("fluid[{b}].max_m"), &f.max_m, "m");
+        let vel = match &f.velocity_m_s {
+            Some(v) => pr.vector::<D>(&format!("fluid[{b}].velocity_m_s"), v, "m/s"),
+            None => Some(Vector::<D>::zeros()),
+        };
+        let mut grad = crate::base::dim::Tensor::<D>::zeros();
+        if let Some(rows) = &f.velocity_gradient_1_s {
+            let key = format!("fluid[{b}].velocity_gradient_1_s");
+            if rows.len() != D || rows.iter().any(|r| r.len() != D) {
+                pr.push(
+                    &key,
+                    format!("= {rows:?}: must be {D} rows of {D} numbers (1/s)"),
+                );
+            } else if rows.iter().flatten().any(|c| !c.is_finite()) {
+                pr.push(&key, format!("= {rows:?}: must be finite numbers (1/s)"));
+            } else {
+                for a in 0..D {
+                    for c in 0..D {
+                        grad[(a, c)] = rows[a][c];
+                    }
+                }
+            }
+        }
+        if let (Some(lo), Some(hi), Some(vel)) = (lo, hi, vel) {
+            if (0..D).any(|k| hi[k] - lo[k] < dx) {
+                pr.push(
+                    &format!("fluid[{b}].max_m"),
+                    format!(
+                        "= {:?}: must exceed min_m by at least dx on every axis",
+                        f.max_m
+                    ),
+                );
+            } else {
+                blocks.push((lo, hi, vel, grad));
+                block_boxes.push((b, lo, hi));
+            }
+        }
+    }
+    for (k, m) in checks::blocks_inside_tanks::<D>(case, &block_boxes) {
+        pr.push(&k, m);
+    }
+    (blocks, block_boxes)
+}
+
+/// The tangential condition and the motion of every `[[walls]]` entry (`murata-material`
+/// resolved from the material's slip preset).
+fn wall_conditions_and_motion<const D: usize>(
+    case: &Case,
+    slip_preset: Option<SlipPreset>,
+    pr: &mut Problems,
+) -> (Vec<WallCondition>, Vec<Option<Motion<D>>>) {
+    let mut wall_conditions = Vec::new();
+    let mut wall_motion = Vec::new();
+    for (k, w) in case.walls.iter().enumerate() {
+        if let Err((key, msg)) = w.condition.validate() {
+            pr.push(&format!("walls[{k}].{key}"), format!("= {msg}"));
+        }
+        let condition = match w.condition {
+            WallCondition::MurataMaterial => match slip_preset {
+                Some(sp) => sp.condition(),
+                None => {
+                    pr.push(
+                        &format!("walls[{k}].condition"),
+                        "= \"murata-material\": the material has no slip parameters (give `material.tau_sy_pa` and `material.eta_s_pa_s_per_m` (or `eta_s_pa_s`), or a preset)",
+                    );
+                    WallCondition::FreeSlip
+                }
+            },
+            c => c,
+        };
+        wall_conditions.push(condition);
+        if w.surface_velocity_m_s.is_some() && w.motion.is_some() {
+            pr.push(
+                &format!("walls[{k}].surface_velocity_m_s"),
+                "cannot be combined with `motion` (a moving wall's surface moves with it)",
+            );
+        }
+        match &w.motion {
+            None => wall_motion.push(None),
+            Some(m) => match m.resolve::<D>(&format!("walls[{k}].motion")) {
+                Ok(m) => wall_motion.push(Some(m)),
+                Err((key, msg)) => {
+                    pr.push(&key, format!("= {msg}"));
+                    wall_motion.push(None);
+                }
+            },
+        }
+    }
+    (wall_conditions, wall_motion)
+}
+
+/// The wall particles on the lattice, with the surface velocities of fixed walls.
+fn wall_particles<const D: usize>(
+    case: &Case,
+    dx: f64,
+    lattice_origin: Option<Vector<D>>,
+    default_layers: usize,
+    pr: &mut Problems,
+) -> Walls<D> {
+    let mut walls = Walls::<D>::default();
+    if dx > 0.0 && dx.is_finite() {
+        if let Some(origin) = lattice_origin {
+            match build_walls::<D>(&case.walls, dx, &origin, default_layers) {
+                Ok(w) => {
+                    walls = w;
+                    // Surface velocities of fixed walls (conveyor, Couette plates).
+                    for (k, wc) in case.walls.iter().enumerate() {
+                        let Some(sv) = &wc.surface_velocity_m_s else {
+                            continue;
+                        };
+                        let key = format!("walls[{k}].surface_velocity_m_s");
+                        if let Some(u) = pr.vector::<D>(&key, sv, "m/s") {
+                            for i in 0..walls.len() {
+                                if walls.wall[i] as usize == k {
+                                    walls.v[i] = u;
+                                }
+                            }
+                        }
+                    }
+                }
+                Err(errs) => {
+                    for (key, msg) in errs {
+                        pr.push(&key, msg);
+                    }
+                }
+            }
+        }
+    }
+    walls
+}
+
+/// The `[[probes]]`, checked and resolved to their sample points.
+fn probes<const D: usize>(case: &Case, pr: &mut Problems) -> Vec<Probe<D>> {
+    let mut probes = Vec::new();
+    for (k, p) in case.probes.iter().enumerate() {
+        let a = pr.vector::<D>(&format!("probes[{k}].start_m"), &p.start_m, "m");
+        let b = pr.vector::<D>(&format!("probes[{k}].end_m"), &p.end_m, "m");
+        if !(2..=checks::MAX_PROBE_POINTS).contains(&p.points) {
+            pr.push(
+                &format!("probes[{k}].points"),
+                format!(
+                    "= {}: must be in [2, {}]",
+                    p.points,
+                    checks::MAX_PROBE_POINTS
+                ),
+            );
+        }
+        if p.name.is_empty()
+            || !p
+                .name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+        {
+            pr.push(
+                &format!("probes[{k}].name"),
+                format!("= {:?}: must be non-empty letters, digits, _ or -", p.name),
+            );
+        }
+        let mut times = p.times_s.clone();
+        if times.iter().any(|t| !t.is_finite() || *t < 0.0) {
+            pr.push(
+                &format!("probes[{k}].times_s"),
+                format!("= {times:?}: must be >= 0 s"),
+            );
+        }
+        times.sort_by(f64::total_cmp);
+        if let (Some(a), Some(b)) = (a, b) {
+            let n = p.points.clamp(2, checks::MAX_PROBE_POINTS);
+            let points = (0..n)
+                .map(|i| a + (b - a) * (i as f64 / (n - 1) as f64))
+                .collect();
+            probes.push(Probe {
+                name: p.name.clone(),
+                points,
+                times_s: times,
+            });
+        }
+    }
+    probes
+}

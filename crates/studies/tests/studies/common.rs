@@ -56,14 +56,19 @@ pub fn out_dir(tag: &str) -> PathBuf {
 
 /// Runs a case quietly into `dir`.
 pub fn run(case: &Case, dir: &Path, threads: Option<usize>) -> RunSummary {
-    let opts = RunOptions {
+    run_case(case, Path::new("test.toml"), &quiet_opts(dir, threads))
+        .unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Run options into `dir` (replacing its outputs), to the case's end time.
+fn quiet_opts(dir: &Path, threads: Option<usize>) -> RunOptions {
+    RunOptions {
         out_dir: dir.to_path_buf(),
         threads,
         end_time_s: None,
         overwrite: true,
         checkpoint_every_s: None,
-    };
-    run_case(case, Path::new("test.toml"), &opts).unwrap_or_else(|e| panic!("{e}"))
+    }
 }
 
 /// Loads a shipped case file with its study sections (`[lflow]`).
@@ -73,13 +78,7 @@ pub fn load_file(name: &str) -> CaseFile {
 
 /// Runs a case file (study sections and stop rules included) quietly into `dir`.
 pub fn run_file(cf: &CaseFile, dir: &Path, threads: Option<usize>) -> RunSummary {
-    let opts = RunOptions {
-        out_dir: dir.to_path_buf(),
-        threads,
-        end_time_s: None,
-        overwrite: true,
-        checkpoint_every_s: None,
-    };
+    let opts = quiet_opts(dir, threads);
     rheosph_studies::runs::run_case_file(cf, Path::new("test.toml"), &opts, &mut NoObserver)
         .unwrap_or_else(|e| panic!("{e}"))
 }
