@@ -496,6 +496,8 @@ pub fn build<const D: usize>(case: &Case, file: &Path) -> Result<Simulation<D>, 
     })
 }
 
+// Long because it is the run loop itself: start or resume, step, probes, outputs, observers,
+// checkpoints and the summary, in the order they happen.
 fn run_dim<const D: usize>(
     input: &RunInput,
     opts: &RunOptions,

@@ -46,6 +46,9 @@ pub fn momentum<const D: usize>(
 }
 
 #[allow(clippy::too_many_arguments)]
+// Long because it is the one gather loop over each particle's neighbours (fluid pairs, then
+// wall pairs) that sums every term of Eq. 10 in registers; split into passes it would read
+// the neighbour records once per term (the hot loop of the code: docs/performance.md).
 pub(crate) fn momentum_as<const D: usize, const PERIODIC: bool>(
     ctx: &ForceContext<'_, D>,
     fluid: &Fluid<D>,

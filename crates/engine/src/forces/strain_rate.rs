@@ -46,6 +46,8 @@ pub fn strain_and_stress<const D: usize>(
 }
 
 #[allow(clippy::too_many_arguments)]
+// Long for the same reason as `momentum_as`: one gather loop per particle for L, the
+// continuity rate and the pair records pass 2 reuses.
 pub(crate) fn strain_and_stress_as<const D: usize, const PERIODIC: bool>(
     ctx: &ForceContext<'_, D>,
     fluid: &Fluid<D>,

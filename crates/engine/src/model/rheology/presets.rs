@@ -468,6 +468,8 @@ impl MaterialConfig {
     /// Resolves the preset, applies the overrides and builds the model, the density (kg/m^3) and the
     /// slip parameters (None when neither slip key is set). Reports every missing required key and
     /// every bad value at once, keyed `material.<key>`.
+    // Long because it is one match over the material models, each with its key checks in the
+    // order of docs/case-format.md.
     pub fn build(&self) -> Result<(Rheology, f64, Option<SlipPreset>), Vec<ParamError>> {
         let c = self.resolved();
         let mut errs = Vec::new();

@@ -125,6 +125,8 @@ fn face(name: &str, dims: usize) -> Option<(usize, bool)> {
 type Candidate<const D: usize> = (Vector<D>, Vector<D>, f64);
 
 /// Builds the wall particles of one wall entry.
+// Long because it is one match over the wall shapes (tank, block, panel), each a few lines of
+// lattice geometry.
 fn wall_candidates<const D: usize>(
     w: &WallConfig,
     index: usize,

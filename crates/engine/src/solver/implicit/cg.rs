@@ -130,6 +130,8 @@ pub struct CgOutcome {
 /// `x += alpha p`, `r -= alpha q`, `z = P^-1 r`, `r . r` and `r . z`. With a `coarse` level
 /// (enabled) the preconditioner is two-level: `z = P^-1 r + R^T A_c^-1 R r`
 /// ([`CoarseSpace`]), its coarse part computed serially between the passes.
+// Long because it is one preconditioned CG loop (with its two-level preconditioner and
+// deterministic reductions) that reads best whole, as in Saad (2003), Alg. 9.1.
 pub fn pcg<const D: usize, Op: BlockOperator<D>>(
     op: &mut Op,
     b: &[Vector<D>],

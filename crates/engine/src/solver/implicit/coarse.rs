@@ -63,6 +63,8 @@ impl<const D: usize> CoarseSpace<D> {
     /// builds the envelope of the coarse matrix and the slot of every pair of the fluid-fluid
     /// lists `nl` in it. Call when the lists change; between rebuilds the aggregates keep
     /// their particles.
+    // Long because the aggregation, the coarse matrix and its factorisation are one pass over
+    // the pairs with shared index maps.
     pub fn build(&mut self, x: &[Vector<D>], nl: &NeighbourList, edge: f64) {
         let n = x.len();
         self.enabled = false;

@@ -252,6 +252,8 @@ impl<const D: usize> Simulation<D> {
     /// the viscous change (1/2 after the explicit trapezoidal part, `theta` after the implicit
     /// pressure's theta rule); `start_from_v_n`: the first Picard iterate is `v^n` (after the
     /// implicit pressure) instead of `v*`.
+    // Long because the Picard loop (rheology pass, assembly, CG, Anderson step, convergence
+    // test) shares its scratch and statistics across passes; its stages are functions.
     pub(crate) fn implicit_viscosity_with(
         &mut self,
         sv: &mut ImplicitSolver<D>,
@@ -261,61 +263,8 @@ impl<const D: usize> Simulation<D> {
     ) -> Result<(), Divergence> {
         let n = self.n_fluid();
         self.pair_geometry(sv);
+        self.slip_impulse(sv, dt);
         let s = &self.setup;
-        // Murata's tau_sy: nearest Murata wall particle (the selection of forces::momentum)
-        // and the stick/slip impulse on v*.
-        sv.v_star.resize(n, Vector::<D>::zeros());
-        sv.murata.resize(n, NO_WALL);
-        {
-            let (nl_fw, fw) = (&self.nl_fw, &sv.fw);
-            let dx = s.dx;
-            let area = dx.powi(D as i32 - 1);
-            let conds = &s.wall_conditions;
-            let walls = &s.walls;
-            sv.v_star
-                .par_iter_mut()
-                .with_min_len(MIN_CHUNK)
-                .with_max_len(MAX_CHUNK)
-                .zip(sv.murata.par_iter_mut())
-                .enumerate()
-                .for_each(|(i, (vs, mw))| {
-                    let mut v = s.fluid.v[i];
-                    *mw = NO_WALL;
-                    let mut nearest = NearestSlipWall::default();
-                    let wbase = nl_fw.offset(i);
-                    for (k, &w) in nl_fw.of(i).iter().enumerate() {
-                        let q = wbase + k;
-                        let w = w as usize;
-                        if fw.inside[q] == 0.0 {
-                            continue;
-                        }
-                        if let WallCondition::Murata { .. } = conds[walls.wall[w] as usize] {
-                            let r = s.domain.displacement(&s.fluid.x[i], &walls.x[w]);
-                            let d_i = r.dot(&walls.normal[w]) - walls.depth[w];
-                            nearest.offer(w, r.norm_squared(), d_i, dx);
-                        }
-                    }
-                    if let Some((w, _)) = nearest.contact(dx) {
-                        if let WallCondition::Murata { tau_sy_pa, .. } =
-                            conds[walls.wall[w] as usize]
-                        {
-                            *mw = w as u32;
-                            let nrm = walls.normal[w];
-                            let rel = v - walls.v[w];
-                            let u_t = rel - nrm * rel.dot(&nrm);
-                            v += murata_acceleration(
-                                tau_sy_pa,
-                                0.0,
-                                &u_t,
-                                &Vector::<D>::zeros(),
-                                area / s.fluid.mass[i],
-                                dt,
-                            ) * dt;
-                        }
-                    }
-                    *vs = v;
-                });
-        }
         // Backward Euler on the viscous force with Picard passes on the viscosity.
         let cfg = &s.params.implicit;
         sv.v_iter.clear();
@@ -494,6 +443,81 @@ impl<const D: usize> Simulation<D> {
             }
         }
         sv.stats = stats;
+        self.commit_viscous(sv, dt, fix)
+    }
+
+    /// Murata's slip yield stress as a stick/slip impulse on `v*` (into `sv.v_star`), from the
+    /// nearest Murata wall particle ([`NearestSlipWall`]); `sv.murata` records that wall
+    /// particle per fluid particle for the solve's drag.
+    fn slip_impulse(&self, sv: &mut ImplicitSolver<D>, dt: f64) {
+        let n = self.n_fluid();
+        let s = &self.setup;
+        // Murata's tau_sy: nearest Murata wall particle (the selection of forces::momentum)
+        // and the stick/slip impulse on v*.
+        sv.v_star.resize(n, Vector::<D>::zeros());
+        sv.murata.resize(n, NO_WALL);
+        {
+            let (nl_fw, fw) = (&self.nl_fw, &sv.fw);
+            let dx = s.dx;
+            let area = dx.powi(D as i32 - 1);
+            let conds = &s.wall_conditions;
+            let walls = &s.walls;
+            sv.v_star
+                .par_iter_mut()
+                .with_min_len(MIN_CHUNK)
+                .with_max_len(MAX_CHUNK)
+                .zip(sv.murata.par_iter_mut())
+                .enumerate()
+                .for_each(|(i, (vs, mw))| {
+                    let mut v = s.fluid.v[i];
+                    *mw = NO_WALL;
+                    let mut nearest = NearestSlipWall::default();
+                    let wbase = nl_fw.offset(i);
+                    for (k, &w) in nl_fw.of(i).iter().enumerate() {
+                        let q = wbase + k;
+                        let w = w as usize;
+                        if fw.inside[q] == 0.0 {
+                            continue;
+                        }
+                        if let WallCondition::Murata { .. } = conds[walls.wall[w] as usize] {
+                            let r = s.domain.displacement(&s.fluid.x[i], &walls.x[w]);
+                            let d_i = r.dot(&walls.normal[w]) - walls.depth[w];
+                            nearest.offer(w, r.norm_squared(), d_i, dx);
+                        }
+                    }
+                    if let Some((w, _)) = nearest.contact(dx) {
+                        if let WallCondition::Murata { tau_sy_pa, .. } =
+                            conds[walls.wall[w] as usize]
+                        {
+                            *mw = w as u32;
+                            let nrm = walls.normal[w];
+                            let rel = v - walls.v[w];
+                            let u_t = rel - nrm * rel.dot(&nrm);
+                            v += murata_acceleration(
+                                tau_sy_pa,
+                                0.0,
+                                &u_t,
+                                &Vector::<D>::zeros(),
+                                area / s.fluid.mass[i],
+                                dt,
+                            ) * dt;
+                        }
+                    }
+                    *vs = v;
+                });
+        }
+    }
+
+    /// Commits the viscous solve `sv.v_iter`: the positions and densities corrected for the
+    /// viscous change over the fraction `fix` of the step, the velocity, the rheology state
+    /// (Eq. 26) and the derived fields of the outputs.
+    fn commit_viscous(
+        &mut self,
+        sv: &mut ImplicitSolver<D>,
+        dt: f64,
+        fix: f64,
+    ) -> Result<(), Divergence> {
+        let n = self.n_fluid();
         // Commit: velocity, rheology state (Eq. 26) and the derived fields of the outputs.
         let s = &mut self.setup;
         // The explicit part moved the particles with the velocity before the viscous and slip
