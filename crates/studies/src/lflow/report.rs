@@ -540,7 +540,7 @@ fn write_report(opts: &LflowOptions, runs: &[LflowRun], wall_s: f64) -> Result<(
                     values: vals.clone(),
                     value_label: label.into(),
                     range: None,
-                    extra_points: Vec::new(),
+                    ..FieldPlot::new("", "")
                 };
                 let file = format!("fig{fig}_series{k}_{field}_t{:.2}.png", s.time_s);
                 fp.save_png(&dir.join(&file), 1000).map_err(|e| e.0)?;

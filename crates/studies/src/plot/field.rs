@@ -28,6 +28,20 @@ pub struct FieldPlot {
     pub range: Option<(f64, f64)>,
     /// Additional positions drawn in grey underneath (e.g. wall particles).
     pub extra_points: Vec<(f64, f64)>,
+    /// X axis label (default `"x (m)"`).
+    pub x_label: String,
+    /// Y axis label (default `"y (m)"`).
+    pub y_label: String,
+    /// Guides drawn under the particles (walls, a gate); clipped to the data box.
+    pub overlays: Vec<Overlay>,
+    /// Smallest span of an automatic colour range relative to its larger end's magnitude
+    /// ([`widen_range`]); 0: the data min/max as they are.
+    pub min_rel_span: f64,
+    /// Fixed view `((x0, x1), (y0, y1))` (widened to equal aspect); `None`: the data's box.
+    pub view: Option<((f64, f64), (f64, f64))>,
+    /// Particle spacing in data units, which sets the marker size; `None`: estimated from the
+    /// points' bounding box (too large for sparse, L-shaped sets).
+    pub spacing: Option<f64>,
 }
 
 /// Particle marker of a [`FieldPlot`].
@@ -84,6 +98,12 @@ impl FieldPlot {
             value_label: value_label.to_string(),
             range: None,
             extra_points: Vec::new(),
+            x_label: "x (m)".to_string(),
+            y_label: "y (m)".to_string(),
+            overlays: Vec::new(),
+            min_rel_span: 0.0,
+            view: None,
+            spacing: None,
         }
     }
 
@@ -100,7 +120,7 @@ impl FieldPlot {
                     .filter(|(p, _)| ok_pt(**p))
                     .map(|(_, v)| *v);
                 match extent(vals) {
-                    Some((lo, hi)) => sanitize_range(lo, hi),
+                    Some(r) => widen_range(r, self.min_rel_span),
                     None => (0.0, 1.0),
                 }
             }
@@ -129,8 +149,12 @@ impl FieldPlot {
             .filter(|(p, v)| ok_pt(*p) && ok(*v))
     }
 
-    /// Data bounding box (all positions incl. extra points) plus 5 % margin.
+    /// The view: [`FieldPlot::view`] if given, else the data bounding box (all positions incl.
+    /// extra points) plus 5 % margin.
     fn data_box(&self) -> ((f64, f64), (f64, f64)) {
+        if let Some((x, y)) = self.view {
+            return (sanitize_range(x.0, x.1), sanitize_range(y.0, y.1));
+        }
         let pts = || {
             self.valid()
                 .map(|(p, _)| p)
@@ -227,10 +251,21 @@ impl FieldPlot {
             },
             "plot area layout mismatch"
         );
+        let (n_x, n_y) = (8, 6);
+        let (tx, ty) = (
+            tick_decimals(xr.1 - xr.0, n_x),
+            tick_decimals(yr.1 - yr.0, n_y),
+        );
+        let fx = |v: &f64| fmt_tick(*v, tx);
+        let fy = |v: &f64| fmt_tick(*v, ty);
         chart
             .configure_mesh()
-            .x_desc("x")
-            .y_desc("y")
+            .x_labels(n_x)
+            .y_labels(n_y)
+            .x_desc(self.x_label.as_str())
+            .y_desc(self.y_label.as_str())
+            .x_label_formatter(&fx)
+            .y_label_formatter(&fy)
             .disable_mesh()
             .label_style((FONT, fpx(14.0, s)))
             .axis_desc_style((FONT, fpx(16.0, s)))
@@ -248,10 +283,12 @@ impl FieldPlot {
         let n = all_pts().count().max(1) as f64;
         let px_per_unit = plot_w / (xr.1 - xr.0);
         let spacing_px = match (
+            self.spacing.filter(|d| ok(*d) && *d > 0.0),
             extent(all_pts().map(|p| p.0)),
             extent(all_pts().map(|p| p.1)),
         ) {
-            (Some(ex), Some(ey)) => {
+            (Some(d), _, _) => d * px_per_unit,
+            (None, Some(ex), Some(ey)) => {
                 let (sx, sy) = (ex.1 - ex.0, ey.1 - ey.0);
                 let spacing = if sx > 0.0 && sy > 0.0 {
                     (sx * sy / n).sqrt()
@@ -270,6 +307,7 @@ impl FieldPlot {
             Marker::Square(0.5 * side_px / px_per_unit)
         };
 
+        draw_overlays(&mut chart, &self.overlays, (xr, yr), s)?;
         let grey = RGBColor(170, 170, 170);
         let extra = self.extra_points.iter().copied().filter(|p| ok_pt(*p));
         let (vmin, vmax) = self.color_range();

@@ -17,15 +17,17 @@ mod line;
 mod tests;
 
 pub use field::FieldPlot;
-pub use line::{LinePlot, Series};
+pub use line::{save_panels_png, Legend, LinePlot, Series};
 
 use std::fmt;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::OnceLock;
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 /// Embedded font registered as `"sans-serif"` for all text.
 static FONT_BYTES: &[u8] = include_bytes!(concat!(
@@ -82,6 +84,195 @@ pub enum Style {
     LineMarkers,
     /// Dashed line through the points.
     Dashed,
+    /// Dotted line (short dashes) through the points.
+    Dotted,
+}
+
+/// What an [`Overlay`] draws.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum OverlayKind {
+    /// A solid polyline through the points.
+    Line,
+    /// A dashed polyline through the points.
+    Dashed,
+    /// A filled axis-aligned rectangle with the first two points as opposite corners.
+    Rect,
+}
+
+/// A guide drawn under the data of a [`LinePlot`] or [`FieldPlot`]: a wall outline, a
+/// reference line, a moving part. Clipped to the axes; a note is text at a data position.
+#[derive(Clone, Debug)]
+pub struct Overlay {
+    /// The polyline, or the two corners of a rectangle.
+    pub points: Vec<(f64, f64)>,
+    /// Colour.
+    pub color: RGBColor,
+    /// How it is drawn.
+    pub kind: OverlayKind,
+    /// Legend text of a [`LinePlot`]; empty: not in the legend.
+    pub label: String,
+    /// Text at a data position: its lower left corner there, or its lower right corner with
+    /// `note_left`.
+    pub note: Option<((f64, f64), String)>,
+    /// Put the note's text left of its position.
+    pub note_left: bool,
+}
+
+impl Overlay {
+    /// A polyline (`dashed` or solid) without a label.
+    pub fn line(points: Vec<(f64, f64)>, color: RGBColor, dashed: bool) -> Self {
+        Self {
+            points,
+            color,
+            kind: if dashed {
+                OverlayKind::Dashed
+            } else {
+                OverlayKind::Line
+            },
+            label: String::new(),
+            note: None,
+            note_left: false,
+        }
+    }
+
+    /// A filled rectangle between two corners, without a label.
+    pub fn rect(a: (f64, f64), b: (f64, f64), color: RGBColor) -> Self {
+        Self {
+            points: vec![a, b],
+            color,
+            kind: OverlayKind::Rect,
+            label: String::new(),
+            note: None,
+            note_left: false,
+        }
+    }
+
+    /// The same with a legend label.
+    pub fn with_label(mut self, label: &str) -> Self {
+        self.label = label.to_string();
+        self
+    }
+
+    /// The same with a note whose text starts at a data position.
+    pub fn with_note(mut self, at: (f64, f64), text: &str) -> Self {
+        self.note = Some((at, text.to_string()));
+        self
+    }
+
+    /// The same with a note whose text ends at a data position.
+    pub fn with_note_left(mut self, at: (f64, f64), text: &str) -> Self {
+        self.note = Some((at, text.to_string()));
+        self.note_left = true;
+        self
+    }
+}
+
+/// The chart type both plots draw on.
+type Chart<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// Draws overlays onto a chart with the given visible ranges, at pixel scale `s`.
+fn draw_overlays(
+    chart: &mut Chart<'_, '_>,
+    overlays: &[Overlay],
+    (xr, yr): ((f64, f64), (f64, f64)),
+    s: f64,
+) -> Result<(), PlotError> {
+    let lw = ((2.0 * s).round() as u32).max(1);
+    for o in overlays {
+        match o.kind {
+            OverlayKind::Rect => {
+                if let [a, b] = o.points[..] {
+                    if ok_pt(a) && ok_pt(b) {
+                        let x0 = a.0.min(b.0).max(xr.0);
+                        let x1 = a.0.max(b.0).min(xr.1);
+                        let y0 = a.1.min(b.1).max(yr.0);
+                        let y1 = a.1.max(b.1).min(yr.1);
+                        if x0 < x1 && y0 < y1 {
+                            chart
+                                .draw_series(std::iter::once(Rectangle::new(
+                                    [(x0, y0), (x1, y1)],
+                                    o.color.filled(),
+                                )))
+                                .map_err(perr("draw overlay"))?;
+                        }
+                    }
+                }
+            }
+            OverlayKind::Line | OverlayKind::Dashed => {
+                let style = o.color.stroke_width(lw);
+                for piece in visible_pieces(&o.points, xr, yr) {
+                    if o.kind == OverlayKind::Dashed {
+                        let (dash, gap) = (((8.0 * s) as u32).max(2), ((5.0 * s) as u32).max(2));
+                        chart
+                            .draw_series(DashedLineSeries::new(piece, dash, gap, style))
+                            .map_err(perr("draw overlay"))?;
+                    } else {
+                        chart
+                            .draw_series(LineSeries::new(piece, style))
+                            .map_err(perr("draw overlay"))?;
+                    }
+                }
+            }
+        }
+        if let Some((at, text)) = &o.note {
+            if inside(*at, xr, yr) {
+                let style = TextStyle::from((FONT, fpx(14.0, s)).into_font())
+                    .color(&o.color)
+                    .pos(Pos::new(
+                        if o.note_left { HPos::Right } else { HPos::Left },
+                        VPos::Bottom,
+                    ));
+                chart
+                    .draw_series(std::iter::once(Text::new(text.clone(), *at, style)))
+                    .map_err(perr("draw overlay note"))?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Widens `(lo, hi)` about its centre to a span of at least `min_rel_span` times the larger
+/// magnitude of its ends, so that a colour scale over nearly equal values does not turn their
+/// last digits into structure (e.g. 558.0-558.6 with `min_rel_span` 0.05 becomes 544.3-572.3).
+pub fn widen_range((lo, hi): (f64, f64), min_rel_span: f64) -> (f64, f64) {
+    let (lo, hi) = sanitize_range(lo, hi);
+    let want = min_rel_span.max(0.0) * lo.abs().max(hi.abs());
+    if hi - lo >= want || !want.is_finite() {
+        return (lo, hi);
+    }
+    let c = 0.5 * (lo + hi);
+    (c - 0.5 * want, c + 0.5 * want)
+}
+
+/// Decimals that tick labels need on an axis of this span with about `n` ticks: one more
+/// than the tick step's leading digit needs (steps of 2.5 and 0.25 exist), trailing zeros
+/// are trimmed by [`fmt_tick`].
+fn tick_decimals(span: f64, n: usize) -> usize {
+    let step = span.abs() / n.max(1) as f64;
+    if !(step > 0.0 && step.is_finite()) {
+        return 2;
+    }
+    (1 - step.log10().floor() as i32).clamp(0, 12) as usize
+}
+
+/// A tick label with `decimals` decimals, trailing zeros trimmed ("2500", "0.25", "1.5", not
+/// "2500.0"); magnitudes of 1e6 and more in exponent form.
+fn fmt_tick(v: f64, decimals: usize) -> String {
+    if v.abs() >= 1e6 {
+        return fmt_num(v);
+    }
+    let s = format!("{v:.decimals$}");
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    };
+    if s == "-0" {
+        "0".to_string()
+    } else {
+        s
+    }
 }
 
 /// Error while rendering or writing a plot.

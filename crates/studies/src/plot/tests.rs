@@ -131,6 +131,12 @@ fn degenerate_inputs_do_not_panic() {
             value_label: String::new(),
             range: if i % 2 == 0 { None } else { Some((3.0, 3.0)) },
             extra_points: pts.clone(),
+            overlays: vec![
+                Overlay::line(pts.clone(), BLACK, i % 2 == 0),
+                Overlay::rect((0.0, 0.0), (f64::NAN, 1.0), BLACK),
+            ],
+            min_rel_span: if i % 2 == 0 { 0.0 } else { 0.1 },
+            ..FieldPlot::new("", "")
         };
         let path = tmp(&format!("degenerate_field_{i}.png"));
         field.save_png(&path, 300).unwrap();
@@ -198,4 +204,87 @@ fn helpers() {
     assert_eq!(fmt_num(123.456), "123.5");
     assert_eq!(fmt_num(0.5), "0.5");
     assert_eq!(fmt_num(2.5e6), "2.500e6");
+}
+
+/// Tick labels carry the decimals the step needs and no more: "2500", not "2500.0".
+#[test]
+fn tick_labels() {
+    let d = tick_decimals(3000.0, 8);
+    assert_eq!(fmt_tick(2500.0, d), "2500");
+    assert_eq!(fmt_tick(1000.0, tick_decimals(900.0, 8)), "1000");
+    let d = tick_decimals(1.0, 8);
+    assert_eq!(fmt_tick(0.25, d), "0.25");
+    assert_eq!(fmt_tick(0.5, d), "0.5");
+    assert_eq!(fmt_tick(0.30000000000000004, d), "0.3");
+    assert_eq!(fmt_tick(-0.0001, d), "0");
+    assert_eq!(fmt_tick(0.05, tick_decimals(0.35, 8)), "0.05");
+    assert_eq!(fmt_tick(0.0032, tick_decimals(0.01, 6)), "0.0032");
+    assert_eq!(fmt_tick(2.5e6, 0), "2.500e6");
+}
+
+/// A nearly constant field gets a colour range of the requested relative span; a range wider
+/// than that, a zero span around 0, and a fixed range are left as they are.
+#[test]
+fn colour_range_min_relative_span() {
+    let (lo, hi) = widen_range((558.0, 558.6), 0.05);
+    assert!((hi - lo - 0.05 * 558.6).abs() < 1e-9, "{lo} {hi}");
+    assert!((0.5 * (lo + hi) - 558.3).abs() < 1e-9);
+    assert_eq!(widen_range((100.0, 900.0), 0.05), (100.0, 900.0));
+    let (lo, hi) = widen_range((0.0, 0.0), 0.05);
+    assert!(lo < 0.0 && hi > 0.0);
+    let mut f = FieldPlot::new("", "eta_t (Pa s)");
+    f.points = vec![(0.0, 0.0), (1.0, 0.0)];
+    f.values = vec![558.0, 558.6];
+    assert_eq!(f.color_range(), (558.0, 558.6));
+    f.min_rel_span = 0.05;
+    let (lo, hi) = f.color_range();
+    assert!((hi - lo - 0.05 * 558.6).abs() < 1e-9, "{lo} {hi}");
+    f.range = Some((455.0, 456.0));
+    assert_eq!(f.color_range(), (455.0, 456.0));
+}
+
+/// Guides, series colours, the new styles, the three legend positions and stacked panels
+/// render; guides do not set the ranges.
+#[test]
+fn overlays_legends_and_panels() {
+    let mut panels = Vec::new();
+    for legend in [Legend::UpperRight, Legend::UpperLeft, Legend::Right] {
+        let mut p = LinePlot::new("panel", "x (m)", "y (m)");
+        p.legend = legend;
+        p.add(
+            Series::new("dotted", vec![(0.0, 0.0), (1.0, 0.5)], Style::Dotted)
+                .with_color(RGBColor(1, 2, 3)),
+        );
+        p.add(Series::new("markers", vec![(0.5, 0.2)], Style::Markers));
+        p.overlays.push(
+            Overlay::line(vec![(0.0, 0.9), (9.0, 0.9)], BLACK, true)
+                .with_label("end")
+                .with_note((0.1, 0.9), "channel end"),
+        );
+        p.overlays.push(
+            Overlay::rect((0.2, 0.3), (0.3, 5.0), RGBColor(150, 150, 150)).with_label("gate"),
+        );
+        assert_eq!(p.ranges().0, (-0.05, 1.05));
+        let path = tmp(&format!("legend_{legend:?}.png"));
+        p.save_png(&path, 700, 400).unwrap();
+        assert_eq!(png_size(&path), (700, 400));
+        let _ = std::fs::remove_file(&path);
+        panels.push(p);
+    }
+    let path = tmp("panels.png");
+    save_panels_png(&path, "three panels", &panels, 800, 250).unwrap();
+    assert_eq!(png_size(&path), (800, 44 * 800 / 1000 + 3 * 250));
+    assert_no_temp_left(&path);
+    let _ = std::fs::remove_file(&path);
+    let mut field = FieldPlot::new("with a box", "v (Pa)");
+    field.points = vec![(0.0, 0.0), (0.1, 0.05)];
+    field.values = vec![1.0, 2.0];
+    field.overlays.push(Overlay::line(
+        vec![(0.0, 0.3), (0.0, 0.0), (1.0, 0.0)],
+        BLACK,
+        false,
+    ));
+    let path = tmp("field_box.png");
+    field.save_png(&path, 600).unwrap();
+    let _ = std::fs::remove_file(&path);
 }
