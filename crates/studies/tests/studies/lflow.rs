@@ -252,7 +252,10 @@ fn full_lflow_implicit_matches_explicit() {
 
 /// Issue 4's one-command report, end to end at a very coarse resolution (dx = 20 mm, 1 s):
 /// `rheosph lflow` runs the nine cases and writes `report.md` with one table row per run, the
-/// 17 findings (each yes, no or not decidable) and the PNG plots it links, all present.
+/// 17 findings (each yes, no or not decidable, beside the paper's words) and the PNG plots it
+/// links, all present under their usual names. Issue 17 item 5: the report stands alone (the
+/// sections a concrete technologist needs, Tables 1-2, the geometry, the resolution warning of
+/// a coarse run, no pointers to files outside the report folder).
 #[test]
 fn lflow_report_end_to_end_coarse() {
     use rheosph_studies::lflow::report::{run_lflow, LflowOptions};
@@ -273,24 +276,99 @@ fn lflow_report_end_to_end_coarse() {
             md.lines().any(|l| l.starts_with(&format!("| {name} |"))),
             "row of {name}"
         );
-        assert!(dir.join("runs").join(name).join("summary.json").exists());
+        for file in ["summary.json", "timeseries.csv", "particles.pvd"] {
+            assert!(
+                dir.join("runs").join(name).join(file).exists(),
+                "{name}/{file}"
+            );
+        }
     }
-    let findings: Vec<&str> = md
+    // The sections of a report that stands alone, in order.
+    let mut at = 0;
+    for heading in [
+        "## The test",
+        "## The mortars (Tables 1 and 2)",
+        "## How the flow is simulated",
+        "## Geometry and its assumptions",
+        "## Resolution and its known effect",
+        "## Results",
+        "## The paper's findings",
+        "## Why some findings are not reproduced",
+        "## Figures",
+        "## The files in this folder",
+    ] {
+        let k = md[at..]
+            .find(&format!("\n{heading}\n"))
+            .unwrap_or_else(|| panic!("section {heading:?} missing or out of order"));
+        at += k + 1;
+    }
+    // Nothing outside the report folder is pointed to.
+    for outside in ["validation.md", "docs/", "README", ".rs", "cases/"] {
+        assert!(!md.contains(outside), "report points to {outside:?}");
+    }
+    // Tables 1 and 2 (W/C, unit masses, spreads; the VGM, Bingham and slip parameters).
+    for row in [
+        "| 1 | 0.40 | 2.0 | 0.5 | 258.6 | 646.6 | 1293.2 | 3.2 | 2201.6 | 168 |",
+        "| 2 | 0.45 | 2.0 | 0.5 | 281.5 | 625.4 | 1250.9 | 3.1 | 2160.9 | 205 |",
+        "| 3 | 0.55 | 2.0 | 0.5 | 322.9 | 587 | 1174 | 2.9 | 2086.8 | 208 |",
+        "| 1 | 1538 | 0.2 | 772 | 400 | 0.157 | 0.284 | 2.2 | 2412 | 1254 | 833 | 2 | 100 |",
+        "| 2 | 569 | 0.18 | 558 | 150 | 0.054 | 0.121 | 1.5 | 2372 | 379 | 560 | 1 | 40 |",
+        "| 3 | 302 | 0.16 | 455 | 90 | 0.03 | 0.062 | 0.7 | 2300 | 111 | 457 | 0.2 | 5 |",
+    ] {
+        assert!(md.lines().any(|l| l == row), "table row {row:?}");
+    }
+    // The geometry's assumptions and a coarse run's resolution warning.
+    for text in [
+        "gives no dimensions",
+        "| channel, gate to end wall | 0.9 m | assumed",
+        "2.50 l, the paper's 2.5 l",
+        "dx = 20.0 mm, 6.2 times coarser than the paper's 3.2 mm",
+        "No.2 outruns No.3",
+        "10-30 %",
+    ] {
+        assert!(md.contains(text), "report lacks {text:?}");
+    }
+    let section = md
         .split("## The paper's findings")
         .nth(1)
-        .expect("findings section")
+        .expect("findings section");
+    let findings: Vec<&str> = section[..section.find("\n## ").expect("next section")]
         .lines()
         .filter(|l| l.starts_with("| ") && !l.starts_with("| finding"))
         .collect();
     assert_eq!(findings.len(), 17, "{findings:?}");
-    assert!(findings.iter().all(|l| l.ends_with("| yes |")
-        || l.ends_with("| **no** |")
-        || l.contains("not decidable")));
+    for l in &findings {
+        assert_eq!(l.matches(" | ").count(), 4, "five columns: {l}");
+        let paper = l.split(" | ").nth(1).expect("the paper's column");
+        assert!(
+            paper.starts_with('"') && paper.contains("\" (4."),
+            "the paper's words with their section: {l}"
+        );
+        assert!(
+            l.ends_with("| yes |") || l.ends_with("| **no** |") || l.contains("| not decidable: "),
+            "verdict: {l}"
+        );
+    }
+    // The figures under their usual names, each once, all PNG files.
     let pngs: Vec<&str> = md
         .lines()
         .filter_map(|l| l.strip_prefix("![").and_then(|r| r.split(']').next()))
         .collect();
-    assert!(pngs.len() >= 8, "{pngs:?}");
+    let mut want = vec![
+        "fig8_flow_distance.png".to_string(),
+        "fig9_flow_velocity.png".to_string(),
+        "fig12_tau_f_star.png".to_string(),
+        "fig12_eta_t.png".to_string(),
+    ];
+    for k in 1..=3 {
+        want.push(format!("fig7_final_shape_series{k}.png"));
+        want.push(format!("fig10_series{k}_tau_f_star_t1.00.png"));
+        want.push(format!("fig11_series{k}_eta_t_t1.00.png"));
+    }
+    let mut got: Vec<String> = pngs.iter().map(|p| p.to_string()).collect();
+    got.sort();
+    want.sort();
+    assert_eq!(got, want);
     for p in pngs {
         let bytes = std::fs::read(dir.join(p)).expect("png");
         assert!(bytes.starts_with(b"\x89PNG"), "{p} is a PNG");
