@@ -18,14 +18,14 @@ pub fn continuity_change<const D: usize>(
     fluid: &Fluid<D>,
     dv: &[Vector<D>],
     walls: &Walls<D>,
-    nl_ff: &NeighbourList,
-    nl_fw: &NeighbourList,
+    fluid_fluid: &NeighbourList,
+    fluid_wall: &NeighbourList,
 ) -> f64 {
     let rc2 = ctx.kernel.support_radius().powi(2);
     let xi = fluid.x[i];
     let dvi = dv[i];
     let mut drho = 0.0;
-    for &j in nl_ff.of(i) {
+    for &j in fluid_fluid.of(i) {
         let j = j as usize;
         let r = ctx.domain.displacement(&xi, &fluid.x[j]);
         let r2 = r.norm_squared();
@@ -35,7 +35,7 @@ pub fn continuity_change<const D: usize>(
         }
     }
     let wall_volume = ctx.dx.powi(D as i32);
-    for &w in nl_fw.of(i) {
+    for &w in fluid_wall.of(i) {
         let w = w as usize;
         let r = ctx.domain.displacement(&xi, &walls.x[w]);
         let r2 = r.norm_squared();

@@ -25,8 +25,8 @@ pub fn momentum<const D: usize>(
     ctx: &ForceContext<'_, D>,
     fluid: &Fluid<D>,
     walls: &Walls<D>,
-    nl_ff: &NeighbourList,
-    nl_fw: &NeighbourList,
+    fluid_fluid: &NeighbourList,
+    fluid_wall: &NeighbourList,
     derived: &[Derived<D>],
     momentum: &[MomentumNeighbour<D>],
     pair: &[PairTerms],
@@ -36,11 +36,31 @@ pub fn momentum<const D: usize>(
 ) {
     if ctx.domain.any_periodic() {
         momentum_as::<D, true>(
-            ctx, fluid, walls, nl_ff, nl_fw, derived, momentum, pair, wall_p, acc, xsph,
+            ctx,
+            fluid,
+            walls,
+            fluid_fluid,
+            fluid_wall,
+            derived,
+            momentum,
+            pair,
+            wall_p,
+            acc,
+            xsph,
         );
     } else {
         momentum_as::<D, false>(
-            ctx, fluid, walls, nl_ff, nl_fw, derived, momentum, pair, wall_p, acc, xsph,
+            ctx,
+            fluid,
+            walls,
+            fluid_fluid,
+            fluid_wall,
+            derived,
+            momentum,
+            pair,
+            wall_p,
+            acc,
+            xsph,
         );
     }
 }
@@ -53,8 +73,8 @@ pub(crate) fn momentum_as<const D: usize, const PERIODIC: bool>(
     ctx: &ForceContext<'_, D>,
     fluid: &Fluid<D>,
     walls: &Walls<D>,
-    nl_ff: &NeighbourList,
-    nl_fw: &NeighbourList,
+    fluid_fluid: &NeighbourList,
+    fluid_wall: &NeighbourList,
     derived: &[Derived<D>],
     momentum: &[MomentumNeighbour<D>],
     pair: &[PairTerms],
@@ -88,7 +108,7 @@ pub(crate) fn momentum_as<const D: usize, const PERIODIC: bool>(
             let tau_i = di.tau * inv_rho_i2;
             let mut a = ctx.gravity;
             let mut xs = Vector::<D>::zeros();
-            for (&j, t) in nl_ff.of(i).iter().zip(&pair[nl_ff.range(i)]) {
+            for (&j, t) in fluid_fluid.of(i).iter().zip(&pair[fluid_fluid.range(i)]) {
                 let j = j as usize;
                 let nj = &momentum[j];
                 let r = ctx.domain.displacement_as::<PERIODIC>(&xi, &nj.x);
@@ -149,7 +169,7 @@ pub(crate) fn momentum_as<const D: usize, const PERIODIC: bool>(
             }
             // Walls: viscous coupling (fluid stress mirrored), repulsion, slip traction.
             let mut nearest_slip = NearestSlipWall::default();
-            for &w in nl_fw.of(i) {
+            for &w in fluid_wall.of(i) {
                 let w = w as usize;
                 let r = ctx.domain.displacement_as::<PERIODIC>(&xi, &walls.x[w]);
                 let r2 = r.norm_squared();

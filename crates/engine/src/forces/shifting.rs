@@ -37,8 +37,8 @@ pub fn shifts<const D: usize>(
     dx: f64,
     fluid: &Fluid<D>,
     walls: &Walls<D>,
-    nl_ff: &NeighbourList,
-    nl_fw: &NeighbourList,
+    fluid_fluid: &NeighbourList,
+    fluid_wall: &NeighbourList,
     a: f64,
     dt: f64,
     out: &mut [Vector<D>],
@@ -63,14 +63,14 @@ pub fn shifts<const D: usize>(
                     div_r -= vol * r.dot(&gw);
                 }
             };
-            for &j in nl_ff.of(i) {
+            for &j in fluid_fluid.of(i) {
                 let j = j as usize;
                 add(
                     domain.displacement(&xi, &fluid.x[j]),
                     fluid.mass[j] / fluid.rho[j],
                 );
             }
-            for &w in nl_fw.of(i) {
+            for &w in fluid_wall.of(i) {
                 add(domain.displacement(&xi, &walls.x[w as usize]), wall_volume);
             }
             if div_r < surface {
@@ -130,12 +130,21 @@ mod tests {
         let mut nl = NeighbourList::default();
         nl.build(&grid, &f.x, &f.x, kernel.support_radius(), true);
         let walls = Walls::<D>::default();
-        let mut nl_fw = NeighbourList::default();
+        let mut fluid_wall = NeighbourList::default();
         grid.bin(&walls.x);
-        nl_fw.build(&grid, &walls.x, &f.x, kernel.support_radius(), false);
+        fluid_wall.build(&grid, &walls.x, &f.x, kernel.support_radius(), false);
         let mut out = vec![Vector::<D>::zeros(); f.len()];
         shifts(
-            &kernel, &domain, dx, f, &walls, &nl, &nl_fw, 2.0, 1e-3, &mut out,
+            &kernel,
+            &domain,
+            dx,
+            f,
+            &walls,
+            &nl,
+            &fluid_wall,
+            2.0,
+            1e-3,
+            &mut out,
         );
         out
     }

@@ -28,19 +28,37 @@ pub fn strain_and_stress<const D: usize>(
     strain: &[StrainNeighbour<D>],
     sigma_n: &[f64],
     walls: &Walls<D>,
-    nl_ff: &NeighbourList,
-    nl_fw: &NeighbourList,
+    fluid_fluid: &NeighbourList,
+    fluid_wall: &NeighbourList,
     out: &mut [Derived<D>],
     momentum: &mut [MomentumNeighbour<D>],
     pair: &mut [PairTerms],
 ) {
     if ctx.domain.any_periodic() {
         strain_and_stress_as::<D, true>(
-            ctx, fluid, strain, sigma_n, walls, nl_ff, nl_fw, out, momentum, pair,
+            ctx,
+            fluid,
+            strain,
+            sigma_n,
+            walls,
+            fluid_fluid,
+            fluid_wall,
+            out,
+            momentum,
+            pair,
         );
     } else {
         strain_and_stress_as::<D, false>(
-            ctx, fluid, strain, sigma_n, walls, nl_ff, nl_fw, out, momentum, pair,
+            ctx,
+            fluid,
+            strain,
+            sigma_n,
+            walls,
+            fluid_fluid,
+            fluid_wall,
+            out,
+            momentum,
+            pair,
         );
     }
 }
@@ -54,8 +72,8 @@ pub(crate) fn strain_and_stress_as<const D: usize, const PERIODIC: bool>(
     strain: &[StrainNeighbour<D>],
     sigma_n: &[f64],
     walls: &Walls<D>,
-    nl_ff: &NeighbourList,
-    nl_fw: &NeighbourList,
+    fluid_fluid: &NeighbourList,
+    fluid_wall: &NeighbourList,
     out: &mut [Derived<D>],
     momentum: &mut [MomentumNeighbour<D>],
     pair: &mut [PairTerms],
@@ -89,7 +107,7 @@ pub(crate) fn strain_and_stress_as<const D: usize, const PERIODIC: bool>(
             let mut diff = 0.0;
             // max |v_ij . r_ij| / (r^2 + 0.01 h^2); times h below (Eq. 25).
             let mut vr_max: f64 = 0.0;
-            for (&j, t) in nl_ff.of(i).iter().zip(pt.iter_mut()) {
+            for (&j, t) in fluid_fluid.of(i).iter().zip(pt.iter_mut()) {
                 let nj = &strain[j as usize];
                 let r = ctx.domain.displacement_as::<PERIODIC>(&xi, &nj.x);
                 let r2 = r.norm_squared();
@@ -121,7 +139,7 @@ pub(crate) fn strain_and_stress_as<const D: usize, const PERIODIC: bool>(
                 &vi,
                 rho_i,
                 walls,
-                nl_fw.of(i),
+                fluid_wall.of(i),
                 &mut l,
                 &mut m,
                 &mut drho,
@@ -165,7 +183,7 @@ pub(crate) fn strain_and_stress_as<const D: usize, const PERIODIC: bool>(
                 viscosity: o.viscosity,
             };
         };
-    nl_ff.par_for_each_mut(
+    fluid_fluid.par_for_each_mut(
         (&mut *out, &mut *momentum),
         pair,
         MIN_CHUNK,
@@ -184,8 +202,8 @@ pub(crate) fn strain_and_stress_as<const D: usize, const PERIODIC: bool>(
                 if o.viscosity <= 0.0 {
                     return;
                 }
-                let range = nl_ff.range(i);
-                let neighbours = nl_ff
+                let range = fluid_fluid.range(i);
+                let neighbours = fluid_fluid
                     .of(i)
                     .iter()
                     .zip(&pt[range])
@@ -212,8 +230,8 @@ pub fn velocity_gradient<const D: usize>(
     fluid: &Fluid<D>,
     v: &[Vector<D>],
     walls: &Walls<D>,
-    nl_ff: &NeighbourList,
-    nl_fw: &NeighbourList,
+    fluid_fluid: &NeighbourList,
+    fluid_wall: &NeighbourList,
 ) -> (Tensor<D>, f64, f64) {
     let rc2 = ctx.kernel.support_radius().powi(2);
     let h = ctx.kernel.smoothing_length();
@@ -223,7 +241,7 @@ pub fn velocity_gradient<const D: usize>(
     let mut m = Tensor::<D>::zeros();
     let mut drho = 0.0;
     let mut mu_max: f64 = 0.0;
-    for &j in nl_ff.of(i) {
+    for &j in fluid_fluid.of(i) {
         let j = j as usize;
         let r = ctx.domain.displacement(&xi, &fluid.x[j]);
         let r2 = r.norm_squared();
@@ -248,7 +266,7 @@ pub fn velocity_gradient<const D: usize>(
         &vi,
         fluid.rho[i],
         walls,
-        nl_fw.of(i),
+        fluid_wall.of(i),
         &mut l,
         &mut m,
         &mut drho,

@@ -19,7 +19,7 @@ pub fn wall_pressure<const D: usize>(
     fluid: &Fluid<D>,
     derived: &[Derived<D>],
     walls: &Walls<D>,
-    nl_wf: &NeighbourList,
+    wall_fluid: &NeighbourList,
     out: &mut [(f64, f64)],
 ) {
     let rc2 = ctx.kernel.support_radius().powi(2);
@@ -32,7 +32,7 @@ pub fn wall_pressure<const D: usize>(
             let mut sw = 0.0;
             let mut sp = 0.0;
             let mut sr = Vector::<D>::zeros();
-            for &f in nl_wf.of(w) {
+            for &f in wall_fluid.of(w) {
                 let f = f as usize;
                 let r = ctx.domain.displacement(&xw, &fluid.x[f]);
                 let r2 = r.norm_squared();

@@ -386,86 +386,86 @@ pub fn overlap<const D: usize>(
 }
 
 /// The range of every single key (top level, `[health]`, `[sph]`, `[sph.implicit]`,
-/// `[sph.repulsive]`): each problem goes to `pr`. (Long but flat: one check per key, in the
+/// `[sph.repulsive]`): each problem goes to `problems`. (Long but flat: one check per key, in the
 /// order of docs/case-format.md; split, the list would only be harder to hold against it.)
-pub(crate) fn key_ranges<const D: usize>(case: &Case, pr: &mut Problems) {
+pub(crate) fn key_ranges<const D: usize>(case: &Case, problems: &mut Problems) {
     let dx = case.dx_m;
-    pr.range("dx_m", dx, dx > 0.0, "> 0 m");
-    pr.range(
+    problems.range("dx_m", dx, dx > 0.0, "> 0 m");
+    problems.range(
         "h_over_dx",
         case.h_over_dx,
         (1.0..=2.5).contains(&case.h_over_dx),
         "in [1.0, 2.5]",
     );
-    pr.range(
+    problems.range(
         "end_time_s",
         case.end_time_s,
         case.end_time_s > 0.0,
         "> 0 s",
     );
-    pr.range(
+    problems.range(
         "output_interval_s",
         case.output_interval_s,
         case.output_interval_s > 0.0 && case.output_interval_s <= case.end_time_s.max(0.0),
         "> 0 s and <= end_time_s",
     );
     for (k, m) in health(&case.health) {
-        pr.push(&k, m);
+        problems.push(&k, m);
     }
     let sph = &case.sph;
-    pr.range(
+    problems.range(
         "sph.alpha",
         sph.alpha,
         (0.0..=10.0).contains(&sph.alpha),
         "in [0, 10]",
     );
-    pr.range(
+    problems.range(
         "sph.cfl",
         sph.cfl,
         sph.cfl > 0.0 && sph.cfl <= 1.0,
         "in (0, 1]",
     );
-    pr.range(
+    problems.range(
         "sph.viscous_dt_factor",
         sph.viscous_dt_factor,
         sph.viscous_dt_factor > 0.0 && sph.viscous_dt_factor <= 0.5,
         "in (0, 0.5]",
     );
-    pr.range(
+    problems.range(
         "sph.density_diffusion",
         sph.density_diffusion,
         (0.0..=1.0).contains(&sph.density_diffusion),
         "in [0, 1] (0: off; 0.1 is usual)",
     );
-    pr.range(
+    problems.range(
         "sph.artificial_pressure",
         sph.artificial_pressure,
         (0.0..=0.5).contains(&sph.artificial_pressure),
         "in [0, 0.5] (0: off; 0.05 is usual; 0.05-0.15 makes the lattice stable at h/dx = 1.3)",
     );
-    pr.range(
+    problems.range(
         "sph.shifting",
         sph.shifting,
         (0.0..=10.0).contains(&sph.shifting),
         "in [0, 10] (0: off; 2 is usual)",
     );
     if let Some(m) = sph.max_dt_s {
-        pr.range("sph.max_dt_s", m, m.is_finite() && m > 0.0, "> 0 (s)");
+        problems.range("sph.max_dt_s", m, m.is_finite() && m > 0.0, "> 0 (s)");
     }
-    pr.range(
+    problems.range(
         "sph.xsph_epsilon",
         sph.xsph_epsilon,
         (0.0..=1.0).contains(&sph.xsph_epsilon),
         "in [0, 1]",
     );
-    pr.range(
+    problems.range(
         "sph.skin_over_h",
         sph.skin_over_h,
         (0.0..=1.0).contains(&sph.skin_over_h),
         "in [0, 1]",
     );
     if let crate::model::rheology::SigmaNMode::UniformPa(v) = sph.sigma_n {
-        pr.range(
+        problems.range(
             "sph.sigma_n.uniform_pa",
             v,
             v >= 0.0 && v.is_finite(),
@@ -476,48 +476,48 @@ pub(crate) fn key_ranges<const D: usize>(case: &Case, pr: &mut Problems) {
     if sph.scheme == crate::case::Scheme::Implicit
         && sph.viscous_operator == crate::forces::ViscousOperator::Stress
     {
-        pr.push(
+        problems.push(
             "sph.viscous_operator",
             "= \"stress\": the implicit scheme needs \"laplacian\" or \"laplacian-transpose\"",
         );
     }
-    pr.range(
+    problems.range(
         "sph.implicit.viscosity_tolerance",
         imp.viscosity_tolerance,
         imp.viscosity_tolerance >= 1e-14 && imp.viscosity_tolerance <= 0.1,
         "in [1e-14, 0.1]",
     );
     if !(1..=1_000_000).contains(&imp.max_iterations) {
-        pr.push(
+        problems.push(
             "sph.implicit.max_iterations",
             format!("= {}: must be in 1..=1000000", imp.max_iterations),
         );
     }
     if !(1..=100).contains(&imp.picard_iterations) {
-        pr.push(
+        problems.push(
             "sph.implicit.picard_iterations",
             format!("= {}: must be in 1..=100", imp.picard_iterations),
         );
     }
-    pr.range(
+    problems.range(
         "sph.implicit.picard_tolerance",
         imp.picard_tolerance,
         imp.picard_tolerance > 0.0 && imp.picard_tolerance <= 1.0,
         "in (0, 1]",
     );
-    pr.range(
+    problems.range(
         "sph.implicit.pressure_tolerance",
         imp.pressure_tolerance,
         imp.pressure_tolerance >= 1e-12 && imp.pressure_tolerance <= 1e-2,
         "in [1e-12, 1e-2]",
     );
-    pr.range(
+    problems.range(
         "sph.implicit.acoustic_courant",
         imp.acoustic_courant,
         imp.acoustic_courant > 0.0 && imp.acoustic_courant <= 100.0,
         "in (0, 100]",
     );
-    pr.range(
+    problems.range(
         "sph.implicit.pressure_theta",
         imp.pressure_theta,
         (0.5..=1.0).contains(&imp.pressure_theta),
@@ -536,7 +536,7 @@ pub(crate) fn key_ranges<const D: usize>(case: &Case, pr: &mut Problems) {
             ),
         ] {
             if value > 0.0 {
-                pr.push(
+                problems.push(
                     key,
                     format!(
                         "= {value}: {what} not available with sph.implicit.pressure = \"implicit\" (use 0)"
@@ -546,19 +546,19 @@ pub(crate) fn key_ranges<const D: usize>(case: &Case, pr: &mut Problems) {
         }
     }
     let rep = &sph.repulsive;
-    pr.range(
+    problems.range(
         "sph.repulsive.r0_over_dx",
         rep.r0_over_dx,
         rep.r0_over_dx > 0.0 && rep.r0_over_dx <= 2.0,
         "in (0, 2]",
     );
     if rep.p1 <= rep.p2 || rep.p2 < 1 {
-        pr.push(
+        problems.push(
             "sph.repulsive.p1",
             format!("= {}: must exceed p2 = {} >= 1", rep.p1, rep.p2),
         );
     }
     if let Some(d) = rep.d_m2_s2 {
-        pr.range("sph.repulsive.d_m2_s2", d, d > 0.0, "> 0 m^2/s^2");
+        problems.range("sph.repulsive.d_m2_s2", d, d > 0.0, "> 0 m^2/s^2");
     }
 }

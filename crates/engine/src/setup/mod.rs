@@ -93,15 +93,15 @@ impl<const D: usize> Setup<D> {
     /// repulsive strength, the walls, the lattice fill, the domain, the probes; only then are
     /// the problems returned, all at once (so the function reads as that list of steps).
     pub fn new(case: &Case, file: &Path) -> Result<Self, CaseError> {
-        let mut pr = Problems { list: Vec::new() };
+        let mut problems = Problems { list: Vec::new() };
         let dx = case.dx_m;
-        checks::key_ranges::<D>(case, &mut pr);
+        checks::key_ranges::<D>(case, &mut problems);
         let sph = &case.sph;
         let rep = &sph.repulsive;
-        let gravity = pr.vector::<D>("gravity_m_s2", &case.gravity_m_s2, "m/s^2");
+        let gravity = problems.vector::<D>("gravity_m_s2", &case.gravity_m_s2, "m/s^2");
         let flow_axis = axis_index(&case.flow_axis, D);
         if flow_axis.is_none() {
-            pr.push(
+            problems.push(
                 "flow_axis",
                 format!(
                     "= {:?}: must be one of x, y{}",
@@ -111,7 +111,7 @@ impl<const D: usize> Setup<D> {
             );
         }
         let lattice_origin = match &case.lattice_origin_m {
-            Some(v) => pr.vector::<D>("lattice_origin_m", v, "m"),
+            Some(v) => problems.vector::<D>("lattice_origin_m", v, "m"),
             None => Some(Vector::<D>::zeros()),
         };
         let material = case.material.build();
@@ -126,22 +126,22 @@ impl<const D: usize> Setup<D> {
                         Some(k) => text.split_at(k),
                         None => (text, ""),
                     };
-                    pr.list.push(format!("key `material.{key}`{rest}"));
+                    problems.list.push(format!("key `material.{key}`{rest}"));
                 }
                 (None, 1000.0, None)
             }
         };
         // sigma_n modes that need the material (stress_state::SigmaNMode::check).
         if let Some(msg) = rheology.as_ref().and_then(|r| sph.sigma_n.check(r)) {
-            pr.push("sph.sigma_n", msg);
+            problems.push("sph.sigma_n", msg);
         }
         if case.fluid.is_empty() {
-            pr.push(
+            problems.push(
                 "fluid",
                 "is empty: give at least one [[fluid]] block (an empty domain cannot run)",
             );
         }
-        let (blocks, block_boxes) = fluid_blocks::<D>(case, dx, &mut pr);
+        let (blocks, block_boxes) = fluid_blocks::<D>(case, dx, &mut problems);
         let g = gravity.unwrap_or_else(Vector::<D>::zeros);
         let gnorm = g.norm();
         let up = if gnorm > 0.0 {
@@ -161,17 +161,17 @@ impl<const D: usize> Setup<D> {
             .fold(0.0, f64::max);
         let u = sph.expected_speed_m_s.unwrap_or(0.0);
         if let Some(u) = sph.expected_speed_m_s {
-            pr.range("sph.expected_speed_m_s", u, u >= 0.0, ">= 0 m/s");
+            problems.range("sph.expected_speed_m_s", u, u >= 0.0, ">= 0 m/s");
         }
         let c0 = match sph.sound_speed_m_s {
             Some(c) => {
-                pr.range("sph.sound_speed_m_s", c, c > 0.0, "> 0 m/s");
+                problems.range("sph.sound_speed_m_s", c, c > 0.0, "> 0 m/s");
                 c
             }
             None => {
                 let c = 10.0 * u.max((2.0 * gnorm * fluid_height_m).sqrt());
                 if c.is_nan() || c <= 0.0 {
-                    pr.push(
+                    problems.push(
                         "sph.sound_speed_m_s",
                         "is missing and cannot be derived (no gravity head and no sph.expected_speed_m_s): give one of them",
                     );
@@ -191,8 +191,8 @@ impl<const D: usize> Setup<D> {
             .wall_layers
             .unwrap_or(((2.0 * h / dx) - 1e-9).ceil() as usize);
         let (wall_conditions, wall_motion) =
-            wall_conditions_and_motion::<D>(case, slip_preset, &mut pr);
-        let walls = wall_particles::<D>(case, dx, lattice_origin, default_layers, &mut pr);
+            wall_conditions_and_motion::<D>(case, slip_preset, &mut problems);
+        let walls = wall_particles::<D>(case, dx, lattice_origin, default_layers, &mut problems);
         // Fluid particles on the lattice.
         let eos = Tait::new(rho0, c0.max(1e-12));
         let fluid = fill_blocks::<D>(
@@ -208,37 +208,37 @@ impl<const D: usize> Setup<D> {
             },
             &eos,
             rheology.as_ref(),
-            &mut pr,
+            &mut problems,
         );
         if !blocks.is_empty() && fluid.is_empty() && dx > 0.0 {
-            pr.push("fluid", "holds no lattice node: blocks are smaller than dx");
+            problems.push("fluid", "holds no lattice node: blocks are smaller than dx");
         }
         // Domain.
-        let domain = domain_of::<D>(case, &fluid, &walls, &wall_motion, h, &mut pr);
+        let domain = domain_of::<D>(case, &fluid, &walls, &wall_motion, h, &mut problems);
         if case.domain.is_some() {
             for (k, m) in checks::blocks_inside_domain::<D>(&block_boxes, &domain) {
-                pr.push(&k, m);
+                problems.push(&k, m);
             }
         }
         if let Some((k, m)) = checks::grid_memory::<D>(case, &domain) {
-            pr.push(&k, m);
+            problems.push(&k, m);
         } else if let Some((k, m)) = checks::overlap::<D>(case, &fluid, &walls, &domain, dx) {
-            pr.push(&k, m);
+            problems.push(&k, m);
         }
         for (i, x) in fluid.x.iter().enumerate() {
             if !domain.contains(x) {
-                pr.push(
+                problems.push(
                     "fluid",
                     format!("particle {i} at {:?} lies outside the domain", x.as_slice()),
                 );
                 break;
             }
         }
-        let probes = probes::<D>(case, &mut pr);
-        if !pr.list.is_empty() {
+        let probes = probes::<D>(case, &mut problems);
+        if !problems.list.is_empty() {
             return Err(CaseError {
                 file: file.to_path_buf(),
-                problems: pr.list,
+                problems: problems.list,
             });
         }
         let rheology = rheology.ok_or_else(|| CaseError {
@@ -286,17 +286,17 @@ fn domain_of<const D: usize>(
     walls: &Walls<D>,
     wall_motion: &[Option<Motion<D>>],
     h: f64,
-    pr: &mut Problems,
+    problems: &mut Problems,
 ) -> Domain<D> {
     match &case.domain {
         Some(dc) => {
-            let lo = pr.vector::<D>("domain.min_m", &dc.min_m, "m");
-            let hi = pr.vector::<D>("domain.max_m", &dc.max_m, "m");
+            let lo = problems.vector::<D>("domain.min_m", &dc.min_m, "m");
+            let hi = problems.vector::<D>("domain.max_m", &dc.max_m, "m");
             let mut periodic = [false; D];
             for a in &dc.periodic {
                 match axis_index(a, D) {
                     Some(k) => periodic[k] = true,
-                    None => pr.push(
+                    None => problems.push(
                         "domain.periodic",
                         format!(
                             "= {a:?}: allowed axes are x, y{}",
@@ -312,7 +312,7 @@ fn domain_of<const D: usize>(
                     periodic,
                 },
                 (Some(_), Some(_)) => {
-                    pr.push(
+                    problems.push(
                         "domain.max_m",
                         format!("= {:?}: must exceed domain.min_m on every axis", dc.max_m),
                     );
@@ -380,7 +380,7 @@ fn fill_blocks<const D: usize>(
     lattice: LatticeFill<D>,
     eos: &Tait,
     rheology: Option<&Rheology>,
-    pr: &mut Problems,
+    problems: &mut Problems,
 ) -> Fluid<D> {
     let LatticeFill {
         origin: lattice_origin,
@@ -395,7 +395,7 @@ fn fill_blocks<const D: usize>(
         let vol = dx.powi(D as i32);
         let estimate = checks::estimate_fluid_particles::<D>(case);
         if let Some((k, m)) = checks::memory::<D>(case, estimate, n_walls as f64) {
-            pr.push(&k, m);
+            problems.push(&k, m);
         } else {
             for (lo, hi, vel, grad) in blocks {
                 let top = if gnorm > 0.0 {
@@ -461,27 +461,27 @@ type Block<const D: usize> = (Vector<D>, Vector<D>, Vector<D>, crate::base::dim:
 fn fluid_blocks<const D: usize>(
     case: &Case,
     dx: f64,
-    pr: &mut Problems,
+    problems: &mut Problems,
 ) -> (Vec<Block<D>>, Vec<(usize, Vector<D>, Vector<D>)>) {
     let mut blocks = Vec::new();
     let mut block_boxes = Vec::new();
     for (b, f) in case.fluid.iter().enumerate() {
-        let lo = pr.vector::<D>(&format!("fluid[{b}].min_m"), &f.min_m, "m");
-        let hi = pr.vector::<D>(&format!("fluid[{b}].max_m"), &f.max_m, "m");
+        let lo = problems.vector::<D>(&format!("fluid[{b}].min_m"), &f.min_m, "m");
+        let hi = problems.vector::<D>(&format!("fluid[{b}].max_m"), &f.max_m, "m");
         let vel = match &f.velocity_m_s {
-            Some(v) => pr.vector::<D>(&format!("fluid[{b}].velocity_m_s"), v, "m/s"),
+            Some(v) => problems.vector::<D>(&format!("fluid[{b}].velocity_m_s"), v, "m/s"),
             None => Some(Vector::<D>::zeros()),
         };
         let mut grad = crate::base::dim::Tensor::<D>::zeros();
         if let Some(rows) = &f.velocity_gradient_1_s {
             let key = format!("fluid[{b}].velocity_gradient_1_s");
             if rows.len() != D || rows.iter().any(|r| r.len() != D) {
-                pr.push(
+                problems.push(
                     &key,
                     format!("= {rows:?}: must be {D} rows of {D} numbers (1/s)"),
                 );
             } else if rows.iter().flatten().any(|c| !c.is_finite()) {
-                pr.push(&key, format!("= {rows:?}: must be finite numbers (1/s)"));
+                problems.push(&key, format!("= {rows:?}: must be finite numbers (1/s)"));
             } else {
                 for a in 0..D {
                     for c in 0..D {
@@ -492,7 +492,7 @@ fn fluid_blocks<const D: usize>(
         }
         if let (Some(lo), Some(hi), Some(vel)) = (lo, hi, vel) {
             if (0..D).any(|k| hi[k] - lo[k] < dx) {
-                pr.push(
+                problems.push(
                     &format!("fluid[{b}].max_m"),
                     format!(
                         "= {:?}: must exceed min_m by at least dx on every axis",
@@ -506,7 +506,7 @@ fn fluid_blocks<const D: usize>(
         }
     }
     for (k, m) in checks::blocks_inside_tanks::<D>(case, &block_boxes) {
-        pr.push(&k, m);
+        problems.push(&k, m);
     }
     (blocks, block_boxes)
 }
@@ -516,19 +516,19 @@ fn fluid_blocks<const D: usize>(
 fn wall_conditions_and_motion<const D: usize>(
     case: &Case,
     slip_preset: Option<SlipPreset>,
-    pr: &mut Problems,
+    problems: &mut Problems,
 ) -> (Vec<WallCondition>, Vec<Option<Motion<D>>>) {
     let mut wall_conditions = Vec::new();
     let mut wall_motion = Vec::new();
     for (k, w) in case.walls.iter().enumerate() {
         if let Err((key, msg)) = w.condition.validate() {
-            pr.push(&format!("walls[{k}].{key}"), format!("= {msg}"));
+            problems.push(&format!("walls[{k}].{key}"), format!("= {msg}"));
         }
         let condition = match w.condition {
             WallCondition::MurataMaterial => match slip_preset {
                 Some(sp) => sp.condition(),
                 None => {
-                    pr.push(
+                    problems.push(
                         &format!("walls[{k}].condition"),
                         "= \"murata-material\": the material has no slip parameters (give `material.tau_sy_pa` and `material.eta_s_pa_s_per_m` (or `eta_s_pa_s`), or a preset)",
                     );
@@ -539,7 +539,7 @@ fn wall_conditions_and_motion<const D: usize>(
         };
         wall_conditions.push(condition);
         if w.surface_velocity_m_s.is_some() && w.motion.is_some() {
-            pr.push(
+            problems.push(
                 &format!("walls[{k}].surface_velocity_m_s"),
                 "cannot be combined with `motion` (a moving wall's surface moves with it)",
             );
@@ -549,7 +549,7 @@ fn wall_conditions_and_motion<const D: usize>(
             Some(m) => match m.resolve::<D>(&format!("walls[{k}].motion")) {
                 Ok(m) => wall_motion.push(Some(m)),
                 Err((key, msg)) => {
-                    pr.push(&key, format!("= {msg}"));
+                    problems.push(&key, format!("= {msg}"));
                     wall_motion.push(None);
                 }
             },
@@ -564,7 +564,7 @@ fn wall_particles<const D: usize>(
     dx: f64,
     lattice_origin: Option<Vector<D>>,
     default_layers: usize,
-    pr: &mut Problems,
+    problems: &mut Problems,
 ) -> Walls<D> {
     let mut walls = Walls::<D>::default();
     if dx > 0.0 && dx.is_finite() {
@@ -578,7 +578,7 @@ fn wall_particles<const D: usize>(
                             continue;
                         };
                         let key = format!("walls[{k}].surface_velocity_m_s");
-                        if let Some(u) = pr.vector::<D>(&key, sv, "m/s") {
+                        if let Some(u) = problems.vector::<D>(&key, sv, "m/s") {
                             for i in 0..walls.len() {
                                 if walls.wall[i] as usize == k {
                                     walls.v[i] = u;
@@ -589,7 +589,7 @@ fn wall_particles<const D: usize>(
                 }
                 Err(errs) => {
                     for (key, msg) in errs {
-                        pr.push(&key, msg);
+                        problems.push(&key, msg);
                     }
                 }
             }
@@ -599,13 +599,13 @@ fn wall_particles<const D: usize>(
 }
 
 /// The `[[probes]]`, checked and resolved to their sample points.
-fn probes<const D: usize>(case: &Case, pr: &mut Problems) -> Vec<Probe<D>> {
+fn probes<const D: usize>(case: &Case, problems: &mut Problems) -> Vec<Probe<D>> {
     let mut probes = Vec::new();
     for (k, p) in case.probes.iter().enumerate() {
-        let a = pr.vector::<D>(&format!("probes[{k}].start_m"), &p.start_m, "m");
-        let b = pr.vector::<D>(&format!("probes[{k}].end_m"), &p.end_m, "m");
+        let a = problems.vector::<D>(&format!("probes[{k}].start_m"), &p.start_m, "m");
+        let b = problems.vector::<D>(&format!("probes[{k}].end_m"), &p.end_m, "m");
         if !(2..=checks::MAX_PROBE_POINTS).contains(&p.points) {
-            pr.push(
+            problems.push(
                 &format!("probes[{k}].points"),
                 format!(
                     "= {}: must be in [2, {}]",
@@ -620,14 +620,14 @@ fn probes<const D: usize>(case: &Case, pr: &mut Problems) -> Vec<Probe<D>> {
                 .chars()
                 .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
         {
-            pr.push(
+            problems.push(
                 &format!("probes[{k}].name"),
                 format!("= {:?}: must be non-empty letters, digits, _ or -", p.name),
             );
         }
         let mut times = p.times_s.clone();
         if times.iter().any(|t| !t.is_finite() || *t < 0.0) {
-            pr.push(
+            problems.push(
                 &format!("probes[{k}].times_s"),
                 format!("= {times:?}: must be >= 0 s"),
             );

@@ -72,9 +72,12 @@ pub struct Simulation<const D: usize> {
     pub sigma_n: Vec<f64>,
     grid_f: CellGrid<D>,
     grid_w: CellGrid<D>,
-    pub(crate) nl_ff: NeighbourList,
-    pub(crate) nl_fw: NeighbourList,
-    pub(crate) nl_wf: NeighbourList,
+    /// Neighbour lists: the fluid neighbours of each fluid particle,
+    pub(crate) fluid_fluid: NeighbourList,
+    /// the wall neighbours of each fluid particle,
+    pub(crate) fluid_wall: NeighbourList,
+    /// and the fluid neighbours of each wall particle.
+    pub(crate) wall_fluid: NeighbourList,
     /// Pressure (Pa) and density (kg/m^3) of each wall particle.
     pub wall_p: Vec<(f64, f64)>,
     x_ref: Vec<Vector<D>>,
@@ -122,9 +125,9 @@ impl<const D: usize> Simulation<D> {
             sigma_n: vec![0.0; n],
             grid_f,
             grid_w,
-            nl_ff: NeighbourList::default(),
-            nl_fw: NeighbourList::default(),
-            nl_wf: NeighbourList::default(),
+            fluid_fluid: NeighbourList::default(),
+            fluid_wall: NeighbourList::default(),
+            wall_fluid: NeighbourList::default(),
             wall_p: vec![(0.0, 0.0); setup.walls.len()],
             x_ref: Vec::new(),
             wx_ref: Vec::new(),
@@ -168,7 +171,7 @@ impl<const D: usize> Simulation<D> {
 
     /// The fluid-fluid neighbour lists (radius support + skin).
     pub fn fluid_neighbours(&self) -> &NeighbourList {
-        &self.nl_ff
+        &self.fluid_fluid
     }
 
     /// The fluid cell grid (binned at the last rebuild).
@@ -192,17 +195,17 @@ impl<const D: usize> Simulation<D> {
             perm(&mut self.sigma_n);
         }
         self.grid_f.bin(&s.fluid.x);
-        self.nl_ff
+        self.fluid_fluid
             .build(&self.grid_f, &s.fluid.x, &s.fluid.x, self.list_radius, true);
         self.grid_w.bin(&s.walls.x);
-        self.nl_fw.build(
+        self.fluid_wall.build(
             &self.grid_w,
             &s.walls.x,
             &s.fluid.x,
             self.list_radius,
             false,
         );
-        self.nl_wf.build(
+        self.wall_fluid.build(
             &self.grid_f,
             &s.fluid.x,
             &s.walls.x,
@@ -241,9 +244,9 @@ impl<const D: usize> Simulation<D> {
             // Rebuilt on resume from the stored reference positions.
             grid_f: _,
             grid_w: _,
-            nl_ff: _,
-            nl_fw: _,
-            nl_wf: _,
+            fluid_fluid: _,
+            fluid_wall: _,
+            wall_fluid: _,
             // Recomputed by the first force evaluation of the next step before they are read.
             acc: _,
             xsph: _,
@@ -318,7 +321,7 @@ impl<const D: usize> Simulation<D> {
                 dx: s.dx,
                 rho0_kg_m3: s.eos.rho0_kg_m3,
                 kernel: &s.kernel,
-                neighbours: &self.nl_ff,
+                neighbours: &self.fluid_fluid,
                 derived: &self.derived,
                 table2_pa: crate::model::rheology::SigmaNMode::table2_pa(&s.rheology),
             };
@@ -359,7 +362,7 @@ impl<const D: usize> Simulation<D> {
             !self.pressure_implicit(),
         );
         let sc = &mut self.scratch;
-        sc.resize(s.fluid.len(), self.nl_ff.pairs());
+        sc.resize(s.fluid.len(), self.fluid_fluid.pairs());
         gather_strain_neighbours(&s.fluid, &mut sc.strain);
         strain_and_stress(
             &ctx,
@@ -367,8 +370,8 @@ impl<const D: usize> Simulation<D> {
             &sc.strain,
             &self.sigma_n,
             &s.walls,
-            &self.nl_ff,
-            &self.nl_fw,
+            &self.fluid_fluid,
+            &self.fluid_wall,
             &mut self.derived,
             &mut sc.momentum,
             &mut sc.pair,
@@ -378,15 +381,15 @@ impl<const D: usize> Simulation<D> {
             &s.fluid,
             &self.derived,
             &s.walls,
-            &self.nl_wf,
+            &self.wall_fluid,
             &mut self.wall_p,
         );
         momentum(
             &ctx,
             &s.fluid,
             &s.walls,
-            &self.nl_ff,
-            &self.nl_fw,
+            &self.fluid_fluid,
+            &self.fluid_wall,
             &self.derived,
             &sc.momentum,
             &sc.pair,
@@ -620,8 +623,8 @@ impl<const D: usize> Simulation<D> {
             s.dx,
             &s.fluid,
             &s.walls,
-            &self.nl_ff,
-            &self.nl_fw,
+            &self.fluid_fluid,
+            &self.fluid_wall,
             s.params.shifting,
             dt,
             &mut self.shift,

@@ -205,8 +205,8 @@ impl<const D: usize> Simulation<D> {
     /// computes it at the current positions.
     fn pair_geometry(&self, sv: &mut ImplicitSolver<D>) {
         if sv.lists_seen != self.rebuilds {
-            sv.ff.bind(&self.nl_ff);
-            sv.fw.bind(&self.nl_fw);
+            sv.ff.bind(&self.fluid_fluid);
+            sv.fw.bind(&self.fluid_wall);
             sv.lists_seen = self.rebuilds;
         }
         let s = &self.setup;
@@ -293,7 +293,7 @@ impl<const D: usize> Simulation<D> {
         if use_coarse && sv.coarse_seen != self.rebuilds {
             sv.coarse.build(
                 self.list_reference().0,
-                &self.nl_ff,
+                &self.fluid_fluid,
                 COARSE_EDGE_OVER_H * s.kernel.smoothing_length(),
             );
             sv.coarse_seen = self.rebuilds;
@@ -308,8 +308,8 @@ impl<const D: usize> Simulation<D> {
                 &s.fluid,
                 &sv.v_iter,
                 &s.walls,
-                &self.nl_ff,
-                &self.nl_fw,
+                &self.fluid_fluid,
+                &self.fluid_wall,
                 &self.sigma_n,
                 &mut sv.gamma_dot,
                 &mut sv.eta,
@@ -344,8 +344,8 @@ impl<const D: usize> Simulation<D> {
                 fluid: &s.fluid,
                 walls: &s.walls,
                 conditions: &s.wall_conditions,
-                nl_ff: &self.nl_ff,
-                nl_fw: &self.nl_fw,
+                fluid_fluid: &self.fluid_fluid,
+                fluid_wall: &self.fluid_wall,
                 ff: &sv.ff,
                 fw: &sv.fw,
                 eta: &sv.eta,
@@ -367,7 +367,7 @@ impl<const D: usize> Simulation<D> {
                 sv.coarse.factor(|i| diag[i].trace() / D as f64, &sv.sys.k);
             }
             let mut op = ViscousMatrix {
-                nl: &self.nl_ff,
+                nl: &self.fluid_fluid,
                 sys: &sv.sys,
                 transpose: if transpose {
                     Some((transpose_term(&inputs, &stored, &sv.sys), &mut sv.t_hat))
@@ -426,8 +426,8 @@ impl<const D: usize> Simulation<D> {
                     &s.fluid,
                     &sv.v_iter,
                     &s.walls,
-                    &self.nl_ff,
-                    &self.nl_fw,
+                    &self.fluid_fluid,
+                    &self.fluid_wall,
                     &self.sigma_n,
                     &mut sv.gamma_dot,
                     &mut sv.eta,
@@ -457,7 +457,7 @@ impl<const D: usize> Simulation<D> {
         sv.v_star.resize(n, Vector::<D>::zeros());
         sv.murata.resize(n, NO_WALL);
         {
-            let (nl_fw, fw) = (&self.nl_fw, &sv.fw);
+            let (fluid_wall, fw) = (&self.fluid_wall, &sv.fw);
             let dx = s.dx;
             let area = dx.powi(D as i32 - 1);
             let conds = &s.wall_conditions;
@@ -472,8 +472,8 @@ impl<const D: usize> Simulation<D> {
                     let mut v = s.fluid.v[i];
                     *mw = NO_WALL;
                     let mut nearest = NearestSlipWall::default();
-                    let wbase = nl_fw.offset(i);
-                    for (k, &w) in nl_fw.of(i).iter().enumerate() {
+                    let wbase = fluid_wall.offset(i);
+                    for (k, &w) in fluid_wall.of(i).iter().enumerate() {
                         let q = wbase + k;
                         let w = w as usize;
                         if fw.inside[q] == 0.0 {
@@ -545,14 +545,15 @@ impl<const D: usize> Simulation<D> {
                 .for_each(|((d, a), b)| *d = a - b);
             let dv = &sv.v_new;
             let ctx = force_context(s, dt);
-            let (fluid, walls, nl_ff, nl_fw) = (&s.fluid, &s.walls, &self.nl_ff, &self.nl_fw);
+            let (fluid, walls, fluid_fluid, fluid_wall) =
+                (&s.fluid, &s.walls, &self.fluid_fluid, &self.fluid_wall);
             sv.drho_fix.clear();
             sv.drho_fix.par_extend(
                 (0..n)
                     .into_par_iter()
                     .with_min_len(MIN_CHUNK)
                     .with_max_len(MAX_CHUNK)
-                    .map(|i| continuity_change(&ctx, i, fluid, dv, walls, nl_ff, nl_fw)),
+                    .map(|i| continuity_change(&ctx, i, fluid, dv, walls, fluid_fluid, fluid_wall)),
             );
         }
         {
@@ -600,8 +601,8 @@ impl<const D: usize> Simulation<D> {
             &s.fluid,
             v,
             &s.walls,
-            &self.nl_ff,
-            &self.nl_fw,
+            &self.fluid_fluid,
+            &self.fluid_wall,
             &self.sigma_n,
             &mut gd,
             &mut eta,
@@ -622,8 +623,8 @@ impl<const D: usize> Simulation<D> {
             fluid: &s.fluid,
             walls: &s.walls,
             conditions: &s.wall_conditions,
-            nl_ff: &self.nl_ff,
-            nl_fw: &self.nl_fw,
+            fluid_fluid: &self.fluid_fluid,
+            fluid_wall: &self.fluid_wall,
             ff: &sv.ff,
             fw: &sv.fw,
             eta: &eta,
@@ -637,7 +638,7 @@ impl<const D: usize> Simulation<D> {
         assemble(&mut sv.sys, &inputs);
         let mut out = vec![Vector::<D>::zeros(); n];
         let mut op = ViscousMatrix {
-            nl: &self.nl_ff,
+            nl: &self.fluid_fluid,
             sys: &sv.sys,
             transpose: if transpose {
                 Some((transpose_term(&inputs, &stored, &sv.sys), &mut sv.t_hat))

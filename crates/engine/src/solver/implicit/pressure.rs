@@ -102,9 +102,9 @@ pub struct PressureInputs<'a, const D: usize> {
     pub ctx: &'a ForceContext<'a, D>,
     pub fluid: &'a Fluid<D>,
     pub walls: &'a Walls<D>,
-    pub nl_ff: &'a NeighbourList,
-    pub nl_fw: &'a NeighbourList,
-    pub nl_wf: &'a NeighbourList,
+    pub fluid_fluid: &'a NeighbourList,
+    pub fluid_wall: &'a NeighbourList,
+    pub wall_fluid: &'a NeighbourList,
     /// Wall pressure and density at the start of the step (`forces::wall_pressure`).
     pub wall_p: &'a [(f64, f64)],
     /// Explicit density rate added to the equation (density diffusion), kg/m^3/s.
@@ -114,7 +114,7 @@ pub struct PressureInputs<'a, const D: usize> {
     /// Weight of the end-of-step state (1 = backward Euler, 1/2 = trapezoidal).
     pub theta: f64,
     /// Kernel factors of the fluid-fluid pairs at `x^n` from the step's force evaluation
-    /// (aligned with `nl_ff`): the gradients are `r_ij grad_factor`, no kernel evaluated again.
+    /// (aligned with `fluid_fluid`): the gradients are `r_ij grad_factor`, no kernel evaluated again.
     pub pair: &'a [crate::forces::PairTerms],
     pub dt: f64,
 }
@@ -134,12 +134,12 @@ fn continuity_rate<const D: usize>(
     let vol = inp.ctx.dx.powi(D as i32);
     let ui = u[i];
     let mut c = 0.0;
-    let base = inp.nl_ff.offset(i);
-    for (k, &j) in inp.nl_ff.of(i).iter().enumerate() {
+    let base = inp.fluid_fluid.offset(i);
+    for (k, &j) in inp.fluid_fluid.of(i).iter().enumerate() {
         c += fluid.mass[j as usize] * (ui - u[j as usize]).dot(&g_ff[base + k]);
     }
-    let wbase = inp.nl_fw.offset(i);
-    for (k, &w) in inp.nl_fw.of(i).iter().enumerate() {
+    let wbase = inp.fluid_wall.offset(i);
+    for (k, &w) in inp.fluid_wall.of(i).iter().enumerate() {
         let w = w as usize;
         let n = walls.normal[w];
         let rel = if with_wall_velocity {
@@ -169,12 +169,13 @@ impl<const D: usize> PressureSolver<D> {
                 Vector::<D>::zeros()
             }
         };
-        self.g_ff.resize(inp.nl_ff.pairs(), Vector::<D>::zeros());
+        self.g_ff
+            .resize(inp.fluid_fluid.pairs(), Vector::<D>::zeros());
         self.g_fw.resize(
-            inp.nl_fw.pairs(),
+            inp.fluid_wall.pairs(),
             (Vector::<D>::zeros(), Vector::<D>::zeros()),
         );
-        self.s_wf.resize(inp.nl_wf.pairs(), 0.0);
+        self.s_wf.resize(inp.wall_fluid.pairs(), 0.0);
         for v in [
             &mut self.inv_c2,
             &mut self.inv_rho2,
@@ -189,13 +190,13 @@ impl<const D: usize> PressureSolver<D> {
         self.pw.resize(nw, 0.0);
         self.a.resize(n, Vector::<D>::zeros());
         self.u.resize(n, Vector::<D>::zeros());
-        inp.nl_ff.par_for_each_mut(
+        inp.fluid_fluid.par_for_each_mut(
             &mut self.inv_c2[..],
             &mut self.g_ff,
             MIN_CHUNK,
             &|i, c, g| {
-                let base = inp.nl_ff.offset(i);
-                for (k, (gk, &j)) in g.iter_mut().zip(inp.nl_ff.of(i)).enumerate() {
+                let base = inp.fluid_fluid.offset(i);
+                for (k, (gk, &j)) in g.iter_mut().zip(inp.fluid_fluid.of(i)).enumerate() {
                     let r = ctx.domain.displacement(&fluid.x[i], &fluid.x[j as usize]);
                     *gk = r * inp.pair[base + k].grad_factor;
                 }
@@ -203,12 +204,12 @@ impl<const D: usize> PressureSolver<D> {
                 *c = 1.0 / (ci * ci);
             },
         );
-        inp.nl_fw.par_for_each_mut(
+        inp.fluid_wall.par_for_each_mut(
             &mut self.inv_rho2[..],
             &mut self.g_fw,
             MIN_CHUNK,
             &|i, q, g| {
-                for (gk, &w) in g.iter_mut().zip(inp.nl_fw.of(i)) {
+                for (gk, &w) in g.iter_mut().zip(inp.fluid_wall.of(i)) {
                     let w = w as usize;
                     let gw = grad(&fluid.x[i], &walls.x[w]);
                     let r = ctx.domain.displacement(&fluid.x[i], &walls.x[w]);
@@ -225,7 +226,7 @@ impl<const D: usize> PressureSolver<D> {
         // Shepard weights and the hydrostatic increment of the wall pressure (as in
         // forces::wall_pressure).
         let (h_w, rho_w) = (&mut self.h_w, &mut self.rho_w);
-        inp.nl_wf.par_for_each_mut(
+        inp.wall_fluid.par_for_each_mut(
             (&mut h_w[..], &mut rho_w[..]),
             &mut self.s_wf,
             MIN_CHUNK,
@@ -233,7 +234,7 @@ impl<const D: usize> PressureSolver<D> {
                 let xw = walls.x[w];
                 let mut sw = 0.0;
                 let mut sr = Vector::<D>::zeros();
-                for (sk, &f) in s.iter_mut().zip(inp.nl_wf.of(w)) {
+                for (sk, &f) in s.iter_mut().zip(inp.wall_fluid.of(w)) {
                     let f = f as usize;
                     let r = ctx.domain.displacement(&xw, &fluid.x[f]);
                     let r2 = r.norm_squared();
@@ -303,25 +304,25 @@ impl<const D: usize> PressureSolver<D> {
                 let mi = fluid.mass[i];
                 let mut sum_g = Vector::<D>::zeros();
                 let mut sum_g2 = 0.0;
-                let base = inp.nl_ff.offset(i);
-                for (k, &j) in inp.nl_ff.of(i).iter().enumerate() {
+                let base = inp.fluid_fluid.offset(i);
+                for (k, &j) in inp.fluid_fluid.of(i).iter().enumerate() {
                     let g = g_ff[base + k];
                     let mj = fluid.mass[j as usize];
                     sum_g += g * mj;
                     sum_g2 += mj * g.norm_squared();
                 }
-                let wbase = inp.nl_fw.offset(i);
-                for (k, &w) in inp.nl_fw.of(i).iter().enumerate() {
+                let wbase = inp.fluid_wall.offset(i);
+                for (k, &w) in inp.fluid_wall.of(i).iter().enumerate() {
                     sum_g += g_fw[wbase + k].1 * (rho_w[w as usize] * vol);
                 }
                 let g_ii = sum_g * (-q);
                 let mut c = 0.0;
-                for (k, &j) in inp.nl_ff.of(i).iter().enumerate() {
+                for (k, &j) in inp.fluid_fluid.of(i).iter().enumerate() {
                     let g = g_ff[base + k];
                     c += fluid.mass[j as usize] * g_ii.dot(&g);
                 }
                 c -= mi * q * sum_g2;
-                for (k, &w) in inp.nl_fw.of(i).iter().enumerate() {
+                for (k, &w) in inp.fluid_wall.of(i).iter().enumerate() {
                     let n = walls.normal[w as usize];
                     c += fluid.rho[i] * vol * g_ii.dot(&n) * n.dot(&g_fw[wbase + k].0);
                 }
@@ -345,9 +346,9 @@ impl<const D: usize> PressureSolver<D> {
             .with_max_len(MAX_CHUNK)
             .enumerate()
             .for_each(|(w, pw)| {
-                let base = inp.nl_wf.offset(w);
+                let base = inp.wall_fluid.offset(w);
                 let mut s = if affine { h_w[w] } else { 0.0 };
-                for (k, &f) in inp.nl_wf.of(w).iter().enumerate() {
+                for (k, &f) in inp.wall_fluid.of(w).iter().enumerate() {
                     s += s_wf[base + k] * p[f as usize];
                 }
                 *pw = s;
@@ -364,13 +365,13 @@ impl<const D: usize> PressureSolver<D> {
             .for_each(|(i, (a, u))| {
                 let qi = p[i] * inv_rho2[i];
                 let mut acc = Vector::<D>::zeros();
-                let base = inp.nl_ff.offset(i);
-                for (k, &j) in inp.nl_ff.of(i).iter().enumerate() {
+                let base = inp.fluid_fluid.offset(i);
+                for (k, &j) in inp.fluid_fluid.of(i).iter().enumerate() {
                     let j = j as usize;
                     acc -= g_ff[base + k] * (fluid.mass[j] * (qi + p[j] * inv_rho2[j]));
                 }
-                let wbase = inp.nl_fw.offset(i);
-                for (k, &w) in inp.nl_fw.of(i).iter().enumerate() {
+                let wbase = inp.fluid_wall.offset(i);
+                for (k, &w) in inp.fluid_wall.of(i).iter().enumerate() {
                     let w = w as usize;
                     let rw = rho_w[w];
                     acc -= g_fw[wbase + k].1 * ((qi + pw[w] / (rw * rw)) * rw * vol);
@@ -600,9 +601,9 @@ impl<const D: usize> Simulation<D> {
                 ctx: &ctx,
                 fluid: &s.fluid,
                 walls: &s.walls,
-                nl_ff: &self.nl_ff,
-                nl_fw: &self.nl_fw,
-                nl_wf: &self.nl_wf,
+                fluid_fluid: &self.fluid_fluid,
+                fluid_wall: &self.fluid_wall,
+                wall_fluid: &self.wall_fluid,
                 wall_p: &self.wall_p,
                 drho_explicit: &sv.drho_explicit,
                 v_n: &self.start.v,

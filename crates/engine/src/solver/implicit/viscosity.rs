@@ -125,9 +125,9 @@ impl<const D: usize> BlockOperator<D> for ViscousMatrix<'_, D> {
 /// the Laplacian part it is `dt sum_i V_i 2 eta_i |dev sym G_i|^2` for smooth fields.
 pub struct TransposeTerm<'a, const D: usize> {
     /// Fluid-fluid lists.
-    pub nl_ff: &'a NeighbourList,
+    pub fluid_fluid: &'a NeighbourList,
     /// Fluid-wall lists.
-    pub nl_fw: &'a NeighbourList,
+    pub fluid_wall: &'a NeighbourList,
     /// `grad_i W_iw` per fluid-wall entry.
     pub g_fw: &'a [Vector<D>],
     /// `V_w B_iw` per fluid-wall entry (zero beyond the support).
@@ -151,13 +151,13 @@ impl<const D: usize> TransposeTerm<'_, D> {
     #[inline]
     pub fn gradient(&self, i: usize, x: &[Vector<D>]) -> Tensor<D> {
         let xi = x[i];
-        let base = self.nl_ff.offset(i);
+        let base = self.fluid_fluid.offset(i);
         let mut l = -(xi * self.c_ff[i].transpose());
-        for (&j, w) in self.nl_ff.of(i).iter().zip(&self.w_ff[base..]) {
+        for (&j, w) in self.fluid_fluid.of(i).iter().zip(&self.w_ff[base..]) {
             l += x[j as usize] * w.transpose();
         }
-        let wbase = self.nl_fw.offset(i);
-        for q in wbase..wbase + self.nl_fw.of(i).len() {
+        let wbase = self.fluid_wall.offset(i);
+        for q in wbase..wbase + self.fluid_wall.of(i).len() {
             l -= (self.wall_b[q] * xi) * self.g_fw[q].transpose();
         }
         l
@@ -167,8 +167,8 @@ impl<const D: usize> TransposeTerm<'_, D> {
     #[inline]
     fn wall_gradient(&self, i: usize, walls: &Walls<D>) -> Tensor<D> {
         let mut l = Tensor::<D>::zeros();
-        let wbase = self.nl_fw.offset(i);
-        for (k, &w) in self.nl_fw.of(i).iter().enumerate() {
+        let wbase = self.fluid_wall.offset(i);
+        for (k, &w) in self.fluid_wall.of(i).iter().enumerate() {
             let q = wbase + k;
             l += (self.wall_b[q] * walls.v[w as usize]) * self.g_fw[q].transpose();
         }
@@ -191,8 +191,8 @@ impl<const D: usize> TransposeTerm<'_, D> {
     pub fn row(&self, i: usize, t: &[Tensor<D>]) -> Vector<D> {
         // sum_j (T_i + T_j) w_ij = T_i c_i + sum_j T_j w_ij.
         let mut a = t[i] * self.c_ff[i];
-        let base = self.nl_ff.offset(i);
-        for (&j, w) in self.nl_ff.of(i).iter().zip(&self.w_ff[base..]) {
+        let base = self.fluid_fluid.offset(i);
+        for (&j, w) in self.fluid_fluid.of(i).iter().zip(&self.w_ff[base..]) {
             a += t[j as usize] * w;
         }
         self.wall_row(i, t, a)
@@ -203,8 +203,8 @@ impl<const D: usize> TransposeTerm<'_, D> {
     #[inline]
     pub fn wall_row(&self, i: usize, t: &[Tensor<D>], mut a: Vector<D>) -> Vector<D> {
         let ti = t[i];
-        let wbase = self.nl_fw.offset(i);
-        for q in wbase..wbase + self.nl_fw.of(i).len() {
+        let wbase = self.fluid_wall.offset(i);
+        for q in wbase..wbase + self.fluid_wall.of(i).len() {
             a += self.wall_b[q] * (ti * self.g_fw[q]);
         }
         a * (-self.dt * self.vol[i])
@@ -220,9 +220,9 @@ pub struct AssembleInputs<'a, const D: usize> {
     /// Condition of each wall entry.
     pub conditions: &'a [WallCondition],
     /// Fluid-fluid lists and geometry.
-    pub nl_ff: &'a NeighbourList,
+    pub fluid_fluid: &'a NeighbourList,
     /// Fluid-wall lists.
-    pub nl_fw: &'a NeighbourList,
+    pub fluid_wall: &'a NeighbourList,
     /// Fluid-fluid pair geometry.
     pub ff: &'a PairGeometry,
     /// Fluid-wall pair geometry.
@@ -278,15 +278,15 @@ pub fn assemble<const D: usize>(sys: &mut ViscousSystem<D>, inp: &AssembleInputs
         .enumerate()
         .for_each(|(i, ((d, dinv), b))| {
             let m_i = f.mass[i];
-            let base = inp.nl_ff.offset(i);
+            let base = inp.fluid_fluid.offset(i);
             let mut sk = 0.0;
-            for kk in &k[base..base + inp.nl_ff.of(i).len()] {
+            for kk in &k[base..base + inp.fluid_fluid.of(i).len()] {
                 sk += kk;
             }
             let mut diag = Tensor::<D>::identity() * (m_i + sk);
             let mut rhs = inp.v_star[i] * m_i;
-            let wbase = inp.nl_fw.offset(i);
-            for (q, &w) in inp.nl_fw.of(i).iter().enumerate() {
+            let wbase = inp.fluid_wall.offset(i);
+            for (q, &w) in inp.fluid_wall.of(i).iter().enumerate() {
                 let q = wbase + q;
                 if fw.inside[q] == 0.0 {
                     continue;
@@ -305,7 +305,7 @@ pub fn assemble<const D: usize>(sys: &mut ViscousSystem<D>, inp: &AssembleInputs
                 // The particle's wall distance to its Murata wall particle (the pair's d_i,
                 // floored at dx/2), the delta of slip_law = "pa-s-over-delta" (walls::slip).
                 let d_i = inp
-                    .nl_fw
+                    .fluid_wall
                     .of(i)
                     .iter()
                     .position(|&x| x as usize == w)
@@ -326,7 +326,7 @@ pub fn assemble<const D: usize>(sys: &mut ViscousSystem<D>, inp: &AssembleInputs
             *b = rhs;
         });
     if let Some(sg) = &inp.transpose {
-        let nl = inp.nl_ff;
+        let nl = inp.fluid_fluid;
         // The arithmetic mean's transposed-term viscosity is the particle's own (`inp.eta`,
         // see `transpose_term`); the others need the neighbourhood's.
         if inp.mean != ViscosityMean::Arithmetic {
@@ -402,8 +402,8 @@ pub fn transpose_term<'a, const D: usize>(
     sys: &'a ViscousSystem<D>,
 ) -> TransposeTerm<'a, D> {
     TransposeTerm {
-        nl_ff: inp.nl_ff,
-        nl_fw: inp.nl_fw,
+        fluid_fluid: inp.fluid_fluid,
+        fluid_wall: inp.fluid_wall,
         g_fw: sg.g_fw,
         wall_b: &sys.wall_b,
         w_ff: &sys.w_ff,
@@ -428,8 +428,8 @@ pub fn rheology_pass<const D: usize>(
     fluid: &Fluid<D>,
     v: &[Vector<D>],
     walls: &Walls<D>,
-    nl_ff: &NeighbourList,
-    nl_fw: &NeighbourList,
+    fluid_fluid: &NeighbourList,
+    fluid_wall: &NeighbourList,
     sigma_n: &[f64],
     gamma_dot: &mut [f64],
     eta: &mut [f64],
@@ -448,8 +448,8 @@ pub fn rheology_pass<const D: usize>(
         .enumerate()
         .for_each(|(i, ((g, e), t))| {
             let l = match &stored {
-                Some(sg) => stored_velocity_gradient(ctx, sg, i, v, walls, nl_ff, nl_fw),
-                None => velocity_gradient(ctx, i, fluid, v, walls, nl_ff, nl_fw).0,
+                Some(sg) => stored_velocity_gradient(ctx, sg, i, v, walls, fluid_fluid, fluid_wall),
+                None => velocity_gradient(ctx, i, fluid, v, walls, fluid_fluid, fluid_wall).0,
             };
             let dev = deviator(&sym(&l));
             let gd = shear_rate_invariant(&dev);
@@ -483,20 +483,20 @@ fn stored_velocity_gradient<const D: usize>(
     i: usize,
     v: &[Vector<D>],
     walls: &Walls<D>,
-    nl_ff: &NeighbourList,
-    nl_fw: &NeighbourList,
+    fluid_fluid: &NeighbourList,
+    fluid_wall: &NeighbourList,
 ) -> Tensor<D> {
     let vi = v[i];
     let mut l = Tensor::<D>::zeros();
-    let base = nl_ff.offset(i);
-    for (k, &j) in nl_ff.of(i).iter().enumerate() {
+    let base = fluid_fluid.offset(i);
+    for (k, &j) in fluid_fluid.of(i).iter().enumerate() {
         let j = j as usize;
         let vij = vi - v[j];
         l -= (vij * sg.vol[j]) * sg.g_ff[base + k].transpose();
     }
     let wall_volume = ctx.dx.powi(D as i32);
-    let wbase = nl_fw.offset(i);
-    for (k, &w) in nl_fw.of(i).iter().enumerate() {
+    let wbase = fluid_wall.offset(i);
+    for (k, &w) in fluid_wall.of(i).iter().enumerate() {
         let w = w as usize;
         let gw = sg.g_fw[wbase + k];
         let n = walls.normal[w];
