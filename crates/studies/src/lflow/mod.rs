@@ -3,3 +3,4 @@
 //! ([`report`]).
 pub mod geometry;
 pub mod report;
+pub mod reading_study;

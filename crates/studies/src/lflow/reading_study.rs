@@ -1,0 +1,842 @@
+//! The reading study of issue 18: the nine L-flow cases run under combinations of the model
+//! readings (Eq. 20's slip law, the VGM unloading and failure switch, the failure limit's
+//! sigma_n, the sigma_n of tau_f*, density diffusion, the channel length), each combination
+//! scored against the paper's statements (Cao & Li 2017, Section 4), and the pressure-noise
+//! criterion of the issue ([`pressure_noise`]).
+//!
+//! The driver is [`run_study`]; `crates/studies/examples/reading_study.rs` runs it and writes
+//! the tables of docs/lflow-reading-study.md. Runs that a factor cannot change are shared:
+//! the Bingham cases read only the slip law, density diffusion and the channel, the cases
+//! without slip resistance do not read the slip law.
+
+use crate::case_file::CaseFile;
+use crate::lflow::report::CASES;
+use crate::runs::run_case_file;
+use rheosph_engine::base::kernel::Kernel;
+use rheosph_engine::model::rheology::vgm::{FailureSigmaN, FailureSwitch, Unloading};
+use rheosph_engine::model::rheology::{ModelKind, SigmaNMode};
+use rheosph_engine::model::walls::slip::SlipLaw;
+use rheosph_engine::model::walls::WallCondition;
+use rheosph_engine::run::{Control, OnOutput, RunOptions, Snapshot};
+use rheosph_engine::solver::Simulation;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// How a failed VGM particle behaves at low shear rate (the issue's "VGM unloading" factor).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum UnloadingReading {
+    /// Today's: min switch, back on the Eq. 19 line.
+    PreFailureLine,
+    /// Once failed, Eq. 17 with a Papanastasiou plug (`unloading = "regularised-plug"`).
+    RegularisedPlug,
+    /// The stress switch `tau >= tau_f` (`failure_switch = "stress"`), reversible.
+    StressSwitch,
+}
+
+impl UnloadingReading {
+    /// Short label for tables.
+    pub fn label(self) -> &'static str {
+        match self {
+            UnloadingReading::PreFailureLine => "line",
+            UnloadingReading::RegularisedPlug => "plug",
+            UnloadingReading::StressSwitch => "stress",
+        }
+    }
+}
+
+/// One combination of readings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Combo {
+    /// Eq. 20's reading.
+    pub slip_law: SlipLaw,
+    /// The VGM unloading.
+    pub unloading: UnloadingReading,
+    /// The sigma_n of the failure limit (Eq. 18/19).
+    pub failure_sigma_n: FailureSigmaN,
+    /// The sigma_n of tau_f* (Eqs. 17, 26), `sph.sigma_n`.
+    pub sigma_n: SigmaNMode,
+    /// `sph.density_diffusion`.
+    pub density_diffusion: f64,
+    /// `[lflow] channel_length_m`.
+    pub channel_length_m: f64,
+}
+
+fn sigma_label(s: SigmaNMode) -> String {
+    match s {
+        SigmaNMode::Overburden => "over".into(),
+        SigmaNMode::Pressure => "press".into(),
+        SigmaNMode::Table2 => "const".into(),
+        SigmaNMode::OverburdenSurcharge => "over+252".into(),
+        SigmaNMode::UniformPa(p) => format!("{p} Pa"),
+    }
+}
+
+impl Combo {
+    /// The shipped reading (all defaults), channel 0.9 m.
+    pub fn shipped() -> Self {
+        Combo {
+            slip_law: SlipLaw::PaSPerM,
+            unloading: UnloadingReading::PreFailureLine,
+            failure_sigma_n: FailureSigmaN::Local,
+            sigma_n: SigmaNMode::Overburden,
+            density_diffusion: 0.0,
+            channel_length_m: 0.9,
+        }
+    }
+
+    /// Parses `slip,unloading,failure_sigma_n,sigma_n,dd,channel`, e.g.
+    /// `delta,plug,T2,over,0.1,0.9`: slip `m` (Pa s/m) or `delta`; unloading `line`, `plug`,
+    /// `stress`; failure sigma_n `local` or `T2`; sigma_n `over`, `press`, `const`, `sur`.
+    pub fn parse(s: &str) -> Result<Combo, String> {
+        let p: Vec<&str> = s.split(',').map(str::trim).collect();
+        if p.len() != 6 {
+            return Err(format!("{s}: want 6 comma-separated fields"));
+        }
+        Ok(Combo {
+            slip_law: match p[0] {
+                "m" => SlipLaw::PaSPerM,
+                "delta" => SlipLaw::PaSOverDelta,
+                o => return Err(format!("slip {o}")),
+            },
+            unloading: match p[1] {
+                "line" => UnloadingReading::PreFailureLine,
+                "plug" => UnloadingReading::RegularisedPlug,
+                "stress" => UnloadingReading::StressSwitch,
+                o => return Err(format!("unloading {o}")),
+            },
+            failure_sigma_n: match p[2] {
+                "local" => FailureSigmaN::Local,
+                "T2" => FailureSigmaN::Table2,
+                o => return Err(format!("failure sigma_n {o}")),
+            },
+            sigma_n: match p[3] {
+                "over" => SigmaNMode::Overburden,
+                "press" => SigmaNMode::Pressure,
+                "const" => SigmaNMode::Table2,
+                "sur" => SigmaNMode::OverburdenSurcharge,
+                o => return Err(format!("sigma_n {o}")),
+            },
+            density_diffusion: p[4].parse().map_err(|e| format!("dd {}: {e}", p[4]))?,
+            channel_length_m: p[5].parse().map_err(|e| format!("channel {}: {e}", p[5]))?,
+        })
+    }
+
+    /// A short label: slip / unloading / failure sigma_n / tau_f* sigma_n / dd / channel.
+    pub fn label(&self) -> String {
+        format!(
+            "{} {} fail:{} tf*:{} dd{} L{}",
+            match self.slip_law {
+                SlipLaw::PaSPerM => "Pa.s/m",
+                SlipLaw::PaSOverDelta => "Pa.s/delta",
+            },
+            self.unloading.label(),
+            match self.failure_sigma_n {
+                FailureSigmaN::Local => "local",
+                FailureSigmaN::Table2 => "T2",
+            },
+            sigma_label(self.sigma_n),
+            self.density_diffusion,
+            self.channel_length_m
+        )
+    }
+
+    /// Applies the combination to one of the nine cases (through the struct fields; the
+    /// VGM keys only where the model is VGM).
+    pub fn apply(&self, cf: &mut CaseFile, dx_m: f64) {
+        let c = &mut cf.case;
+        c.dx_m = dx_m;
+        c.output.vtk = false;
+        c.sph.density_diffusion = self.density_diffusion;
+        c.material.slip_law = Some(self.slip_law);
+        if c.material.model == Some(ModelKind::Vgm) {
+            c.sph.sigma_n = self.sigma_n;
+            c.material.failure_sigma_n = Some(self.failure_sigma_n);
+            match self.unloading {
+                UnloadingReading::PreFailureLine => {}
+                UnloadingReading::RegularisedPlug => {
+                    c.material.unloading = Some(Unloading::RegularisedPlug)
+                }
+                UnloadingReading::StressSwitch => {
+                    c.material.failure_switch = Some(FailureSwitch::Stress)
+                }
+            }
+        }
+        if let Some(l) = cf.studies.lflow.as_mut() {
+            l.channel_length_m = self.channel_length_m;
+        }
+    }
+
+    /// The key of the run of case `name` under this combination: only what the case reads.
+    pub fn run_key(&self, name: &str) -> String {
+        let bingham = name.contains("bingham");
+        let noslip = name.contains("noslip");
+        let slip = if noslip {
+            "-".to_string()
+        } else {
+            format!("{:?}", self.slip_law)
+        };
+        let vgm = if bingham {
+            "-".to_string()
+        } else {
+            format!(
+                "{:?}/{:?}/{:?}",
+                self.unloading, self.failure_sigma_n, self.sigma_n
+            )
+        };
+        format!(
+            "{name}|{slip}|{vgm}|dd{}|L{}",
+            self.density_diffusion, self.channel_length_m
+        )
+    }
+}
+
+/// What one run gave.
+#[derive(Clone, Debug, Default)]
+pub struct RunResult {
+    /// Case name.
+    pub name: String,
+    /// Final flow distance (m).
+    pub distance_m: f64,
+    /// Flow stop time (s), if it stopped.
+    pub stop_s: Option<f64>,
+    /// It flowed faster than the stop speed at some output.
+    pub flowed: bool,
+    /// Its front reached the channel's end wall (within 2 dx).
+    pub reached_end: bool,
+    /// Final simulated time (s).
+    pub final_time_s: f64,
+    /// Wall-clock time of the run (s).
+    pub wall_s: f64,
+    /// (t, mean tau_f*, mean eta_t) at each output.
+    pub means: Vec<[f64; 3]>,
+    /// Mean tau_f* of the moving failed particles in the lower and upper half (split at
+    /// their median height) at the first output at or after 1 s; NaN when fewer than 4.
+    pub tau_low_high_pa: (f64, f64),
+    /// Peak flow velocity (m/s).
+    pub vmax_m_s: f64,
+    /// The error, if the run failed.
+    pub error: Option<String>,
+}
+
+/// Lower-half and upper-half means of tau_f* of the failed particles faster than `v_min`.
+pub fn tau_low_high(s: &Snapshot, v_min: f64) -> (f64, f64) {
+    let pick = |vmin: f64| -> Vec<(f64, f64)> {
+        (0..s.x.len())
+            .filter(|&i| s.failed[i] && s.speed_m_s[i] > vmin && s.tau_f_star_pa[i].is_finite())
+            .map(|i| (s.x[i][1], s.tau_f_star_pa[i]))
+            .collect()
+    };
+    let mut p = pick(v_min);
+    if p.len() < 4 {
+        p = pick(-1.0);
+    }
+    if p.len() < 4 {
+        return (f64::NAN, f64::NAN);
+    }
+    p.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let half = p.len() / 2;
+    let mean = |v: &[(f64, f64)]| v.iter().map(|q| q.1).sum::<f64>() / v.len() as f64;
+    (mean(&p[..half]), mean(&p[half..]))
+}
+
+/// Runs one case file (VTK off) into `dir` with one thread and collects what the score reads.
+pub fn run_one(name: &str, cf: &CaseFile, dir: &Path) -> RunResult {
+    let _ = std::fs::remove_dir_all(dir);
+    let ro = RunOptions {
+        out_dir: dir.to_path_buf(),
+        threads: Some(1),
+        end_time_s: None,
+        overwrite: true,
+        checkpoint_every_s: None,
+    };
+    let mut means = Vec::new();
+    let mut vmax: f64 = 0.0;
+    let mut tlh = (f64::NAN, f64::NAN);
+    let mut have_snap = false;
+    let stop = cf
+        .studies
+        .lflow
+        .as_ref()
+        .map_or(0.015, |l| l.stop_speed_m_s);
+    let started = std::time::Instant::now();
+    let res = run_case_file(
+        cf,
+        Path::new(&format!("cases/lflow/{name}.toml")),
+        &ro,
+        &mut OnOutput(|o: &rheosph_engine::run::Observation<'_>| {
+            let r = o.row;
+            means.push([r.time_s, r.mean_tau_f_star_pa, r.mean_eta_t_pa_s]);
+            vmax = vmax.max(r.flow_velocity_m_s);
+            if !have_snap && r.time_s >= 1.0 - 1e-9 {
+                tlh = tau_low_high(&o.snapshot(), stop);
+                have_snap = true;
+            }
+            Control::Continue
+        }),
+    );
+    let wall_s = started.elapsed().as_secs_f64();
+    match res {
+        Ok(s) => {
+            let reached_end = cf.studies.lflow.as_ref().is_some_and(|l| {
+                s.final_flow_distance_m >= l.channel_length_m - 2.0 * cf.case.dx_m
+            });
+            RunResult {
+                name: name.to_string(),
+                distance_m: s.final_flow_distance_m,
+                stop_s: s.flow_stop_time_s,
+                flowed: s.flowed,
+                reached_end,
+                final_time_s: s.final_time_s,
+                wall_s,
+                means,
+                tau_low_high_pa: tlh,
+                vmax_m_s: vmax,
+                error: None,
+            }
+        }
+        Err(e) => RunResult {
+            name: name.to_string(),
+            distance_m: f64::NAN,
+            wall_s,
+            error: Some(e.to_string()),
+            ..Default::default()
+        },
+    }
+}
+
+/// The nine cases as shipped, parsed.
+pub fn shipped_cases() -> Vec<(String, CaseFile)> {
+    CASES
+        .iter()
+        .map(|(name, text)| {
+            let mut cf =
+                CaseFile::from_toml(text, Path::new(&format!("cases/lflow/{name}.toml")))
+                    .expect("shipped case parses");
+            cf.case.name = Some(name.to_string());
+            (name.to_string(), cf)
+        })
+        .collect()
+}
+
+/// One statement of the paper checked on one combination.
+#[derive(Clone, Debug)]
+pub struct Statement {
+    /// Short name (table column).
+    pub key: &'static str,
+    /// What was measured.
+    pub measured: String,
+    /// Reproduced.
+    pub pass: bool,
+}
+
+/// Mean of the finite values of a column over the first and the last third of its finite
+/// samples.
+fn first_last_third(v: &[f64]) -> (f64, f64) {
+    let f: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+    if f.len() < 3 {
+        return (f64::NAN, f64::NAN);
+    }
+    let k = f.len() / 3;
+    let m = |s: &[f64]| s.iter().sum::<f64>() / s.len() as f64;
+    (m(&f[..k]), m(&f[f.len() - k..]))
+}
+
+/// The paper's statements (issue 18, "What to build") on the nine runs of one combination.
+pub fn score(runs: &BTreeMap<String, RunResult>) -> Vec<Statement> {
+    let get = |n: &str| runs.get(n);
+    let d = |n: &str| get(n).map_or(f64::NAN, |r| r.distance_m);
+    let mut out = Vec::new();
+    let all_stop = CASES.iter().all(|(n, _)| {
+        get(n).is_some_and(|r| r.error.is_none() && r.stop_s.is_some() && !r.reached_end)
+    });
+    let not_stopped: Vec<String> = CASES
+        .iter()
+        .filter(|(n, _)| !get(n).is_some_and(|r| r.stop_s.is_some() && !r.reached_end))
+        .map(|(n, _)| {
+            n.replace("series", "")
+                .replace("_vgm", "V")
+                .replace("_bingham", "B")
+                .replace("_noslip", "n")
+        })
+        .collect();
+    out.push(Statement {
+        key: "all stop",
+        measured: if not_stopped.is_empty() {
+            "9/9".into()
+        } else {
+            format!("not: {}", not_stopped.join(","))
+        },
+        pass: all_stop,
+    });
+    let (d1, d2, d3) = (d("series1_vgm"), d("series2_vgm"), d("series3_vgm"));
+    let near = (d2 - d3).abs() / d3.max(d2);
+    out.push(Statement {
+        key: "1<2~3",
+        measured: format!("2 vs 3: {:.0} %", 100.0 * near),
+        pass: d1 < d2 && d1 < d3 && near <= 0.25,
+    });
+    out.push(Statement {
+        key: "No.1>=5cm",
+        measured: format!("{:.3} m", d1),
+        pass: d1 >= 0.05,
+    });
+    for k in 1..=2 {
+        let (v, b) = (d(&format!("series{k}_vgm")), d(&format!("series{k}_bingham")));
+        let r = v / b;
+        out.push(Statement {
+            key: if k == 1 { "V>B 1" } else { "V>B 2" },
+            measured: format!("{:+.0} %", 100.0 * (r - 1.0)),
+            pass: r > 1.0 && r <= 1.30,
+        });
+    }
+    let (v3, b3) = (d3, d("series3_bingham"));
+    out.push(Statement {
+        key: "V~B 3",
+        measured: format!("{:+.0} %", 100.0 * (v3 / b3 - 1.0)),
+        pass: ((v3 - b3) / b3).abs() <= 0.15,
+    });
+    for k in 1..=3 {
+        let (v, n) = (
+            d(&format!("series{k}_vgm")),
+            d(&format!("series{k}_vgm_noslip")),
+        );
+        let ch = (n - v) / v;
+        out.push(Statement {
+            key: ["slip 1", "slip 2", "slip 3"][k - 1],
+            measured: format!("{:+.0} %", 100.0 * ch),
+            pass: if k == 3 {
+                ch.abs() < 0.10
+            } else {
+                ch.abs() > 0.10
+            },
+        });
+    }
+    // tau_f* larger lower down (all three VGM runs at 1 s) and falling in time.
+    let mut low_ok = true;
+    let mut fall_ok = true;
+    let mut lows = Vec::new();
+    let mut falls = Vec::new();
+    for k in 1..=3 {
+        let r = get(&format!("series{k}_vgm"));
+        let (lo, hi) = r.map_or((f64::NAN, f64::NAN), |r| r.tau_low_high_pa);
+        low_ok &= lo.is_finite() && lo > hi;
+        lows.push(if lo.is_finite() {
+            format!("{:+.0}", lo - hi)
+        } else {
+            "-".into()
+        });
+        let col: Vec<f64> = r.map_or(Vec::new(), |r| r.means.iter().map(|m| m[1]).collect());
+        let (a, b) = first_last_third(&col);
+        fall_ok &= a.is_finite() && b < a;
+        falls.push(if a.is_finite() {
+            format!("{:+.0}", 100.0 * (b / a - 1.0))
+        } else {
+            "-".into()
+        });
+    }
+    out.push(Statement {
+        key: "tf* low",
+        measured: format!("{} Pa", lows.join("/")),
+        pass: low_ok,
+    });
+    out.push(Statement {
+        key: "tf* falls",
+        measured: format!("{} %", falls.join("/")),
+        pass: fall_ok,
+    });
+    // eta_t: No.1 falls (by > 1 %), No.2-3 nearly constant (within 1 %).
+    let mut et = Vec::new();
+    let mut et_ok = true;
+    for k in 1..=3 {
+        let col: Vec<f64> = get(&format!("series{k}_vgm"))
+            .map_or(Vec::new(), |r| r.means.iter().map(|m| m[2]).collect());
+        let (a, b) = first_last_third(&col);
+        let ch = b / a - 1.0;
+        et_ok &= ch.is_finite() && if k == 1 { ch < -0.01 } else { ch.abs() <= 0.01 };
+        et.push(if ch.is_finite() {
+            format!("{:+.1}", 100.0 * ch)
+        } else {
+            "-".into()
+        });
+    }
+    out.push(Statement {
+        key: "eta_t",
+        measured: format!("{} %", et.join("/")),
+        pass: et_ok,
+    });
+    out
+}
+
+/// The results of a study.
+#[derive(Clone, Debug, Default)]
+pub struct StudyResult {
+    /// dx (m).
+    pub dx_m: f64,
+    /// Per combination: the combination, its nine runs, its statements.
+    pub combos: Vec<(Combo, BTreeMap<String, RunResult>, Vec<Statement>)>,
+    /// Unique runs made and their summed wall time (s).
+    pub runs_made: usize,
+    /// Sum of the runs' wall-clock times (s).
+    pub run_wall_s: f64,
+    /// Wall time of the whole study (s).
+    pub study_wall_s: f64,
+}
+
+/// Runs `combos` at `dx_m` (`jobs` runs at a time, one thread each), unique runs once, under
+/// `out_dir/runs/`; `progress` gets a line per finished run.
+pub fn run_study(combos: &[Combo], dx_m: f64, jobs: usize, out_dir: &Path) -> StudyResult {
+    let t0 = std::time::Instant::now();
+    let cases = shipped_cases();
+    // Unique runs.
+    let mut jobs_list: Vec<(String, String, CaseFile)> = Vec::new();
+    for c in combos {
+        for (name, base) in &cases {
+            let key = c.run_key(name);
+            if jobs_list.iter().any(|(k, _, _)| *k == key) {
+                continue;
+            }
+            let mut cf = base.clone();
+            c.apply(&mut cf, dx_m);
+            jobs_list.push((key, name.clone(), cf));
+        }
+    }
+    let n = jobs_list.len();
+    let next = Mutex::new(0usize);
+    let done = Mutex::new(0usize);
+    let results: Vec<Mutex<Option<RunResult>>> = (0..n).map(|_| Mutex::new(None)).collect();
+    std::thread::scope(|sc| {
+        for _ in 0..jobs.max(1).min(n.max(1)) {
+            sc.spawn(|| loop {
+                let k = {
+                    let mut g = next.lock().expect("queue");
+                    let k = *g;
+                    *g += 1;
+                    k
+                };
+                if k >= n {
+                    return;
+                }
+                let (key, name, cf) = &jobs_list[k];
+                let dir: PathBuf = out_dir.join("runs").join(format!("run{k:03}_{name}"));
+                let r = run_one(name, cf, &dir);
+                let mut dn = done.lock().expect("count");
+                *dn += 1;
+                eprintln!(
+                    "[{:>3}/{n}] {key}: {:.3} m, stop {}, {:.1} s{}",
+                    *dn,
+                    r.distance_m,
+                    r.stop_s.map_or("-".into(), |t| format!("{t:.2} s")),
+                    r.wall_s,
+                    r.error.as_deref().map_or(String::new(), |e| format!(" ERROR {e}"))
+                );
+                *results[k].lock().expect("slot") = Some(r);
+            });
+        }
+    });
+    let by_key: BTreeMap<String, RunResult> = jobs_list
+        .iter()
+        .zip(results)
+        .filter_map(|((k, _, _), r)| r.into_inner().ok().flatten().map(|r| (k.clone(), r)))
+        .collect();
+    let run_wall_s = by_key.values().map(|r| r.wall_s).sum();
+    let mut out = StudyResult {
+        dx_m,
+        runs_made: n,
+        run_wall_s,
+        ..Default::default()
+    };
+    for c in combos {
+        let runs: BTreeMap<String, RunResult> = cases
+            .iter()
+            .filter_map(|(name, _)| by_key.get(&c.run_key(name)).map(|r| (name.clone(), r.clone())))
+            .collect();
+        let st = score(&runs);
+        out.combos.push((c.clone(), runs, st));
+    }
+    out.study_wall_s = t0.elapsed().as_secs_f64();
+    out
+}
+
+/// The study's tables in Markdown: the score table (statements pass/fail per combination)
+/// and the distance table (nine distances and stop times per combination).
+pub fn tables_markdown(r: &StudyResult) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::new();
+    let keys: Vec<&str> = r
+        .combos
+        .first()
+        .map_or(Vec::new(), |c| c.2.iter().map(|st| st.key).collect());
+    let _ = writeln!(
+        s,
+        "dx = {} mm; {} combinations, {} distinct runs, {:.0} s of run time, {:.0} s wall.\n",
+        r.dx_m * 1e3,
+        r.combos.len(),
+        r.runs_made,
+        r.run_wall_s,
+        r.study_wall_s
+    );
+    let _ = writeln!(s, "| # | combination | score | {} |", keys.join(" | "));
+    let _ = writeln!(s, "|---|---|---|{}", "---|".repeat(keys.len()));
+    for (k, (c, _, st)) in r.combos.iter().enumerate() {
+        let passed = st.iter().filter(|x| x.pass).count();
+        let cells: Vec<String> = st
+            .iter()
+            .map(|x| format!("{} {}", if x.pass { "**P**" } else { "f" }, x.measured))
+            .collect();
+        let _ = writeln!(
+            s,
+            "| {} | {} | {}/{} | {} |",
+            k + 1,
+            c.label(),
+            passed,
+            st.len(),
+            cells.join(" | ")
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\nDistances (m) and stop times (s; `-`: did not stop, `E`: front at the end wall):\n"
+    );
+    let names: Vec<&str> = CASES.iter().map(|c| c.0).collect();
+    let short: Vec<String> = names
+        .iter()
+        .map(|n| {
+            n.replace("series", "")
+                .replace("_vgm_noslip", " V-nss")
+                .replace("_vgm", " V")
+                .replace("_bingham", " B")
+        })
+        .collect();
+    let _ = writeln!(s, "| # | {} |", short.join(" | "));
+    let _ = writeln!(s, "|---|{}", "---|".repeat(names.len()));
+    for (k, (_, runs, _)) in r.combos.iter().enumerate() {
+        let cells: Vec<String> = names
+            .iter()
+            .map(|n| match runs.get(*n) {
+                Some(x) if x.error.is_some() => "error".into(),
+                Some(x) => format!(
+                    "{:.3} / {}",
+                    x.distance_m,
+                    if x.reached_end {
+                        "E".into()
+                    } else {
+                        x.stop_s.map_or("-".into(), |t| format!("{t:.2}"))
+                    }
+                ),
+                None => "?".into(),
+            })
+            .collect();
+        let _ = writeln!(s, "| {} | {} |", k + 1, cells.join(" | "));
+    }
+    s
+}
+
+/// The pressure-noise criterion of issue 18 on a simulation's current state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PressureNoise {
+    /// Fluid particles.
+    pub n: usize,
+    /// Share of fluid particles with p < 0.
+    pub tension_share: f64,
+    /// RMS over the fluid of `p_i - <p>_i`, `<p>_i` the Shepard-normalised kernel average of
+    /// the pressure over i's fluid neighbourhood (i included) (Pa).
+    pub rms_deviation_pa: f64,
+    /// The hydrostatic scale `rho0 |g| H`, H the fluid's current height (highest particle
+    /// above the lowest) (Pa).
+    pub hydrostatic_pa: f64,
+    /// `rms_deviation_pa / hydrostatic_pa`.
+    pub relative: f64,
+}
+
+/// Measures [`PressureNoise`] from `sim.derived[i].p` and the fluid neighbour lists.
+pub fn pressure_noise<const D: usize>(sim: &Simulation<D>) -> PressureNoise {
+    let s = &sim.setup;
+    let f = &s.fluid;
+    let n = f.len();
+    let nl = sim.fluid_neighbours();
+    let support = s.kernel.support_radius();
+    let w0 = s.kernel.w(0.0);
+    let mut tension = 0usize;
+    let mut sq = 0.0;
+    let up = -s.gravity / s.gravity.norm().max(1e-300);
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for i in 0..n {
+        let p_i = sim.derived[i].p;
+        if p_i < 0.0 {
+            tension += 1;
+        }
+        let vi = f.mass[i] / f.rho[i];
+        let (mut num, mut den) = (vi * p_i * w0, vi * w0);
+        for &j in nl.of(i) {
+            let j = j as usize;
+            if j == i {
+                continue;
+            }
+            let r = s.domain.displacement(&f.x[i], &f.x[j]).norm();
+            if r >= support {
+                continue;
+            }
+            let w = s.kernel.w(r) * f.mass[j] / f.rho[j];
+            num += w * sim.derived[j].p;
+            den += w;
+        }
+        let avg = num / den;
+        sq += (p_i - avg) * (p_i - avg);
+        let hgt = f.x[i].dot(&up);
+        lo = lo.min(hgt);
+        hi = hi.max(hgt);
+    }
+    let rms = if n > 0 { (sq / n as f64).sqrt() } else { 0.0 };
+    let hydro = s.eos.rho0_kg_m3 * s.gravity.norm() * (hi - lo).max(0.0);
+    PressureNoise {
+        n,
+        tension_share: if n > 0 {
+            tension as f64 / n as f64
+        } else {
+            0.0
+        },
+        rms_deviation_pa: rms,
+        hydrostatic_pa: hydro,
+        relative: if hydro > 0.0 { rms / hydro } else { f64::NAN },
+    }
+}
+
+/// Steps `sim` to each of `times_s` (sorted) and measures [`pressure_noise`] there, under a
+/// one-thread pool.
+pub fn pressure_noise_at<const D: usize>(
+    sim: &mut Simulation<D>,
+    times_s: &[f64],
+) -> Result<Vec<(f64, PressureNoise)>, String> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .map_err(|e| e.to_string())?;
+    pool.install(|| {
+        let mut out = Vec::new();
+        for &t in times_s {
+            while sim.time_s < t - 1e-12 {
+                sim.step(t).map_err(|e| e.to_string())?;
+            }
+            out.push((sim.time_s, pressure_noise(sim)));
+        }
+        Ok(out)
+    })
+}
+
+/// The L-flow case `name` (one of [`CASES`]) under `combo` at `dx_m`, built as a simulation.
+pub fn build_lflow(name: &str, combo: &Combo, dx_m: f64) -> Result<Simulation<2>, String> {
+    let (_, mut cf) = shipped_cases()
+        .into_iter()
+        .find(|(n, _)| n == name)
+        .ok_or_else(|| format!("no case {name}"))?;
+    combo.apply(&mut cf, dx_m);
+    let file = PathBuf::from(format!("cases/lflow/{name}.toml"));
+    let input = cf.run_input(&file).map_err(|e| e.to_string())?;
+    rheosph_engine::run::build::<2>(&input.case, &file).map_err(|e| e.to_string())
+}
+
+/// The shipped dam break (`cases/dam_break_2d.toml`) with `density_diffusion`, built.
+pub fn build_dam_break(density_diffusion: f64) -> Result<Simulation<2>, String> {
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/dam_break_2d.toml");
+    let mut cf = CaseFile::load(&file).map_err(|e| e.to_string())?;
+    cf.case.sph.density_diffusion = density_diffusion;
+    cf.case.output.vtk = false;
+    rheosph_engine::run::build::<2>(&cf.case, &file).map_err(|e| e.to_string())
+}
+
+/// Whether a wall condition is the slip one (used to tell the "nss" cases).
+pub fn has_slip(cf: &CaseFile) -> bool {
+    cf.studies
+        .lflow
+        .as_ref()
+        .is_some_and(|l| l.wall_condition != WallCondition::FreeSlip)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rheosph_engine::case::Case;
+
+    const TANK: &str = "name = \"t\"\ndimension = 2\ndx_m = 0.01\ngravity_m_s2 = [0.0, -9.81]\n\
+        end_time_s = 0.01\noutput_interval_s = 0.01\n[material]\nmodel = \"newtonian\"\n\
+        mu_pa_s = 1.0e-3\ndensity_kg_m3 = 1000.0\n[[fluid]]\nmin_m = [0.0, 0.0]\n\
+        max_m = [0.2, 0.1]\n[[walls]]\nname = \"tank\"\nkind = \"tank\"\nmin_m = [0.0, 0.0]\n\
+        max_m = [0.2, 0.2]\nopen = [\"+y\"]\ncondition = \"free-slip\"\n";
+
+    fn tank() -> Simulation<2> {
+        let case = Case::from_toml(TANK, Path::new("t.toml")).expect("case");
+        rheosph_engine::run::build::<2>(&case, Path::new("t.toml")).expect("build")
+    }
+
+    #[test]
+    fn pressure_noise_on_hand_made_fields() {
+        let mut sim = tank();
+        let n = sim.n_fluid();
+        assert_eq!(n, 200);
+        // A uniform pressure: no tension, no deviation.
+        for d in sim.derived.iter_mut() {
+            d.p = 1000.0;
+        }
+        let u = pressure_noise(&sim);
+        assert_eq!(u.tension_share, 0.0);
+        assert!(u.rms_deviation_pa < 1e-9, "{u:?}");
+        // Height 0.09 m between the lowest and the highest particle centre.
+        assert!((u.hydrostatic_pa - 1000.0 * 9.81 * 0.09).abs() < 1e-6, "{u:?}");
+        // The hydrostatic field: smooth (a linear field's Shepard average is off only at the
+        // free surface and the floor, by a fraction of rho g h).
+        let top = 0.095;
+        for i in 0..n {
+            sim.derived[i].p = 1000.0 * 9.81 * (top - sim.setup.fluid.x[i][1]);
+        }
+        let h = pressure_noise(&sim);
+        assert_eq!(h.tension_share, 0.0);
+        assert!(h.relative < 0.05, "{h:?}");
+        // A checkerboard of +-500 Pa on top of it: every particle's own value is off its
+        // neighbourhood's by nearly 500 Pa, and half the particles are in tension where the
+        // hydrostatic part is small.
+        for i in 0..n {
+            let x = sim.setup.fluid.x[i];
+            let k = ((x[0] / 0.01).floor() as i64 + (x[1] / 0.01).floor() as i64).rem_euclid(2);
+            sim.derived[i].p = if k == 0 { 500.0 } else { -500.0 };
+        }
+        let c = pressure_noise(&sim);
+        assert!((c.tension_share - 0.5).abs() < 1e-12, "{c:?}");
+        assert!(c.rms_deviation_pa > 250.0 && c.rms_deviation_pa < 500.0, "{c:?}");
+        assert!(c.relative > 0.25, "{c:?}");
+    }
+
+    #[test]
+    fn run_keys_share_what_a_case_does_not_read() {
+        let a = Combo::shipped();
+        let mut b = a.clone();
+        b.sigma_n = SigmaNMode::Pressure;
+        b.unloading = UnloadingReading::RegularisedPlug;
+        assert_eq!(a.run_key("series1_bingham"), b.run_key("series1_bingham"));
+        assert_ne!(a.run_key("series1_vgm"), b.run_key("series1_vgm"));
+        let mut c = a.clone();
+        c.slip_law = SlipLaw::PaSOverDelta;
+        assert_eq!(a.run_key("series2_vgm_noslip"), c.run_key("series2_vgm_noslip"));
+        assert_ne!(a.run_key("series2_vgm"), c.run_key("series2_vgm"));
+        assert_ne!(a.run_key("series2_bingham"), c.run_key("series2_bingham"));
+    }
+
+    #[test]
+    fn combos_apply_to_the_shipped_cases() {
+        let mut c = Combo::shipped();
+        c.slip_law = SlipLaw::PaSOverDelta;
+        c.unloading = UnloadingReading::StressSwitch;
+        c.failure_sigma_n = FailureSigmaN::Table2;
+        c.sigma_n = SigmaNMode::OverburdenSurcharge;
+        c.density_diffusion = 0.1;
+        c.channel_length_m = 0.65;
+        for (name, mut cf) in shipped_cases() {
+            c.apply(&mut cf, 0.01);
+            let file = PathBuf::from(format!("cases/lflow/{name}.toml"));
+            let input = cf.run_input(&file).expect("valid case");
+            rheosph_engine::setup::Setup::<2>::new(&input.case, &file)
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!(has_slip(&cf), !name.contains("noslip"));
+        }
+    }
+}
