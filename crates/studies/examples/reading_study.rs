@@ -88,16 +88,20 @@ fn main() {
             let t_end: f64 = a[3].parse().expect("end time");
             println!("| case | density diffusion | t (s) | particles | in tension | rms(p - <p>) (Pa) | rho0 g H (Pa) | ratio |");
             println!("|---|---|---|---|---|---|---|---|");
-            let row = |case: &str, dd: f64, t: f64, p: &rheosph_studies::lflow::reading_study::PressureNoise| {
-                println!(
-                    "| {case} | {dd} | {t:.3} | {} | {:.1} % | {:.0} | {:.0} | {:.3} |",
-                    p.n,
-                    100.0 * p.tension_share,
-                    p.rms_deviation_pa,
-                    p.hydrostatic_pa,
-                    p.relative
-                );
-            };
+            let row =
+                |case: &str,
+                 dd: f64,
+                 t: f64,
+                 p: &rheosph_studies::lflow::reading_study::PressureNoise| {
+                    println!(
+                        "| {case} | {dd} | {t:.3} | {} | {:.1} % | {:.0} | {:.0} | {:.3} |",
+                        p.n,
+                        100.0 * p.tension_share,
+                        p.rms_deviation_pa,
+                        p.hydrostatic_pa,
+                        p.relative
+                    );
+                };
             for dd in [0.0, 0.1] {
                 let mut sim = build_dam_break(dd).expect("dam break");
                 let v = pressure_noise_at(&mut sim, &[0.0025, 0.05, 0.1, 0.19]);

@@ -310,9 +310,8 @@ pub fn shipped_cases() -> Vec<(String, CaseFile)> {
     CASES
         .iter()
         .map(|(name, text)| {
-            let mut cf =
-                CaseFile::from_toml(text, Path::new(&format!("cases/lflow/{name}.toml")))
-                    .expect("shipped case parses");
+            let mut cf = CaseFile::from_toml(text, Path::new(&format!("cases/lflow/{name}.toml")))
+                .expect("shipped case parses");
             cf.case.name = Some(name.to_string());
             (name.to_string(), cf)
         })
@@ -382,7 +381,10 @@ pub fn score(runs: &BTreeMap<String, RunResult>) -> Vec<Statement> {
         pass: d1 >= 0.05,
     });
     for k in 1..=2 {
-        let (v, b) = (d(&format!("series{k}_vgm")), d(&format!("series{k}_bingham")));
+        let (v, b) = (
+            d(&format!("series{k}_vgm")),
+            d(&format!("series{k}_bingham")),
+        );
         let r = v / b;
         out.push(Statement {
             key: if k == 1 { "V>B 1" } else { "V>B 2" },
@@ -528,7 +530,9 @@ pub fn run_study(combos: &[Combo], dx_m: f64, jobs: usize, out_dir: &Path) -> St
                     r.distance_m,
                     r.stop_s.map_or("-".into(), |t| format!("{t:.2} s")),
                     r.wall_s,
-                    r.error.as_deref().map_or(String::new(), |e| format!(" ERROR {e}"))
+                    r.error
+                        .as_deref()
+                        .map_or(String::new(), |e| format!(" ERROR {e}"))
                 );
                 *results[k].lock().expect("slot") = Some(r);
             });
@@ -549,7 +553,11 @@ pub fn run_study(combos: &[Combo], dx_m: f64, jobs: usize, out_dir: &Path) -> St
     for c in combos {
         let runs: BTreeMap<String, RunResult> = cases
             .iter()
-            .filter_map(|(name, _)| by_key.get(&c.run_key(name)).map(|r| (name.clone(), r.clone())))
+            .filter_map(|(name, _)| {
+                by_key
+                    .get(&c.run_key(name))
+                    .map(|r| (name.clone(), r.clone()))
+            })
             .collect();
         let st = score(&runs);
         out.combos.push((c.clone(), runs, st));
@@ -782,7 +790,10 @@ mod tests {
         assert_eq!(u.tension_share, 0.0);
         assert!(u.rms_deviation_pa < 1e-9, "{u:?}");
         // Height 0.09 m between the lowest and the highest particle centre.
-        assert!((u.hydrostatic_pa - 1000.0 * 9.81 * 0.09).abs() < 1e-6, "{u:?}");
+        assert!(
+            (u.hydrostatic_pa - 1000.0 * 9.81 * 0.09).abs() < 1e-6,
+            "{u:?}"
+        );
         // The hydrostatic field: smooth (a linear field's Shepard average is off only at the
         // free surface and the floor, by a fraction of rho g h).
         let top = 0.095;
@@ -802,7 +813,10 @@ mod tests {
         }
         let c = pressure_noise(&sim);
         assert!((c.tension_share - 0.5).abs() < 1e-12, "{c:?}");
-        assert!(c.rms_deviation_pa > 250.0 && c.rms_deviation_pa < 500.0, "{c:?}");
+        assert!(
+            c.rms_deviation_pa > 250.0 && c.rms_deviation_pa < 500.0,
+            "{c:?}"
+        );
         assert!(c.relative > 0.25, "{c:?}");
     }
 
@@ -816,7 +830,10 @@ mod tests {
         assert_ne!(a.run_key("series1_vgm"), b.run_key("series1_vgm"));
         let mut c = a.clone();
         c.slip_law = SlipLaw::PaSOverDelta;
-        assert_eq!(a.run_key("series2_vgm_noslip"), c.run_key("series2_vgm_noslip"));
+        assert_eq!(
+            a.run_key("series2_vgm_noslip"),
+            c.run_key("series2_vgm_noslip")
+        );
         assert_ne!(a.run_key("series2_vgm"), c.run_key("series2_vgm"));
         assert_ne!(a.run_key("series2_bingham"), c.run_key("series2_bingham"));
     }
