@@ -87,6 +87,12 @@ pub struct RunSummary {
     pub flowed: bool,
     /// `flow_distance_m` at the end of the run (m).
     pub final_flow_distance_m: f64,
+    /// Why the run ended before its end time: the message of the stop rule that ended it
+    /// (an observer's [`Control::Stop`], e.g. the L-flow's "flow stopped at 2.50 s (flow
+    /// velocity below 0.015 m/s)"); None: it ran to the end time.
+    pub stop_reason: Option<String>,
+    /// The end time the run was given (s): the case's or `--end-time`.
+    pub end_time_s: f64,
     /// The case as read ([`RunInput::as_given`]).
     pub case: serde_json::Value,
 }
@@ -103,6 +109,10 @@ pub struct RunInput {
     pub as_given: serde_json::Value,
     /// How `flow_distance_m` and the flow stop are measured.
     pub flow: FlowMeasure,
+    /// The stop rule a study installs beside the run (an observer that may end it before its
+    /// end time), in words for messages, e.g. "ends at flow stop"; None: the run goes to its
+    /// end time.
+    pub stop_rule: Option<String>,
 }
 
 impl RunInput {
@@ -114,6 +124,7 @@ impl RunInput {
             file: file.to_path_buf(),
             as_given: serde_json::to_value(case).unwrap_or_default(),
             flow: FlowMeasure::default(),
+            stop_rule: None,
         }
     }
 }
@@ -157,6 +168,9 @@ pub enum Ending {
 /// What watches a run: stop rules, progress bars, recorders of a study. Every method has a
 /// default that does nothing.
 pub trait RunObserver: Send {
+    /// Once, before the first step (a fresh run or a resumed one), with what is run and the
+    /// end time (s).
+    fn start(&mut self, _input: &RunInput, _end_time_s: f64) {}
     /// At every output time, after its row was written (and at the start of a fresh run);
     /// [`Control::Stop`] ends the run.
     fn output(&mut self, _obs: &Observation<'_>) -> Control {
@@ -186,6 +200,11 @@ impl<F: FnMut(&Observation<'_>) -> Control + Send> RunObserver for OnOutput<F> {
 pub struct Observers<'a>(pub Vec<&'a mut dyn RunObserver>);
 
 impl RunObserver for Observers<'_> {
+    fn start(&mut self, input: &RunInput, end_time_s: f64) {
+        for o in self.0.iter_mut() {
+            o.start(input, end_time_s);
+        }
+    }
     fn output(&mut self, obs: &Observation<'_>) -> Control {
         let mut verdict = Control::Continue;
         for o in self.0.iter_mut() {
@@ -537,6 +556,8 @@ fn run_dim<const D: usize>(
             (rec, ck.next_output_s, next_ckpt)
         }
     };
+    observer.start(input, end);
+    let mut stop_reason = None;
     let t_start = Instant::now();
     let steps0 = sim.step;
     let evals0 = sim.force_evals;
@@ -595,7 +616,8 @@ fn run_dim<const D: usize>(
             while next_out <= sim.time_s + 1e-12 {
                 next_out += interval;
             }
-            if let Control::Stop(_) = verdict {
+            if let Control::Stop(why) = verdict {
+                stop_reason = Some(why);
                 break;
             }
         }
@@ -646,6 +668,8 @@ fn run_dim<const D: usize>(
         flow_stop_time_s: rec.flow_stop_time_s,
         flowed: rec.flowed(input.flow.stop_speed_m_s),
         final_flow_distance_m: rec.rows.last().map_or(0.0, |r| r.flow_distance_m),
+        stop_reason,
+        end_time_s: end,
         case: input.as_given.clone(),
     };
     let json =
@@ -667,8 +691,18 @@ pub struct CheckReport {
     pub first_dt_s: f64,
     /// Which limit sets it.
     pub first_dt_limit: String,
-    /// Estimated steps to the end time.
+    /// Estimated steps to the end time: the mean of `estimated_steps_range`.
     pub estimated_steps: f64,
+    /// The steps to the end time at the first time step all along, and at the step the rule
+    /// gives if the particles moved at `flow_speed_m_s` (the flow's speed shortens the Courant
+    /// or velocity limit); each with the steps shortened to land on every output time, as the
+    /// run loop does.
+    pub estimated_steps_range: (f64, f64),
+    /// The speed of the second bound (m/s): the largest of the free-fall speed over the
+    /// fluid's height, `sqrt(2 |g| H)`, the initial particle speeds and the wall speeds.
+    pub flow_speed_m_s: f64,
+    /// The end time the estimate is for (s).
+    pub end_time_s: f64,
     /// Sound speed (m/s).
     pub sound_speed_m_s: f64,
     /// Material model.
@@ -681,19 +715,91 @@ pub fn check_file(path: &Path) -> Result<CheckReport, RunError> {
     check_case(&case, path)
 }
 
+/// Steps of a run from 0 to `end_s` at a constant natural step `dt_s`, with outputs every
+/// `interval_s`: the run loop's targets (every output time, then the end time) and the
+/// landing rule of `Simulation::choose_step` (a step that would pass its target is cut to
+/// it; one that would leave less than half a step before it is halved).
+pub fn steps_with_outputs(end_s: f64, interval_s: f64, dt_s: f64) -> f64 {
+    if !(dt_s > 0.0 && dt_s.is_finite() && end_s > 0.0) {
+        return f64::INFINITY;
+    }
+    if !(interval_s > 0.0) || end_s / dt_s > 5.0e7 {
+        return (end_s / dt_s).ceil();
+    }
+    let (mut t, mut next, mut n) = (0.0f64, interval_s, 0u64);
+    while t < end_s - 1e-12 {
+        let target = next.min(end_s);
+        let dt = if t + dt_s > target {
+            (target - t).max(0.0)
+        } else if t + 1.5 * dt_s > target {
+            0.5 * (target - t)
+        } else {
+            dt_s
+        };
+        t += dt;
+        n += 1;
+        while next <= t + 1e-12 {
+            next += interval_s;
+        }
+    }
+    n as f64
+}
+
+/// The speed the upper bound of `rheosph check`'s estimate assumes (m/s): the largest of the
+/// free-fall speed over the fluid's height along gravity, the initial particle speeds and
+/// the speeds of the moving walls.
+fn flow_speed<const D: usize>(sim: &Simulation<D>) -> f64 {
+    let s = &sim.setup;
+    let g = s.gravity.norm();
+    let fall = if g > 0.0 {
+        let e = s.gravity / g;
+        let (lo, hi) = s
+            .fluid
+            .x
+            .iter()
+            .map(|x| x.dot(&e))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| {
+                (a.min(y), b.max(y))
+            });
+        if hi > lo {
+            (2.0 * g * (hi - lo + s.dx)).sqrt()
+        } else {
+            0.0
+        }
+    } else {
+        0.0
+    };
+    let fluid = s.fluid.v.iter().map(|v| v.norm()).fold(0.0, f64::max);
+    let walls = s
+        .wall_motion
+        .iter()
+        .flatten()
+        .map(|m| m.velocity.norm())
+        .fold(0.0, f64::max);
+    fall.max(fluid).max(walls)
+}
+
 /// Validates a parsed case and estimates its cost without running it.
 pub fn check_case(case: &Case, path: &Path) -> Result<CheckReport, RunError> {
     let dim = dimension_of(case, path).map_err(RunError::Case)?;
     fn go<const D: usize>(case: &Case, path: &Path) -> Result<CheckReport, RunError> {
         let sim = build::<D>(case, path)?;
         let (dt, lim) = sim.next_dt();
+        let u = flow_speed(&sim);
+        let (dt_moving, _) = sim.dt_at_speed(u);
+        let (end, every) = (case.end_time_s, case.output_interval_s);
+        let low = steps_with_outputs(end, every, dt);
+        let high = steps_with_outputs(end, every, dt_moving.min(dt)).max(low);
         Ok(CheckReport {
             dimension: D,
             fluid_particles: sim.n_fluid(),
             wall_particles: sim.setup.walls.len(),
             first_dt_s: dt,
             first_dt_limit: lim.name().into(),
-            estimated_steps: case.end_time_s / dt,
+            estimated_steps: 0.5 * (low + high),
+            estimated_steps_range: (low, high),
+            flow_speed_m_s: u,
+            end_time_s: end,
             sound_speed_m_s: sim.setup.eos.c0_m_s,
             model: sim.setup.rheology.name().into(),
         })

@@ -2,9 +2,12 @@
 
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use rheosph_engine::run::{Ending, Progress, RunObserver, RunOptions};
+use rheosph_engine::run::{Ending, Progress, RunInput, RunObserver, RunOptions};
 use rheosph_studies::bench::{run_bench, run_lflow_bench, BenchOptions, LflowBenchOptions};
-use rheosph_studies::runs::{check_file, resume_dir, run_file};
+use rheosph_studies::case_file::{with_overrides, Override};
+use rheosph_studies::runs::{
+    check_file_with, num, result_line, result_lines, resume_dir_with, run_file_with,
+};
 use rheosph_studies::validation::runner::{run_validate, ValidateOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -16,9 +19,26 @@ use std::process::ExitCode;
     about = "SPH simulator of fresh concrete and mortar flow"
 )]
 struct Cli {
+    /// No progress bar, and the result in one line: `run` prints one line at the end (why
+    /// the run ended, what came out, where the outputs are), `check` one line. Accepted by
+    /// every command; `lflow`, `validate` and `bench` still print their per-run lines.
+    #[arg(long, global = true)]
+    quiet: bool,
+    /// Worker threads. `run` and `validate`: default all cores; `lflow`: threads of each run
+    /// (default: the cores divided by --jobs); `bench --implicit`: default 2. Not used by
+    /// `check`; refused by `bench` without --implicit (it times 1 and 2 threads).
+    #[arg(long, global = true, value_name = "N")]
+    threads: Option<usize>,
     #[command(subcommand)]
     command: Command,
 }
+
+/// Help of `--set`, shared by the commands that take it.
+const SET_HELP: &str = "Override a key of the case file (repeatable): a dotted key path and a \
+TOML value, applied to the file before it is read, so a bad key or value is refused as in the \
+file. E.g. --set sph.density_diffusion=0.1 --set lflow.channel_length_m=0.65 \
+--set material.unloading='\"regularised-plug\"' (a string value keeps its quotes); \
+walls.0.condition picks the first [[walls]] entry";
 
 #[derive(Subcommand)]
 enum Command {
@@ -44,21 +64,19 @@ enum Command {
         /// Continue the run in DIR from its latest checkpoint, appending to its outputs.
         #[arg(long, value_name = "DIR")]
         resume: Option<PathBuf>,
-        /// Worker threads (default: all cores).
-        #[arg(long)]
-        threads: Option<usize>,
-        /// No progress bar.
-        #[arg(long)]
-        quiet: bool,
         /// Override the end time of the case (s).
         #[arg(long)]
         end_time: Option<f64>,
+        #[arg(long = "set", value_name = "KEY=VALUE", help = SET_HELP)]
+        set: Vec<String>,
     },
     /// Validate a case and print particle counts, the first time step and its limit, and the
     /// estimated number of steps, without running it.
     Check {
         /// The case file (TOML).
         case: PathBuf,
+        #[arg(long = "set", value_name = "KEY=VALUE", help = SET_HELP)]
+        set: Vec<String>,
     },
     /// Benchmark the reference 2D dam break (cases/bench_dam_break_2d.toml) with 1 and 2
     /// threads: time to solution at 20k particles, throughput at 80k and 320k; writes
@@ -80,9 +98,6 @@ enum Command {
         /// time from a timed sample; writes bench_lflow.md and bench_lflow.json.
         #[arg(long)]
         implicit: bool,
-        /// With --implicit: worker threads (default 2).
-        #[arg(long, default_value_t = 2)]
-        threads: usize,
         /// With --implicit: cap of simulated time (s) (default: the case's 10 s).
         #[arg(long)]
         max_time: Option<f64>,
@@ -120,41 +135,81 @@ enum Command {
         /// Only these cases (repeatable), e.g. --only series1_vgm.
         #[arg(long)]
         only: Vec<String>,
+        /// Applied to all nine cases (before --dx and --end-time).
+        #[arg(long = "set", value_name = "KEY=VALUE", help = SET_HELP)]
+        set: Vec<String>,
     },
 }
 
-/// The progress bar of `rheosph run` (hidden with `--quiet`).
-struct Bar(ProgressBar);
+/// The progress bar of `rheosph run` (hidden with `--quiet`). When the case has a stop rule
+/// (the L-flow's `stop_when_arrested`) it says that the end time is an upper bound.
+struct Bar {
+    bar: ProgressBar,
+    stop_rule: Option<String>,
+}
 
 impl Bar {
     fn new(quiet: bool) -> Self {
-        if quiet {
-            return Bar(ProgressBar::hidden());
+        let bar = if quiet {
+            ProgressBar::hidden()
+        } else {
+            let b = ProgressBar::new(1000);
+            b.set_style(Self::style("ETA {eta}"));
+            b
+        };
+        Bar {
+            bar,
+            stop_rule: None,
         }
-        let b = ProgressBar::new(1000);
-        b.set_style(
-            ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:30} {msg} ETA {eta}")
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
-        Bar(b)
+    }
+
+    fn style(eta: &str) -> ProgressStyle {
+        ProgressStyle::with_template(&format!(
+            "{{spinner}} [{{elapsed_precise}}] {{bar:30}} {{msg}} {eta}"
+        ))
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
     }
 }
 
 impl RunObserver for Bar {
+    fn start(&mut self, input: &RunInput, _end_time_s: f64) {
+        self.stop_rule = input.stop_rule.clone();
+        if self.stop_rule.is_some() {
+            self.bar.set_style(Self::style("ETA at most {eta}"));
+        }
+    }
     fn progress(&mut self, p: &Progress) {
-        self.0
+        self.bar
             .set_position(((p.time_s / p.end_time_s) * 1000.0) as u64);
-        self.0.set_message(format!(
-            "t = {:.4} s / {:.4} s, step {}, dt {:.2e} s ({})",
-            p.time_s, p.end_time_s, p.step, p.dt_s, p.dt_limit
+        let time = match &self.stop_rule {
+            Some(rule) => format!(
+                "t = {} s of at most {} s ({rule})",
+                num(p.time_s, 3),
+                num(p.end_time_s, 4)
+            ),
+            None => format!("t = {} s / {} s", num(p.time_s, 3), num(p.end_time_s, 4)),
+        };
+        self.bar.set_message(format!(
+            "{time}, step {}, dt {} s {}",
+            p.step,
+            format!("{:.2e}", p.dt_s),
+            p.dt_limit
         ));
     }
     fn finish(&mut self, how: Ending) {
         match how {
-            Ending::Done => self.0.finish_and_clear(),
-            Ending::Abandoned => self.0.abandon(),
+            Ending::Done => self.bar.finish_and_clear(),
+            Ending::Abandoned => self.bar.abandon(),
         }
     }
+}
+
+/// The `--set` overrides, or the exit status 2 with the message printed.
+fn overrides(set: &[String]) -> Result<Vec<Override>, ExitCode> {
+    Override::parse_all(set).map_err(|e| {
+        eprintln!("error: {e}");
+        ExitCode::from(2)
+    })
 }
 
 /// Ctrl-C, SIGTERM and SIGHUP ask the run to stop after the current step (the `ctrlc` crate
@@ -166,6 +221,7 @@ fn install_interrupt_handler() -> Result<(), String> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    let (quiet, threads) = (cli.quiet, cli.threads);
     match cli.command {
         Command::Run {
             case,
@@ -173,10 +229,13 @@ fn main() -> ExitCode {
             overwrite,
             checkpoint_every,
             resume,
-            threads,
-            quiet,
             end_time,
+            set,
         } => {
+            let sets = match overrides(&set) {
+                Ok(o) => o,
+                Err(code) => return code,
+            };
             if let Err(e) = install_interrupt_handler() {
                 eprintln!("warning: {e}; Ctrl-C will stop the run without a checkpoint");
             }
@@ -190,8 +249,8 @@ fn main() -> ExitCode {
             };
             let mut bar = Bar::new(quiet);
             let result = match (&resume, &case) {
-                (Some(dir), case) => resume_dir(dir, case.as_deref(), &opts, &mut bar),
-                (None, Some(case)) => run_file(case, &opts, &mut bar),
+                (Some(dir), case) => resume_dir_with(dir, case.as_deref(), &sets, &opts, &mut bar),
+                (None, Some(case)) => run_file_with(case, &sets, &opts, &mut bar),
                 (None, None) => {
                     eprintln!("error: give a case file, or --resume DIR");
                     return ExitCode::from(2);
@@ -199,16 +258,12 @@ fn main() -> ExitCode {
             };
             match result {
                 Ok(s) => {
-                    if !quiet {
-                        eprintln!(
-                            "{}: {} fluid particles, {} steps, {:.2} s wall time, {:.3e} particle-steps/s; outputs in {}",
-                            s.case_name,
-                            s.fluid_particles,
-                            s.steps,
-                            s.wall_time_s,
-                            s.particle_steps_per_s,
-                            out.display()
-                        );
+                    if quiet {
+                        println!("{}", result_line(&s, &out));
+                    } else {
+                        for l in result_lines(&s, &out) {
+                            println!("{l}");
+                        }
                     }
                     ExitCode::SUCCESS
                 }
@@ -218,34 +273,63 @@ fn main() -> ExitCode {
                 }
             }
         }
-        Command::Check { case } => match check_file(&case) {
-            Ok(r) => {
-                println!("case: {} ({}D, {})", case.display(), r.dimension, r.model);
-                println!("fluid particles: {}", r.fluid_particles);
-                println!("wall particles: {}", r.wall_particles);
-                println!("sound speed: {:.4} m/s", r.sound_speed_m_s);
-                println!(
-                    "first time step: {:.4e} s (set by the {} limit)",
-                    r.first_dt_s, r.first_dt_limit
-                );
-                println!("estimated steps: {:.3e}", r.estimated_steps);
-                ExitCode::SUCCESS
+        Command::Check { case, set } => {
+            let sets = match overrides(&set) {
+                Ok(o) => o,
+                Err(code) => return code,
+            };
+            match check_file_with(&case, &sets) {
+                Ok((r, stop_rule)) => {
+                    let (low, high) = r.estimated_steps_range;
+                    if quiet {
+                        println!(
+                            "{}: {} fluid and {} wall particles, first time step {} s ({}), about {} steps to {} s",
+                            case.display(),
+                            r.fluid_particles,
+                            r.wall_particles,
+                            num(r.first_dt_s, 3),
+                            r.first_dt_limit,
+                            num(r.estimated_steps, 2),
+                            num(r.end_time_s, 4)
+                        );
+                        return ExitCode::SUCCESS;
+                    }
+                    println!("case: {} ({}D, {})", case.display(), r.dimension, r.model);
+                    println!("fluid particles: {}", r.fluid_particles);
+                    println!("wall particles: {}", r.wall_particles);
+                    println!("sound speed: {:.4} m/s", r.sound_speed_m_s);
+                    println!(
+                        "first time step: {:.4e} s (set by the {} limit)",
+                        r.first_dt_s, r.first_dt_limit
+                    );
+                    println!(
+                        "estimated steps: {:.3e} to the end time {} s ({:.3e} at the first time step, {:.3e} if the flow reaches {} m/s; outputs landed on)",
+                        r.estimated_steps,
+                        num(r.end_time_s, 4),
+                        low,
+                        high,
+                        num(r.flow_speed_m_s, 2)
+                    );
+                    if let Some(rule) = stop_rule {
+                        println!("the run may end earlier: it {rule} (lflow.stop_when_arrested)");
+                    }
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::from(e.exit_code() as u8)
+                }
             }
-            Err(e) => {
-                eprintln!("error: {e}");
-                ExitCode::from(e.exit_code() as u8)
-            }
-        },
+        }
         Command::Bench {
             out,
             implicit: true,
-            threads,
             max_time,
             explicit_steps,
             ..
         } => match run_lflow_bench(&LflowBenchOptions {
             out_dir: out,
-            threads,
+            threads: threads.unwrap_or(2),
             max_time_s: max_time,
             explicit_steps,
         }) {
@@ -257,34 +341,54 @@ fn main() -> ExitCode {
         },
         Command::Bench {
             out, quick, repeat, ..
-        } => match run_bench(&BenchOptions {
-            out_dir: out,
-            quick,
-            repeat: repeat as usize,
-        }) {
-            Ok(_) => ExitCode::SUCCESS,
-            Err(e) => {
-                eprintln!("error: {e}");
-                ExitCode::FAILURE
+        } => {
+            if threads.is_some() {
+                eprintln!(
+                    "error: --threads: `rheosph bench` times 1 and 2 threads; --threads applies to bench --implicit"
+                );
+                return ExitCode::from(2);
             }
-        },
+            match run_bench(&BenchOptions {
+                out_dir: out,
+                quick,
+                repeat: repeat as usize,
+            }) {
+                Ok(_) => ExitCode::SUCCESS,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::FAILURE
+                }
+            }
+        }
         Command::Lflow {
             out,
             dx,
             end_time,
             jobs,
             only,
+            set,
         } => {
+            let sets = match overrides(&set) {
+                Ok(o) => o,
+                Err(code) => return code,
+            };
             let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+            let jobs = jobs.unwrap_or(cores).max(1);
             let opts = rheosph_studies::lflow::report::LflowOptions {
                 out_dir: out.clone(),
                 dx_m: dx,
                 end_time_s: end_time,
-                jobs: jobs.unwrap_or(cores).max(1),
-                threads_per_job: (cores / jobs.unwrap_or(cores).max(1)).max(1),
+                jobs,
+                threads_per_job: threads.unwrap_or(cores / jobs).max(1),
                 only,
             };
-            match rheosph_studies::lflow::report::run_lflow(&opts) {
+            // Every case is read and set up before the first run starts, so that a bad --set
+            // (or --dx) is refused at once, with exit status 2.
+            if let Err(e) = with_overrides(&sets, || lflow_check(&opts)) {
+                eprintln!("error: {e}");
+                return ExitCode::from(2);
+            }
+            match with_overrides(&sets, || rheosph_studies::lflow::report::run_lflow(&opts)) {
                 Ok(_) => {
                     println!("report: {}", out.join("report.md").display());
                     ExitCode::SUCCESS
@@ -295,13 +399,27 @@ fn main() -> ExitCode {
                 }
             }
         }
-        Command::Validate { out, quick } => match run_validate(&ValidateOptions::new(out, quick)) {
-            Ok(r) if r.all_pass() => ExitCode::SUCCESS,
-            Ok(_) => ExitCode::FAILURE,
-            Err(e) => {
-                eprintln!("error: {e}");
-                ExitCode::FAILURE
+        Command::Validate { out, quick } => {
+            let mut opts = ValidateOptions::new(out, quick);
+            opts.threads = threads;
+            match run_validate(&opts) {
+                Ok(r) if r.all_pass() => ExitCode::SUCCESS,
+                Ok(_) => ExitCode::FAILURE,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::FAILURE
+                }
             }
-        },
+        }
     }
+}
+
+/// Reads and sets up the study's cases (as `rheosph check` does) without running them.
+fn lflow_check(opts: &rheosph_studies::lflow::report::LflowOptions) -> Result<(), String> {
+    for (name, cf) in rheosph_studies::lflow::report::cases(opts)? {
+        let file = PathBuf::from(format!("cases/lflow/{name}.toml"));
+        let input = cf.run_input(&file).map_err(|e| e.to_string())?;
+        rheosph_engine::run::check_case(&input.case, &file).map_err(|e| e.to_string())?;
+    }
+    Ok(())
 }

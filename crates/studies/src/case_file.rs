@@ -530,6 +530,9 @@ impl CaseFile {
                 stop_speed_m_s: m.stop_speed_m_s,
                 armed_from_s: m.gate_open_s,
             },
+            stop_rule: m
+                .stop_when_arrested
+                .then(|| "ends at flow stop or at the end wall".to_string()),
         })
     }
 }

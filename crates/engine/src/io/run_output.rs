@@ -9,6 +9,7 @@ use crate::measure::{
     bulk, failed_means, flow_distance_with, front_with, interpolate, neighbour_counts, FlowMeasure,
     FlowOrigin, FlowStop,
 };
+use crate::model::rheology::Rheology;
 use crate::solver::Simulation;
 use std::fmt::Write as _;
 use std::io;
@@ -40,9 +41,13 @@ pub struct Row {
     /// Rate of change of `flow_distance_m` (m/s), backward difference over the last
     /// [`FLOW_VELOCITY_WINDOW_S`] (or one output interval if longer).
     pub flow_velocity_m_s: f64,
-    /// Mean tau_f* (Pa) over failed particles moving faster than the flow-stop speed (Fig. 12).
+    /// Mean tau_f* (Pa) over failed particles moving faster than the flow-stop speed (Fig. 12);
+    /// for the other models over every particle moving faster than it. NaN when no particle
+    /// qualifies (a flow at rest, a VGM material that has not failed): `timeseries.csv` then
+    /// has an empty field, `summary.json` `null`.
     pub mean_tau_f_star_pa: f64,
-    /// Mean eta_t (Pa s) over the same particles (Fig. 12).
+    /// Mean eta_t (Pa s) over the same particles (Fig. 12); NaN, written as an empty field,
+    /// when there are none.
     pub mean_eta_t_pa_s: f64,
     /// Total momentum, `dimension` components (kg m/s; per metre of depth in 2D).
     pub momentum_kg_m_s: Vec<f64>,
@@ -89,6 +94,52 @@ pub fn timeseries_header(dimension: usize) -> String {
         ",potential_energy_J,total_energy_J,viscosity_iterations,viscosity_residual,picard_passes,pressure_iterations,pressure_residual",
     );
     h
+}
+
+/// Which of the model-dependent particle fields a material model has, so that a snapshot
+/// carries no field that is zero by construction: `sigma_n` where the rheology uses it (VGM),
+/// `tau_f_star` where it has a yield stress (Bingham, Herschel-Bulkley, VGM), `theta` and
+/// `failed` for the VGM's state. The other fields (`velocity`, `pressure`, `density`,
+/// `gamma_dot`, `viscosity`, `tau`, `eta_t`, `id`) are written for every model, and every field
+/// keeps its name and its place in the order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ModelFields {
+    /// `sigma_n`.
+    pub sigma_n: bool,
+    /// `tau_f_star`.
+    pub yield_stress: bool,
+    /// `theta` and `failed`.
+    pub vgm_state: bool,
+}
+
+impl ModelFields {
+    /// The fields of a model.
+    pub fn of(rheology: &Rheology) -> Self {
+        Self {
+            sigma_n: rheology.uses_sigma_n(),
+            yield_stress: !matches!(rheology, Rheology::Newtonian(_)),
+            vgm_state: matches!(rheology, Rheology::Vgm(_)),
+        }
+    }
+
+    /// The names of the particle fields written for the model, in file order.
+    pub fn names(&self) -> Vec<&'static str> {
+        let on = [
+            ("velocity", true),
+            ("pressure", true),
+            ("density", true),
+            ("gamma_dot", true),
+            ("viscosity", true),
+            ("tau", true),
+            ("sigma_n", self.sigma_n),
+            ("tau_f_star", self.yield_stress),
+            ("eta_t", true),
+            ("theta", self.vgm_state),
+            ("failed", self.vgm_state),
+            ("id", true),
+        ];
+        on.into_iter().filter_map(|(n, b)| b.then_some(n)).collect()
+    }
 }
 
 /// What a [`Recorder`] must carry over a checkpoint to continue its outputs exactly.
@@ -370,10 +421,18 @@ impl Recorder {
         let mut csv = String::with_capacity(160 * (self.rows.len() + 1));
         csv.push_str(&timeseries_header(self.dimension));
         csv.push('\n');
+        // The Fig. 12 means are empty fields when no particle qualifies (NaN in the row).
+        let mean = |x: f64| {
+            if x.is_nan() {
+                String::new()
+            } else {
+                format!("{x:.9e}")
+            }
+        };
         for r in &self.rows {
             let _ = write!(
                 csv,
-                "{:.9e},{},{:.6e},{},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e}",
+                "{:.9e},{},{:.6e},{},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{},{}",
                 r.time_s,
                 r.step,
                 r.dt_s,
@@ -384,8 +443,8 @@ impl Recorder {
                 r.front_m,
                 r.flow_distance_m,
                 r.flow_velocity_m_s,
-                r.mean_tau_f_star_pa,
-                r.mean_eta_t_pa_s
+                mean(r.mean_tau_f_star_pa),
+                mean(r.mean_eta_t_pa_s)
             );
             for m in &r.momentum_kg_m_s {
                 let _ = write!(csv, ",{m:.9e}");
@@ -440,7 +499,8 @@ impl Recorder {
             theta.push(f.state[i].theta_rad);
             failed.push(f.state[i].failed as i32);
         }
-        let fields = [
+        let names = ModelFields::of(&s.rheology).names();
+        let fields: Vec<Field<'_>> = [
             Field::vector("velocity", &vel),
             Field::scalar("pressure", &p),
             Field::scalar("density", &f.rho),
@@ -453,7 +513,10 @@ impl Recorder {
             Field::scalar("theta", &theta),
             Field::int("failed", &failed),
             Field::int("id", &id),
-        ];
+        ]
+        .into_iter()
+        .filter(|f| names.contains(&f.name))
+        .collect();
         let rel = format!("particles/particles_{tag}.vtu");
         write_vtu_at_time(&self.dir.join(&rel), sim.time_s, &pts, &fields)?;
         self.particles.push(sim.time_s, &rel);
@@ -476,5 +539,53 @@ impl Recorder {
             self.walls.write(&self.dir.join("walls.pvd"))?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::ModelFields;
+    use crate::model::rheology::presets::Preset;
+    use crate::model::rheology::{newtonian::Newtonian, Rheology};
+
+    /// Water has no yield stress, no sigma_n and no VGM state; Bingham adds its yield stress;
+    /// the VGM has every field, in the order of the files before per-model fields.
+    #[test]
+    fn particle_fields_follow_the_model() {
+        let water = ModelFields::of(&Rheology::Newtonian(Newtonian { mu_pa_s: 1e-3 })).names();
+        assert_eq!(
+            water,
+            [
+                "velocity",
+                "pressure",
+                "density",
+                "gamma_dot",
+                "viscosity",
+                "tau",
+                "eta_t",
+                "id"
+            ]
+        );
+        let bingham = ModelFields::of(&Rheology::Bingham(Preset::Series1.bingham(0.01))).names();
+        assert_eq!(bingham.len(), 9);
+        assert!(bingham.contains(&"tau_f_star") && !bingham.contains(&"theta"));
+        let vgm = ModelFields::of(&Rheology::Vgm(Preset::Series1.vgm())).names();
+        assert_eq!(
+            vgm,
+            [
+                "velocity",
+                "pressure",
+                "density",
+                "gamma_dot",
+                "viscosity",
+                "tau",
+                "sigma_n",
+                "tau_f_star",
+                "eta_t",
+                "theta",
+                "failed",
+                "id"
+            ]
+        );
     }
 }

@@ -359,6 +359,18 @@ impl<const D: usize> Simulation<D> {
         self.dt_from(&self.current_limits())
     }
 
+    /// The step of the same rule as [`Self::next_dt`] if the particles also moved at
+    /// `speed_m_s`: the speed is added to the one that sets the Courant limit of Eq. 25
+    /// (`c + mu_max`) or, with the implicit pressure, the velocity limit (`|v| + sqrt(|p| / rho)`);
+    /// the force, viscous and acoustic limits and `sph.max_dt_s` as they are. `rheosph check`
+    /// brackets its estimate of the steps with it.
+    pub fn dt_at_speed(&self, speed_m_s: f64) -> (f64, DtLimit) {
+        let mut l = self.current_limits();
+        let h = self.setup.kernel.smoothing_length();
+        l.courant_s = h / (h / l.courant_s + speed_m_s.max(0.0));
+        self.dt_from(&l)
+    }
+
     /// Whether the pressure is integrated implicitly (`scheme = "implicit"` with
     /// `sph.implicit.pressure = "implicit"`).
     pub fn pressure_implicit(&self) -> bool {

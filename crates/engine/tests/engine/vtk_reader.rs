@@ -1168,9 +1168,11 @@ fn pvd_times_and_files_read_back() {
     out.done();
 }
 
-/// The files of a short real run read back: 12 particle fields and 4 wall fields under
-/// their names, finite values, one vertex per particle, the layout check, and `.pvd` times
-/// matching each file's `TimeValue`.
+/// The files of a short real run read back: the particle fields of its model (water: no
+/// `sigma_n`, `tau_f_star`, `theta`, `failed`) and 4 wall fields under their names, finite
+/// values, one vertex per particle, the layout check, and `.pvd` times matching each file's
+/// `TimeValue`. Its `timeseries.csv` has empty Fig. 12 means in the `t = 0` row (nothing
+/// moves yet) and numbers once the water moves.
 #[test]
 fn real_run_files_read_back() {
     let out = OutDir::new("run");
@@ -1183,8 +1185,24 @@ fn real_run_files_read_back() {
     };
     rheosph_engine::run::run_file(&case, &opts)
         .unwrap_or_else(|e| panic!("rheosph run failed: {e}"));
+    let water: Vec<&str> = PARTICLE_FIELDS
+        .iter()
+        .copied()
+        .filter(|f| !["sigma_n", "tau_f_star", "theta", "failed"].contains(f))
+        .collect();
+    let ts = std::fs::read_to_string(out.path.join("timeseries.csv")).expect("timeseries");
+    let mut lines = ts.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    for col in ["mean_tau_f_star_Pa", "mean_eta_t_Pa_s"] {
+        let k = header.iter().position(|h| *h == col).expect("column");
+        assert_eq!(rows[0][k], "", "{col} at t = 0: {:?}", rows[0]);
+        let last = rows.last().expect("rows");
+        assert!(last[k].parse::<f64>().is_ok(), "{col}: {last:?}");
+        assert!(rows.iter().all(|r| r.len() == header.len()));
+    }
     for (pvd, fields) in [
-        ("particles.pvd", &PARTICLE_FIELDS[..]),
+        ("particles.pvd", &water[..]),
         ("walls.pvd", &WALL_FIELDS[..]),
     ] {
         let text = std::fs::read_to_string(out.path.join(pvd)).expect("read pvd");

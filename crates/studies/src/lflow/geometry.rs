@@ -271,14 +271,19 @@ impl rheosph_engine::run::RunObserver for LflowStop {
         if !m.stop_when_arrested {
             return Control::Continue;
         }
+        let num = crate::runs::num;
         if let Some(t) = obs.flow_stop_time_s {
             return Control::Stop(format!(
-                "flow stopped at {t} s (flow velocity below {} m/s)",
-                m.stop_speed_m_s
+                "flow stopped at {} s (flow velocity below {} m/s)",
+                num(t, 3),
+                num(m.stop_speed_m_s, 3)
             ));
         }
         if obs.row.flow_distance_m >= m.end_distance_m {
-            return Control::Stop("the front reached the end wall of the channel".into());
+            return Control::Stop(format!(
+                "the front reached the end wall of the channel at {} s",
+                num(obs.row.time_s, 3)
+            ));
         }
         Control::Continue
     }
