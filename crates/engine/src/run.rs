@@ -746,13 +746,20 @@ pub fn steps_with_outputs(end_s: f64, interval_s: f64, dt_s: f64) -> f64 {
 }
 
 /// The speed the upper bound of `rheosph check`'s estimate assumes (m/s): the largest of the
-/// free-fall speed over the fluid's height along gravity, the initial particle speeds and
-/// the speeds of the moving walls.
+/// free-fall speed over the fluid's height along gravity (its components along periodic axes
+/// left out: a body force along a periodic channel drives a flow whose speed viscosity sets),
+/// the initial particle speeds and the speeds of the moving walls.
 fn flow_speed<const D: usize>(sim: &Simulation<D>) -> f64 {
     let s = &sim.setup;
-    let g = s.gravity.norm();
+    let mut gravity = s.gravity;
+    for (k, periodic) in s.domain.periodic.iter().enumerate() {
+        if *periodic {
+            gravity[k] = 0.0;
+        }
+    }
+    let g = gravity.norm();
     let fall = if g > 0.0 {
-        let e = s.gravity / g;
+        let e = gravity / g;
         let (lo, hi) = s
             .fluid
             .x
@@ -807,5 +814,21 @@ pub fn check_case(case: &Case, path: &Path) -> Result<CheckReport, RunError> {
     match dim {
         2 => go::<2>(case, path),
         _ => go::<3>(case, path),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::steps_with_outputs;
+
+    /// The landing rule by hand, outputs every 0.1 s. dt 0.03 s: 0.03, 0.06, then a step of
+    /// 0.03 would leave 0.01 (under half a step), so the rest is split in two: 4 steps per
+    /// interval. dt 0.07 s: 0.07 would leave 0.03, so 0.05 twice: 2. dt 0.15 s: cut to 0.1: 1.
+    #[test]
+    fn steps_land_on_every_output() {
+        assert_eq!(steps_with_outputs(1.0, 0.1, 0.03), 40.0);
+        assert_eq!(steps_with_outputs(1.0, 0.1, 0.07), 20.0);
+        assert_eq!(steps_with_outputs(0.3, 0.1, 0.15), 3.0);
+        assert_eq!(steps_with_outputs(1.0, 0.1, 0.0), f64::INFINITY);
     }
 }

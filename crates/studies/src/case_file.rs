@@ -146,8 +146,8 @@ impl Override {
         }
         let parsed: Value = value.parse().map_err(|e: toml_edit::TomlError| {
             format!(
-                "--set {arg}: `{value}` is not a TOML value ({}); a string needs its quotes, \
-                 e.g. --set {key}='\"text\"'",
+                "--set {arg}: `{value}` is not a TOML value ({}); a string keeps its quotes: \
+                 --set {key}='\"text\"'",
                 e.message().replace('\n', " ").trim()
             )
         })?;
@@ -690,6 +690,7 @@ mod tests {
             ("dx_m", "KEY=VALUE"),
             ("sph..alpha=1", "dotted key path"),
             ("material.unloading=regularised-plug", "quotes"),
+            ("dx_m=", "not a TOML value"),
         ] {
             let e = Override::parse(arg).unwrap_err();
             assert!(e.contains(arg) && e.contains(says), "{e}");

@@ -45,6 +45,15 @@ pub fn num(x: f64, sig: usize) -> String {
     }
 }
 
+/// A length (m) as [`num`] writes it, below a micrometre as 0 (far below any resolution).
+fn metres(x: f64) -> String {
+    if x.abs() < 1e-6 {
+        "0".into()
+    } else {
+        num(x, 3)
+    }
+}
+
 /// The L-flow section of a summary's case (`case.lflow`), if the run was an L-flow.
 fn lflow_of(s: &RunSummary) -> Option<&serde_json::Map<String, serde_json::Value>> {
     s.case.get("lflow").and_then(|l| l.as_object())
@@ -87,7 +96,7 @@ pub fn outcome(s: &RunSummary) -> String {
     if lflow_of(s).is_some() {
         format!(
             "flow distance {} m past the gate at {} s (flow velocity {} m/s)",
-            num(s.final_flow_distance_m, 3),
+            metres(s.final_flow_distance_m),
             num(s.final_time_s, 3),
             num(r.flow_velocity_m_s, 2)
         )
@@ -99,8 +108,8 @@ pub fn outcome(s: &RunSummary) -> String {
             .unwrap_or("x");
         format!(
             "front at {axis} = {} m ({} m from its start), largest speed {} m/s at {} s",
-            num(r.front_m, 3),
-            num(s.final_flow_distance_m, 3),
+            metres(r.front_m),
+            metres(s.final_flow_distance_m),
             num(r.max_speed_m_s, 3),
             num(s.final_time_s, 3)
         )

@@ -145,3 +145,218 @@ fn run_writes_the_documented_outputs() {
         "{summary}"
     );
 }
+
+/// Runs the program with `args` and returns (status, stdout, stderr).
+fn cmd(args: &[&std::ffi::OsStr]) -> (i32, String, String) {
+    let out = bin().args(args).output().expect("run");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn shipped(name: &str) -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+        .join("cases")
+        .join(name)
+}
+
+/// The end of a run says why it ended, what came out and where the outputs are, in rounded
+/// numbers; with --quiet in exactly one line. `--set` reaches the case (dx 20 mm: 100
+/// particles) and --threads and --quiet go before or after the command.
+#[test]
+fn run_end_says_what_came_out() {
+    let case = shipped("hydrostatic_2d.toml");
+    let out_dir = std::env::temp_dir().join(format!("rheosph-cli-end-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out_dir);
+    let (code, out, err) = cmd(&[
+        "run".as_ref(),
+        case.as_os_str(),
+        "--out".as_ref(),
+        out_dir.as_os_str(),
+        "--set".as_ref(),
+        "dx_m=0.02".as_ref(),
+        "--end-time".as_ref(),
+        "0.05".as_ref(),
+        "--threads".as_ref(),
+        "1".as_ref(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines.len(), 4, "{out}");
+    assert_eq!(lines[0], "hydrostatic_2d: end time 0.05 s reached", "{out}");
+    assert!(
+        lines[1].starts_with("result: front at x = 0.2 m ("),
+        "{out}"
+    );
+    assert!(
+        lines[2].contains(&out_dir.display().to_string()) && lines[2].contains("timeseries.csv"),
+        "{out}"
+    );
+    assert!(lines[3].starts_with("100 fluid particles"), "{out}");
+    // No long float tails: every number has at most 4 significant digits.
+    for word in out.split([' ', '(', ')', ',', ';']) {
+        let digits = word.chars().filter(|c| c.is_ascii_digit()).count();
+        assert!(
+            digits <= 6 || word.contains('/') || word.contains("rheosph"),
+            "{word} in {out}"
+        );
+    }
+    let (code, out, err) = cmd(&[
+        "--quiet".as_ref(),
+        "run".as_ref(),
+        case.as_os_str(),
+        "--out".as_ref(),
+        out_dir.as_os_str(),
+        "--overwrite".as_ref(),
+        "--set".as_ref(),
+        "dx_m=0.02".as_ref(),
+        "--end-time".as_ref(),
+        "0.05".as_ref(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(out.lines().count(), 1, "{out}");
+    assert!(
+        out.starts_with("hydrostatic_2d: end time 0.05 s reached; front at x = 0.2 m")
+            && out.contains("outputs in"),
+        "{out}"
+    );
+    let summary = std::fs::read_to_string(out_dir.join("summary.json")).expect("summary");
+    assert!(summary.contains("\"stop_reason\": null"), "{summary}");
+    let _ = std::fs::remove_dir_all(&out_dir);
+}
+
+/// An L-flow that never reached the stop speed says so (series 1 VGM at dx 10 mm, 0.5 s:
+/// the gate has barely risen); `check` says the run may end earlier on its stop rule.
+#[test]
+fn lflow_run_that_never_flowed_says_so() {
+    let case = shipped("lflow/series1_vgm.toml");
+    let out_dir = std::env::temp_dir().join(format!("rheosph-cli-lend-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out_dir);
+    let (code, out, err) = cmd(&[
+        "run".as_ref(),
+        case.as_os_str(),
+        "--out".as_ref(),
+        out_dir.as_os_str(),
+        "--quiet".as_ref(),
+        "--set".as_ref(),
+        "dx_m=0.01".as_ref(),
+        "--end-time".as_ref(),
+        "0.5".as_ref(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(out.lines().count(), 1, "{out}");
+    assert!(
+        out.contains("end time 0.5 s reached; the flow never reached the stop speed 0.015 m/s")
+            && out.contains("flow distance 0 m past the gate"),
+        "{out}"
+    );
+    let ts = std::fs::read_to_string(out_dir.join("timeseries.csv")).expect("timeseries");
+    // The VGM has not failed: no particle qualifies for the Fig. 12 means, empty fields.
+    let row = ts.lines().nth(1).expect("row");
+    assert_eq!(row.split(',').nth(10), Some(""), "{row}");
+    assert_eq!(row.split(',').nth(11), Some(""), "{row}");
+    let (code, out, err) = cmd(&[
+        "check".as_ref(),
+        case.as_os_str(),
+        "--set".as_ref(),
+        "dx_m=0.01".as_ref(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("fluid particles: 250"), "{out}");
+    assert!(
+        out.contains("estimated steps: ") && out.contains("to the end time 10 s"),
+        "{out}"
+    );
+    assert!(
+        out.contains("the run may end earlier: it ends at flow stop"),
+        "{out}"
+    );
+    let _ = std::fs::remove_dir_all(&out_dir);
+}
+
+/// `--set` on check: a bad value names the key, the value and the range; an unknown key its
+/// name and the --set; a value that is not TOML says so; all exit 2, one line.
+#[test]
+fn check_set_refuses_bad_keys_and_values() {
+    let case = shipped("hydrostatic_2d.toml");
+    for (set, says) in [
+        ("dx_m=-0.005", vec!["dx_m", "-0.005", "> 0"]),
+        ("sph.alpah=0.1", vec!["--set sph.alpah=0.1", "alpah"]),
+        (
+            "material.mu_pa_s=oops",
+            vec!["--set material.mu_pa_s=oops", "not a TOML value"],
+        ),
+    ] {
+        let (code, _, err) = cmd(&[
+            "check".as_ref(),
+            case.as_os_str(),
+            "--set".as_ref(),
+            set.as_ref(),
+        ]);
+        assert_eq!(code, 2, "{set}: {err}");
+        for s in says {
+            assert!(err.contains(s), "{set}: {err}");
+        }
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+    }
+    let (code, out, err) = cmd(&[
+        "check".as_ref(),
+        case.as_os_str(),
+        "--quiet".as_ref(),
+        "--set".as_ref(),
+        "dx_m=0.02".as_ref(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(out.lines().count(), 1, "{out}");
+    assert!(out.contains("100 fluid"), "{out}");
+}
+
+/// `lflow` takes the common flags and `--set`; a bad --set is refused before any run
+/// (exit 2, no report folder); a good one reaches the cases.
+#[test]
+fn lflow_takes_quiet_threads_and_set() {
+    let out_dir = std::env::temp_dir().join(format!("rheosph-cli-lflow-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out_dir);
+    let (code, _, err) = cmd(&[
+        "lflow".as_ref(),
+        "--only".as_ref(),
+        "series1_vgm".as_ref(),
+        "--out".as_ref(),
+        out_dir.as_os_str(),
+        "--set".as_ref(),
+        "lflow.no_such_key=1".as_ref(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("--set lflow.no_such_key=1") && err.contains("no_such_key"),
+        "{err}"
+    );
+    assert!(!out_dir.exists());
+    let (code, out, err) = cmd(&[
+        "lflow".as_ref(),
+        "--quiet".as_ref(),
+        "--threads".as_ref(),
+        "1".as_ref(),
+        "--only".as_ref(),
+        "series1_vgm".as_ref(),
+        "--dx".as_ref(),
+        "0.02".as_ref(),
+        "--end-time".as_ref(),
+        "0.1".as_ref(),
+        "--out".as_ref(),
+        out_dir.as_os_str(),
+        "--set".as_ref(),
+        "lflow.channel_length_m=0.65".as_ref(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.starts_with("report: "), "{out}");
+    let summary =
+        std::fs::read_to_string(out_dir.join("runs/series1_vgm/summary.json")).expect("summary");
+    assert!(summary.contains("\"channel_length_m\": 0.65"), "{summary}");
+    let _ = std::fs::remove_dir_all(&out_dir);
+    // bench without --implicit times 1 and 2 threads: --threads is refused there.
+    let (code, _, err) = cmd(&["bench".as_ref(), "--threads".as_ref(), "2".as_ref()]);
+    assert_eq!(code, 2, "{err}");
+}

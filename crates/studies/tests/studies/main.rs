@@ -1,5 +1,6 @@
 //! Validation of the engine against closed forms and published data, and the L-flow study
 //! (one test binary, one module per subject; shared helpers in `common`).
+mod check_estimate;
 mod common;
 mod engine_validation;
 mod implicit;
