@@ -723,7 +723,7 @@ pub fn steps_with_outputs(end_s: f64, interval_s: f64, dt_s: f64) -> f64 {
     if !(dt_s > 0.0 && dt_s.is_finite() && end_s > 0.0) {
         return f64::INFINITY;
     }
-    if !(interval_s > 0.0) || end_s / dt_s > 5.0e7 {
+    if interval_s.is_nan() || interval_s <= 0.0 || end_s / dt_s > 5.0e7 {
         return (end_s / dt_s).ceil();
     }
     let (mut t, mut next, mut n) = (0.0f64, interval_s, 0u64);

@@ -34,11 +34,15 @@ struct Cli {
 }
 
 /// Help of `--set`, shared by the commands that take it.
-const SET_HELP: &str = "Override a key of the case file (repeatable): a dotted key path and a \
+macro_rules! set_help {
+    () => {
+        "Override a key of the case file (repeatable): a dotted key path and a \
 TOML value, applied to the file before it is read, so a bad key or value is refused as in the \
 file. E.g. --set sph.density_diffusion=0.1 --set lflow.channel_length_m=0.65 \
 --set material.unloading='\"regularised-plug\"' (a string value keeps its quotes); \
-walls.0.condition picks the first [[walls]] entry";
+walls.0.condition picks the first [[walls]] entry"
+    };
+}
 
 #[derive(Subcommand)]
 enum Command {
@@ -67,7 +71,7 @@ enum Command {
         /// Override the end time of the case (s).
         #[arg(long)]
         end_time: Option<f64>,
-        #[arg(long = "set", value_name = "KEY=VALUE", help = SET_HELP)]
+        #[arg(long = "set", value_name = "KEY=VALUE", help = set_help!())]
         set: Vec<String>,
     },
     /// Validate a case and print particle counts, the first time step and its limit, and the
@@ -75,7 +79,7 @@ enum Command {
     Check {
         /// The case file (TOML).
         case: PathBuf,
-        #[arg(long = "set", value_name = "KEY=VALUE", help = SET_HELP)]
+        #[arg(long = "set", value_name = "KEY=VALUE", help = set_help!())]
         set: Vec<String>,
     },
     /// Benchmark the reference 2D dam break (cases/bench_dam_break_2d.toml) with 1 and 2
@@ -135,8 +139,7 @@ enum Command {
         /// Only these cases (repeatable), e.g. --only series1_vgm.
         #[arg(long)]
         only: Vec<String>,
-        /// Applied to all nine cases (before --dx and --end-time).
-        #[arg(long = "set", value_name = "KEY=VALUE", help = SET_HELP)]
+        #[arg(long = "set", value_name = "KEY=VALUE", help = concat!(set_help!(), ". Applied to all nine cases, before --dx and --end-time"))]
         set: Vec<String>,
     },
 }
@@ -190,10 +193,8 @@ impl RunObserver for Bar {
             None => format!("t = {} s / {} s", num(p.time_s, 3), num(p.end_time_s, 4)),
         };
         self.bar.set_message(format!(
-            "{time}, step {}, dt {} s {}",
-            p.step,
-            format!("{:.2e}", p.dt_s),
-            p.dt_limit
+            "{time}, step {}, dt {:.2e} s {}",
+            p.step, p.dt_s, p.dt_limit
         ));
     }
     fn finish(&mut self, how: Ending) {

@@ -81,10 +81,7 @@ pub fn ending(s: &RunSummary) -> String {
                 "; the flow never reached the stop speed {} m/s: it did not flow",
                 num(stop, 3)
             )),
-            (None, true) => out.push_str(&format!(
-                "; still flowing at {} m/s",
-                num(s.last.flow_velocity_m_s, 2)
-            )),
+            (None, true) => out.push_str("; the flow has not stopped"),
         }
     }
     out
@@ -98,7 +95,7 @@ pub fn outcome(s: &RunSummary) -> String {
             "flow distance {} m past the gate at {} s (flow velocity {} m/s)",
             metres(s.final_flow_distance_m),
             num(s.final_time_s, 3),
-            num(r.flow_velocity_m_s, 2)
+            num(r.flow_velocity_m_s, 3)
         )
     } else {
         let axis = s
