@@ -88,7 +88,7 @@ pub struct RunSummary {
     /// `flow_distance_m` at the end of the run (m).
     pub final_flow_distance_m: f64,
     /// Why the run ended before its end time: the message of the stop rule that ended it
-    /// (an observer's [`Control::Stop`], e.g. the L-flow's "flow stopped at 2.50 s (flow
+    /// (an observer's [`Control::Stop`], e.g. the L-flow's "flow stopped at 2.5 s (flow
     /// velocity below 0.015 m/s)"); None: it ran to the end time.
     pub stop_reason: Option<String>,
     /// The end time the run was given (s): the case's or `--end-time`.
