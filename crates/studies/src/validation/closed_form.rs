@@ -49,7 +49,7 @@ pub fn read_probe(path: &Path) -> Result<Vec<ProbeSample>, String> {
     Ok(out)
 }
 
-/// Reads one named column of `timeseries.csv` with `time_s`.
+/// Reads one named column of `timeseries.csv` with `time_s`; an empty field reads as NaN.
 pub fn read_timeseries(path: &Path, column: &str) -> Result<Vec<(f64, f64)>, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut lines = text.lines();
@@ -70,7 +70,11 @@ pub fn read_timeseries(path: &Path, column: &str) -> Result<Vec<(f64, f64)>, Str
     for l in lines {
         let f: Vec<&str> = l.split(',').collect();
         let t = f[ti].parse::<f64>().map_err(|e| e.to_string())?;
-        let v = f[ci].parse::<f64>().map_err(|e| e.to_string())?;
+        // An empty field is a column's "no value" (the Fig. 12 means): NaN.
+        let v = match f[ci] {
+            "" => f64::NAN,
+            x => x.parse::<f64>().map_err(|e| e.to_string())?,
+        };
         out.push((t, v));
     }
     Ok(out)
