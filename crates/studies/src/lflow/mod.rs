@@ -2,5 +2,5 @@
 //! measurement places and stop rule ([`geometry`]), and the nine-run study with its report
 //! ([`report`]).
 pub mod geometry;
-pub mod report;
 pub mod reading_study;
+pub mod report;
