@@ -291,7 +291,7 @@ mod tests {
             armed_from_s: 2.5,
             flowed: true,
         };
-        // Series 1 VGM of session 6: 6.6 mm past the gate at 0.010 m/s, gate still rising.
+        // A creeping series 1 VGM: 6.6 mm past the gate at 0.010 m/s, gate still rising.
         assert!(!c.is_met(2.10, 0.0066, 0.010));
         assert!(c.is_met(2.50, 0.0066, 0.010));
         assert!(!c.is_met(3.0, 0.0060, 0.0));

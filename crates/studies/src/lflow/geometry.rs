@@ -271,7 +271,7 @@ impl rheosph_engine::run::RunObserver for LflowStop {
         if !m.stop_when_arrested {
             return Control::Continue;
         }
-        let num = crate::runs::num;
+        let num = crate::format::num;
         if let Some(t) = obs.flow_stop_time_s {
             return Control::Stop(format!(
                 "flow stopped at {} s (flow velocity below {} m/s)",
