@@ -48,6 +48,8 @@
 //!
 //! All files are written atomically via [`super::atomic`], so a viewer never
 //! sees a truncated snapshot.
+//!
+//! (About 800 lines, over the project's 700: 515 lines of writer, the rest its layout tests.)
 
 use std::collections::HashSet;
 use std::fmt::Write as _;

@@ -27,6 +27,9 @@
 //!    no slip. The other law's key is an error; a preset fills the key of the chosen law with
 //!    Table 2's number. `slip_layer_m` (optional, > 0 m) only with `"pa-s-over-delta"`.
 //! 6. Every missing required key and every bad value is reported, all at once.
+//!
+//! (About 940 lines, over the project's 700: the `[material]` schema and its one resolution
+//! function, then 290 lines of unit tests against Tables 1-2.)
 
 use super::herschel_bulkley::DEFAULT_GAMMA_DOT_MIN_S;
 use super::vgm::{Failure, FailureSigmaN, FailureSwitch, ShearClock, Unloading, VgmOptions};

@@ -65,6 +65,9 @@
 //! * `shear_clock`: `"since-first-failure"` (default, Gamma counts all strain since the first
 //!   failure) or `"failed-time"`: theta decays only in steps the particle ends failed, Eq. 17's
 //!   `t - t_f` counting only time in the failed state.
+//!
+//! (About 1100 lines, over the project's 700: 465 lines of model, the rest its unit tests of
+//! Fig. 2's curve shapes, one per reading variant; kept beside the equations they test.)
 
 use super::{check_ge0, check_gt0, result, MaterialState, ParamError, Response};
 use serde::{Deserialize, Serialize};
