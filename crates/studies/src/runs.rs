@@ -123,6 +123,19 @@ fn stop_rules(cf: &CaseFile) -> Option<LflowStop> {
     })
 }
 
+/// The study's stop rules, then `observer`, as one observer.
+fn with_stop_rules<'a>(
+    stop: &'a mut Option<LflowStop>,
+    observer: &'a mut dyn RunObserver,
+) -> Observers<'a> {
+    let mut all: Vec<&mut dyn RunObserver> = Vec::new();
+    if let Some(s) = stop.as_mut() {
+        all.push(s);
+    }
+    all.push(observer);
+    Observers(all)
+}
+
 /// Runs a parsed case file, with `observer` beside the study's stop rules.
 pub fn run_case_file(
     cf: &CaseFile,
@@ -132,12 +145,7 @@ pub fn run_case_file(
 ) -> Result<RunSummary, RunError> {
     let input = cf.run_input(file).map_err(RunError::Case)?;
     let mut stop = stop_rules(cf);
-    let mut all: Vec<&mut dyn RunObserver> = Vec::new();
-    if let Some(s) = stop.as_mut() {
-        all.push(s);
-    }
-    all.push(observer);
-    run::run(&input, opts, &mut Observers(all))
+    run::run(&input, opts, &mut with_stop_rules(&mut stop, observer))
 }
 
 /// Loads a case file and runs it.
@@ -206,12 +214,14 @@ pub fn resume_dir_with(
     };
     let input = cf.run_input(&file).map_err(RunError::Case)?;
     let mut stop = stop_rules(&cf);
-    let mut all: Vec<&mut dyn RunObserver> = Vec::new();
-    if let Some(s) = stop.as_mut() {
-        all.push(s);
-    }
-    all.push(observer);
-    run::resume(dir, &ck_path, ck, &input, opts, &mut Observers(all))
+    run::resume(
+        dir,
+        &ck_path,
+        ck,
+        &input,
+        opts,
+        &mut with_stop_rules(&mut stop, observer),
+    )
 }
 
 /// Validates a case file and estimates its cost without running it.
