@@ -186,6 +186,11 @@ pub struct SphConfig {
     /// Adami et al. 2012). See docs/equations.md "Wall pressure" for what it fixes and breaks.
     #[serde(default)]
     pub wall_pressure_projection: bool,
+    /// The wall particles' pressure in Eq. 10: "shepard" (default, Adami et al. 2012 Eq. 27)
+    /// or "mirror" (per pair, the fluid particle's own pressure extrapolated hydrostatically;
+    /// `forces::WallPressure`).
+    #[serde(default)]
+    pub wall_pressure: crate::forces::WallPressure,
 
     /// Time integration scheme: "explicit-wcsph" (default) or "implicit".
     #[serde(default)]
@@ -341,6 +346,7 @@ impl Default for SphConfig {
             viscosity_mean: Default::default(),
             sigma_n: Default::default(),
             wall_pressure_projection: false,
+            wall_pressure: Default::default(),
             scheme: Scheme::default(),
             implicit: ImplicitConfig::default(),
         }

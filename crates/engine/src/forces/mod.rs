@@ -63,6 +63,8 @@ pub struct ForceContext<'a, const D: usize> {
     /// The wall pressure force along the wall normal and gravity only
     /// (`sph.wall_pressure_projection`, [`wall_pressure_direction`]).
     pub wall_projection: bool,
+    /// Which pressure the wall particles carry in Eq. 10 (`sph.wall_pressure`).
+    pub wall_pressure: WallPressure,
     /// Kernel-gradient correction of the velocity gradient that gives the shear rate
     /// (`sph.shear_rate_correction`, [`corrected_gradient`]).
     pub gradient_correction: bool,
@@ -203,4 +205,6 @@ pub use strain_rate::{
 pub use viscous::{
     laplacian_weight, transpose_stress, wall_laplacian_weight, ViscosityMean, ViscousOperator,
 };
-pub use wall_pressure::{wall_pressure, wall_pressure_direction};
+pub use wall_pressure::{
+    mirror_pressure, split_gradient, wall_pressure, wall_pressure_direction, WallPressure,
+};

@@ -4,7 +4,9 @@
 
 use super::viscous::wall_laplacian_weight;
 use super::viscous::ViscousOperator;
-use super::wall_pressure::wall_pressure_direction;
+use super::wall_pressure::{
+    mirror_pressure, split_gradient, wall_pressure_direction, WallPressure,
+};
 use super::ForceContext;
 use super::MomentumNeighbour;
 use super::PairTerms;
@@ -207,22 +209,38 @@ pub(crate) fn momentum_as<const D: usize, const PERIODIC: bool>(
                 } else {
                     0.0
                 };
-                let (p_w, rho_w) = wall_p[w];
-                // Eq. 10 against the wall particle of mass rho_w V (Adami et al. 2012); with
+                // Eq. 10 against the wall particle of mass rho_w V, with Adami's Shepard
+                // pressure of the wall particle and/or the fluid particle's own mirrored one
+                // (`sph.wall_pressure`: the gradient's parts that carry each); with
                 // `wall_projection` along the wall normal and gravity only.
+                let (p_w, rho_w) = match ctx.wall_pressure {
+                    WallPressure::Mirror => (0.0, rho_i),
+                    _ => wall_p[w],
+                };
                 if ctx.pressure_explicit {
                     let gp = if ctx.wall_projection {
                         wall_pressure_direction(&gw, &r, &walls.normal[w], &ctx.gravity)
                     } else {
                         gw
                     };
-                    let p_w2 = p_w / (rho_w * rho_w);
-                    let extra = if ap.is_on() {
-                        ap.pair(ctx.kernel.w(rr), p_i, p_w2)
-                    } else {
-                        0.0
+                    let (g_shepard, g_mirror) =
+                        split_gradient(ctx.wall_pressure, &gp, &walls.normal[w]);
+                    let extra = |p_w2: f64| {
+                        if ap.is_on() {
+                            ap.pair(ctx.kernel.w(rr), p_i, p_w2)
+                        } else {
+                            0.0
+                        }
                     };
-                    a -= gp * ((p_i + p_w2 + extra) * rho_w * wall_mass_factor);
+                    if ctx.wall_pressure != WallPressure::Mirror {
+                        let p_w2 = p_w / (rho_w * rho_w);
+                        a -= g_shepard * ((p_i + p_w2 + extra(p_w2)) * rho_w * wall_mass_factor);
+                    }
+                    if ctx.wall_pressure != WallPressure::Shepard {
+                        // (p_i/rho_i^2 + p_m/rho_i^2) rho_i V, the mirror's density rho_i.
+                        let p_m2 = mirror_pressure(di.p, rho_i, &ctx.gravity, &r) * inv_rho_i2;
+                        a -= g_mirror * ((p_i + p_m2 + extra(p_m2)) * rho_i * wall_mass_factor);
+                    }
                 }
                 a -= gw * (pi_iw * rho_w * wall_mass_factor);
                 let n = &walls.normal[w];

@@ -8,6 +8,81 @@ use crate::base::parallel::{FORCE_MAX_CHUNK as MAX_CHUNK, MIN_CHUNK};
 use crate::particles::neighbours::NeighbourList;
 use crate::particles::{Derived, Fluid, Walls};
 use rayon::prelude::*;
+use serde::Deserialize;
+
+/// `[sph] wall_pressure`: which pressure a wall particle carries in the pressure term of
+/// Eq. 10 against a fluid particle (docs/equations.md "Wall pressure").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Deserialize, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WallPressure {
+    /// Adami, Hu & Adams (2012), Eq. 27: one pressure per wall particle, the Shepard average of
+    /// its fluid neighbours plus the hydrostatic increment ([`wall_pressure`]).
+    Shepard,
+    /// Per pair: the wall particle mirrors the fluid particle it acts on, with its pressure
+    /// extrapolated hydrostatically, `p_w = p_i + rho_i g . (x_w - x_i)`, and its density
+    /// `rho_i` ([`mirror_pressure`]). A flat wall then pushes only along its normal where the
+    /// pressure varies along it; but each particle's wall force follows its own pressure
+    /// only, which lets a tank slosh (docs/equations.md "Wall pressure").
+    Mirror,
+    /// Along the wall normal Adami's Shepard pressure, along the wall (the rest of the
+    /// kernel gradient) the mirrored one ([`split_gradient`]): the wall pushes with the
+    /// smooth wall pressure and exerts no net along-wall force under a varying pressure; the
+    /// hydrostatic support beside a side wall is the mirrored fluid's.
+    #[default]
+    Split,
+}
+
+impl WallPressure {
+    /// The case-file name.
+    pub fn name(self) -> &'static str {
+        match self {
+            WallPressure::Shepard => "shepard",
+            WallPressure::Mirror => "mirror",
+            WallPressure::Split => "split",
+        }
+    }
+}
+
+/// The kernel gradient `g` of a fluid-wall pair (wall normal `n`) split into the part that
+/// carries the Shepard wall pressure and the part that carries the mirrored one
+/// ([`WallPressure`]): `(g, 0)`, `(0, g)` or `(n (n . g), g - n (n . g))`.
+#[inline]
+pub fn split_gradient<const D: usize>(
+    mode: WallPressure,
+    g: &Vector<D>,
+    n: &Vector<D>,
+) -> (Vector<D>, Vector<D>) {
+    match mode {
+        WallPressure::Shepard => (*g, Vector::<D>::zeros()),
+        WallPressure::Mirror => (Vector::<D>::zeros(), *g),
+        WallPressure::Split => {
+            let gn = n * n.dot(g);
+            (gn, g - gn)
+        }
+    }
+}
+
+/// The mirrored wall pressure of [`WallPressure::Mirror`] (Pa): the pressure `p_i` of fluid
+/// particle `i` extrapolated to the wall particle at `x_w = x_i - r` through the hydrostatic
+/// gradient `rho_i g`, i.e. `p_w = p_i - rho_i g . r`. The wall particle's density is `rho_i`.
+///
+/// Why: with Eq. 27's one pressure per wall particle, the wall particles beyond the ends of a
+/// heap (under its back face, under a sloping surface) carry the pressure of the deep fluid on
+/// one side only, and their pressure term has a net component along the wall: `~ h rho g dH`
+/// per unit width from the deep end towards the shallow one, which pushed heaps below their
+/// yield stress along a level floor (docs/equations.md "Wall pressure"). Per pair, the wall
+/// force on `i` is `-(V/rho_i) sum_w (p_i + p_w) grad_i W_iw`, whose along-wall part sums to
+/// zero over a flat lattice of wall particles whatever the pressure field, and whose normal
+/// part and hydrostatic support are those of the mirrored fluid.
+#[inline]
+pub fn mirror_pressure<const D: usize>(
+    p_i: f64,
+    rho_i: f64,
+    gravity: &Vector<D>,
+    r: &Vector<D>,
+) -> f64 {
+    p_i - rho_i * gravity.dot(r)
+}
 
 /// Wall pressure (Adami, Hu & Adams 2012, Eq. 27): each wall particle takes the
 /// Shepard-weighted pressure of its fluid neighbours plus the hydrostatic increment to its

@@ -747,6 +747,7 @@ pub(crate) fn force_context<const D: usize>(
         viscous_explicit,
         pressure_explicit,
         wall_projection: s.params.wall_pressure_projection,
+        wall_pressure: s.params.wall_pressure,
         gradient_correction: s.params.shear_rate_correction,
         density_diffusion: s.params.density_diffusion,
         viscosity_mean: s.params.viscosity_mean,

@@ -56,6 +56,8 @@ pub struct SolverParams {
     pub sigma_n: SigmaNMode,
     /// The experimental wall-pressure projection.
     pub wall_pressure_projection: bool,
+    /// The wall particles' pressure in Eq. 10.
+    pub wall_pressure: crate::forces::WallPressure,
     /// When a run counts as diverged (`[health]`).
     pub health: HealthBounds,
 }
@@ -80,6 +82,7 @@ impl SolverParams {
             viscosity_mean: s.viscosity_mean,
             sigma_n: s.sigma_n,
             wall_pressure_projection: s.wall_pressure_projection,
+            wall_pressure: s.wall_pressure,
             health: HealthBounds {
                 density_ratio: (case.health.density_ratio_min, case.health.density_ratio_max),
                 dt_floor_s: case.health.dt_floor_s,

@@ -28,13 +28,41 @@ use super::cg::dot_scalar as dot;
 use super::{force_context, ImplicitSolver};
 use crate::base::dim::Vector;
 use crate::base::kernel::Kernel;
-use crate::forces::{wall_pressure_direction, ForceContext};
+use crate::forces::{
+    mirror_pressure, split_gradient, wall_pressure_direction, ForceContext, WallPressure,
+};
 use crate::particles::neighbours::NeighbourList;
 use crate::particles::{Fluid, Walls};
 use crate::solver::{Divergence, Simulation};
 use rayon::prelude::*;
 
 use crate::base::parallel::{IMPLICIT_MAX_CHUNK as MAX_CHUNK, MIN_CHUNK};
+
+/// The frozen geometry of one fluid-wall pair of the pressure solve.
+#[derive(Clone, Copy, Debug)]
+pub struct WallPair<const D: usize> {
+    /// `grad_i W_iw`.
+    g: Vector<D>,
+    /// The part of it (projected by `forces::wall_pressure_direction` where asked) that
+    /// carries the Shepard wall pressure, and the part that carries the mirrored one
+    /// (`forces::split_gradient`).
+    g_shepard: Vector<D>,
+    g_mirror: Vector<D>,
+    /// The hydrostatic part of the mirrored wall pressure, `-rho_i g . (x_i - x_w)` (Pa).
+    h_mirror: f64,
+}
+
+impl<const D: usize> Default for WallPair<D> {
+    fn default() -> Self {
+        let z = Vector::<D>::zeros();
+        Self {
+            g: z,
+            g_shepard: z,
+            g_mirror: z,
+            h_mirror: 0.0,
+        }
+    }
+}
 
 /// What a pressure solve achieved.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
@@ -53,8 +81,10 @@ pub struct PressureSolver<const D: usize> {
     /// `grad_i W_ij` per fluid-fluid pair (zero beyond the support).
     g_ff: Vec<Vector<D>>,
     /// `grad_i W_iw` per fluid-wall pair, and the part of it that carries the wall pressure
-    /// force (`forces::wall_pressure_direction`).
-    g_fw: Vec<(Vector<D>, Vector<D>)>,
+    /// force (`forces::wall_pressure_direction`), and the hydrostatic part of the mirrored
+    /// wall pressure, `-rho_i g . (x_i - x_w)` (Pa; `sph.wall_pressure = "mirror"`,
+    /// `forces::mirror_pressure`).
+    g_fw: Vec<WallPair<D>>,
     /// Shepard weight `W_wf / sum_f W_wf` per wall-fluid pair.
     s_wf: Vec<f64>,
     /// Hydrostatic part of the wall pressure, `g . sum_f rho_f (x_w - x_f) W_wf / sum W` (Pa).
@@ -125,7 +155,7 @@ pub struct PressureInputs<'a, const D: usize> {
 fn continuity_rate<const D: usize>(
     inp: &PressureInputs<'_, D>,
     g_ff: &[Vector<D>],
-    g_fw: &[(Vector<D>, Vector<D>)],
+    g_fw: &[WallPair<D>],
     i: usize,
     u: &[Vector<D>],
     with_wall_velocity: bool,
@@ -147,7 +177,7 @@ fn continuity_rate<const D: usize>(
         } else {
             ui
         };
-        c += fluid.rho[i] * vol * rel.dot(&n) * n.dot(&g_fw[wbase + k].0);
+        c += fluid.rho[i] * vol * rel.dot(&n) * n.dot(&g_fw[wbase + k].g);
     }
     c
 }
@@ -171,10 +201,8 @@ impl<const D: usize> PressureSolver<D> {
         };
         self.g_ff
             .resize(inp.fluid_fluid.pairs(), Vector::<D>::zeros());
-        self.g_fw.resize(
-            inp.fluid_wall.pairs(),
-            (Vector::<D>::zeros(), Vector::<D>::zeros()),
-        );
+        self.g_fw
+            .resize(inp.fluid_wall.pairs(), WallPair::default());
         self.s_wf.resize(inp.wall_fluid.pairs(), 0.0);
         for v in [
             &mut self.inv_c2,
@@ -218,11 +246,19 @@ impl<const D: usize> PressureSolver<D> {
                     } else {
                         gw
                     };
-                    *gk = (gw, gp);
+                    let (g_shepard, g_mirror) =
+                        split_gradient(ctx.wall_pressure, &gp, &walls.normal[w]);
+                    *gk = WallPair {
+                        g: gw,
+                        g_shepard,
+                        g_mirror,
+                        h_mirror: mirror_pressure(0.0, fluid.rho[i], &ctx.gravity, &r),
+                    };
                 }
                 *q = 1.0 / (fluid.rho[i] * fluid.rho[i]);
             },
         );
+
         // Shepard weights and the hydrostatic increment of the wall pressure (as in
         // forces::wall_pressure).
         let (h_w, rho_w) = (&mut self.h_w, &mut self.rho_w);
@@ -294,6 +330,7 @@ impl<const D: usize> PressureSolver<D> {
         let theta = inp.theta;
         let (g_ff, g_fw, rho_w) = (&self.g_ff, &self.g_fw, &self.rho_w);
         let (inv_c2, inv_rho2) = (&self.inv_c2, &self.inv_rho2);
+
         self.diag
             .par_iter_mut()
             .with_min_len(MIN_CHUNK)
@@ -313,7 +350,11 @@ impl<const D: usize> PressureSolver<D> {
                 }
                 let wbase = inp.fluid_wall.offset(i);
                 for (k, &w) in inp.fluid_wall.of(i).iter().enumerate() {
-                    sum_g += g_fw[wbase + k].1 * (rho_w[w as usize] * vol);
+                    // The coefficient of p_i in the wall term of G: rho_w V on the Shepard part
+                    // (its dependence on p_i through p_w left out), 2 rho_i V on the mirrored.
+                    let q = &g_fw[wbase + k];
+                    sum_g += q.g_shepard * (rho_w[w as usize] * vol)
+                        + q.g_mirror * (2.0 * fluid.rho[i] * vol);
                 }
                 let g_ii = sum_g * (-q);
                 let mut c = 0.0;
@@ -324,7 +365,7 @@ impl<const D: usize> PressureSolver<D> {
                 c -= mi * q * sum_g2;
                 for (k, &w) in inp.fluid_wall.of(i).iter().enumerate() {
                     let n = walls.normal[w as usize];
-                    c += fluid.rho[i] * vol * g_ii.dot(&n) * n.dot(&g_fw[wbase + k].0);
+                    c += fluid.rho[i] * vol * g_ii.dot(&n) * n.dot(&g_fw[wbase + k].g);
                 }
                 *d = inv_c2[i] / theta - theta * dt2 * c;
             });
@@ -340,7 +381,13 @@ impl<const D: usize> PressureSolver<D> {
         let vol = ctx.dx.powi(D as i32);
         let dt = inp.dt;
         let (s_wf, h_w) = (&self.s_wf, &self.h_w);
-        self.pw
+        let (shepard, mirror) = (
+            ctx.wall_pressure != WallPressure::Mirror,
+            ctx.wall_pressure != WallPressure::Shepard,
+        );
+        // The Shepard wall pressure (not needed mirrored).
+        let nw = if shepard { self.pw.len() } else { 0 };
+        self.pw[..nw]
             .par_iter_mut()
             .with_min_len(MIN_CHUNK)
             .with_max_len(MAX_CHUNK)
@@ -354,6 +401,7 @@ impl<const D: usize> PressureSolver<D> {
                 *pw = s;
             });
         let (g_ff, g_fw, rho_w, pw) = (&self.g_ff, &self.g_fw, &self.rho_w, &self.pw);
+
         let inv_rho2 = &self.inv_rho2;
         let v_adv = &self.v_adv;
         self.a
@@ -371,10 +419,18 @@ impl<const D: usize> PressureSolver<D> {
                     acc -= g_ff[base + k] * (fluid.mass[j] * (qi + p[j] * inv_rho2[j]));
                 }
                 let wbase = inp.fluid_wall.offset(i);
+                let inv_rho_i = fluid.rho[i] * inv_rho2[i];
                 for (k, &w) in inp.fluid_wall.of(i).iter().enumerate() {
-                    let w = w as usize;
-                    let rw = rho_w[w];
-                    acc -= g_fw[wbase + k].1 * ((qi + pw[w] / (rw * rw)) * rw * vol);
+                    let q = &g_fw[wbase + k];
+                    if shepard {
+                        let rw = rho_w[w as usize];
+                        acc -= q.g_shepard * ((qi + pw[w as usize] / (rw * rw)) * rw * vol);
+                    }
+                    if mirror {
+                        // (p_i/rho_i^2 + p_w/rho_i^2) rho_i V with p_w = p_i + h_iw.
+                        let h = if affine { q.h_mirror } else { 0.0 };
+                        acc -= q.g_mirror * ((2.0 * p[i] + h) * inv_rho_i * vol);
+                    }
                 }
                 *a = acc;
                 *u = if affine {
