@@ -783,7 +783,7 @@ fn flow_speed<const D: usize>(sim: &Simulation<D>) -> f64 {
         .wall_motion
         .iter()
         .flatten()
-        .map(|m| m.velocity.norm())
+        .map(|m| m.max_speed())
         .fold(0.0, f64::max);
     fall.max(fluid).max(walls)
 }

@@ -12,8 +12,9 @@ use rayon::prelude::*;
 /// Wall pressure (Adami, Hu & Adams 2012, Eq. 27): each wall particle takes the
 /// Shepard-weighted pressure of its fluid neighbours plus the hydrostatic increment to its
 /// position, `p_w = [sum_f p_f W_wf + (g - a_w) . sum_f rho_f (x_w - x_f) W_wf] / sum_f W_wf`,
-/// and the density of that pressure (Eq. 11 inverted). Walls move at constant velocity, so
-/// `a_w = 0`. Writes `(p_w, rho_w)` per wall particle.
+/// and the density of that pressure (Eq. 11 inverted). `a_w` is the acceleration of the
+/// wall's motion law ([`Walls::a`]; zero for fixed walls and constant velocity, and then
+/// `g - a_w = g` exactly). Writes `(p_w, rho_w)` per wall particle.
 pub fn wall_pressure<const D: usize>(
     ctx: &ForceContext<'_, D>,
     fluid: &Fluid<D>,
@@ -45,12 +46,22 @@ pub fn wall_pressure<const D: usize>(
                 sr += r * (fluid.rho[f] * wk);
             }
             *o = if sw > 0.0 {
-                let p = (sp + ctx.gravity.dot(&sr)) / sw;
+                let p = (sp + body_force(ctx.gravity, walls, w).dot(&sr)) / sw;
                 (p, ctx.eos.density(p))
             } else {
                 (0.0, ctx.eos.rho0_kg_m3)
             };
         });
+}
+
+/// `g - a_w` of Eq. 27 for wall particle `w`: gravity less the wall's acceleration (`g` when
+/// the wall has no acceleration entry).
+#[inline]
+pub fn body_force<const D: usize>(gravity: Vector<D>, walls: &Walls<D>, w: usize) -> Vector<D> {
+    match walls.a.get(w) {
+        Some(a) => gravity - a,
+        None => gravity,
+    }
 }
 
 /// The part of the kernel gradient `gw` (fluid particle at offset `r = x_i - x_w` from a wall

@@ -216,6 +216,8 @@ pub fn capture<const D: usize>(
         v: walls_v,
         // From the case (rebuilt with the same particles).
         x0: _,
+        // From the motion law at the step's start time (`Simulation::move_walls`).
+        a: _,
         normal: _,
         depth: _,
         wall: _,

@@ -58,6 +58,10 @@ pub struct Walls<const D: usize> {
     pub x0: Vec<Vector<D>>,
     /// Velocity (m/s).
     pub v: Vec<Vector<D>>,
+    /// Acceleration of the prescribed motion (m/s^2), for the wall pressure (Adami et al.
+    /// 2012, Eq. 27); zero for fixed walls and constant velocity. Set by setup and by the
+    /// solver's wall placement; a missing entry reads as zero.
+    pub a: Vec<Vector<D>>,
     /// Unit normal of the wall surface, pointing into the fluid.
     pub normal: Vec<Vector<D>>,
     /// Distance of the particle behind the wall surface (m), >= 0.

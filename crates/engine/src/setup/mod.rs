@@ -191,7 +191,7 @@ impl<const D: usize> Setup<D> {
             .wall_layers
             .unwrap_or(((2.0 * h / dx) - 1e-9).ceil() as usize);
         let (wall_conditions, wall_motion) =
-            wall_conditions_and_motion::<D>(case, slip_preset, &mut problems);
+            wall_conditions_and_motion::<D>(case, file, slip_preset, &mut problems);
         let walls = wall_particles::<D>(case, dx, lattice_origin, default_layers, &mut problems);
         // Fluid particles on the lattice.
         let eos = Tait::new(rho0, c0.max(1e-12));
@@ -337,11 +337,11 @@ fn domain_of<const D: usize>(
                 hi = hi.sup(x);
             }
             for m in wall_motion.iter().flatten() {
-                let far = m.displacement(f64::INFINITY);
-                if far.iter().all(|c| c.is_finite()) {
+                let (dlo, dhi) = m.displacement_bounds();
+                if dlo.iter().chain(dhi.iter()).all(|c| c.is_finite()) {
                     for x in walls.x.iter() {
-                        lo = lo.inf(&(x + far));
-                        hi = hi.sup(&(x + far));
+                        lo = lo.inf(&(x + dlo));
+                        hi = hi.sup(&(x + dhi));
                     }
                 }
             }
@@ -515,6 +515,7 @@ fn fluid_blocks<const D: usize>(
 /// resolved from the material's slip preset).
 fn wall_conditions_and_motion<const D: usize>(
     case: &Case,
+    file: &Path,
     slip_preset: Option<SlipPreset>,
     problems: &mut Problems,
 ) -> (Vec<WallCondition>, Vec<Option<Motion<D>>>) {
@@ -546,7 +547,10 @@ fn wall_conditions_and_motion<const D: usize>(
         }
         match &w.motion {
             None => wall_motion.push(None),
-            Some(m) => match m.resolve::<D>(&format!("walls[{k}].motion")) {
+            Some(m) => match m.resolve_in::<D>(
+                &format!("walls[{k}].motion"),
+                file.parent().unwrap_or(Path::new("")),
+            ) {
                 Ok(m) => wall_motion.push(Some(m)),
                 Err((key, msg)) => {
                     problems.push(&key, format!("= {msg}"));
@@ -572,6 +576,7 @@ fn wall_particles<const D: usize>(
             match build_walls::<D>(&case.walls, dx, &origin, default_layers) {
                 Ok(w) => {
                     walls = w;
+                    walls.a = vec![Vector::<D>::zeros(); walls.len()];
                     // Surface velocities of fixed walls (conveyor, Couette plates).
                     for (k, wc) in case.walls.iter().enumerate() {
                         let Some(sv) = &wc.surface_velocity_m_s else {

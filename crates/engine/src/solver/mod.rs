@@ -336,10 +336,12 @@ impl<const D: usize> Simulation<D> {
         if s.wall_motion.iter().all(|m| m.is_none()) {
             return;
         }
+        s.walls.a.resize(s.walls.len(), Vector::<D>::zeros());
         for w in 0..s.walls.len() {
             if let Some(m) = &s.wall_motion[s.walls.wall[w] as usize] {
                 s.walls.x[w] = s.walls.x0[w] + m.displacement(t_s);
                 s.walls.v[w] = m.velocity_at(t_s);
+                s.walls.a[w] = m.acceleration_at(t_s);
             }
         }
     }
@@ -568,6 +570,16 @@ impl<const D: usize> Simulation<D> {
     /// The step from the limits of the last evaluation, never past `t_max_s` (and without a
     /// sliver before it); records it and its limit. Fails below the time-step floor.
     pub(crate) fn choose_step(&mut self, t0: f64, t_max_s: f64) -> Result<f64, Divergence> {
+        // Steps also land on the changes of the wall motion laws (segment ends, table rows;
+        // not the constant-velocity stop, as before these laws): a velocity jump then falls
+        // between two steps.
+        let t_max_s = self
+            .setup
+            .wall_motion
+            .iter()
+            .flatten()
+            .filter_map(|m| m.next_change_after(t0))
+            .fold(t_max_s, f64::min);
         let lim = self.current_limits();
         let (mut dt, mut which) = self.dt_from(&lim);
         self.last_limits = lim;

@@ -17,7 +17,7 @@ pub enum DtLimit {
     Courant,
     /// Viscous diffusion dt <= k h^2 rho / eta.
     Viscous,
-    /// Shortened to land on an output or probe time.
+    /// Shortened to land on an output or probe time, or a change of a wall's motion law.
     Output,
     /// Capped by the case's `sph.max_dt_s`.
     Max,

@@ -241,6 +241,7 @@ impl LflowConfig {
                 start_s: self.gate_start_s,
                 stop_after_m: Some(self.gate_travel_m),
                 stop_after_s: None,
+                ..Default::default()
             }),
             ..tank.clone()
         };

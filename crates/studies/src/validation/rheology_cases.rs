@@ -292,7 +292,9 @@ pub fn gate_release(case: &Case, gate: usize, box_: usize) -> Result<GateRelease
     };
     let gate_x = glo[0];
     let gate_x1 = ghi[0];
-    let motion = sim.setup.wall_motion[gate].ok_or("gate motion missing")?;
+    let motion = sim.setup.wall_motion[gate]
+        .clone()
+        .ok_or("gate motion missing")?;
     let f0 = measure::front(&sim, 0).unwrap_or(0.0);
     let mut out = GateRelease {
         max_speed_before_s: 0.0,

@@ -250,7 +250,8 @@ impl<const D: usize> PressureSolver<D> {
                     for sk in s.iter_mut() {
                         *sk /= sw;
                     }
-                    *hw = ctx.gravity.dot(&sr) / sw;
+                    *hw = crate::forces::wall_pressure::body_force(ctx.gravity, walls, w).dot(&sr)
+                        / sw;
                 } else {
                     *hw = 0.0;
                 }
