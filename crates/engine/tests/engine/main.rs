@@ -4,3 +4,4 @@ mod case_fuzz;
 mod sigma_n;
 mod sph_corrections;
 mod vtk_reader;
+mod wall_motion;

@@ -382,3 +382,25 @@ fn invalid_keys_name_key_value_and_range() {
     assert_eq!(e.0, "walls[2].motion.start_s");
     assert!(e.1.contains("-1: must be >= 0 s"));
 }
+
+/// The flow-table example of docs/case-format.md parses and resolves (its free-fall duration
+/// written with 17 digits closes the period well within the 1e-6 tolerance) and drops 12.5 mm.
+#[test]
+fn flow_table_example_of_the_docs() {
+    let text = r#"
+name = "flow table"
+kind = "block"
+min_m = [-0.15, -0.02, -0.15]
+max_m = [0.15, 0.0, 0.15]
+motion = { start_s = 0.0, repeat = 15, period_s = 1.0, segments = [
+  { acceleration_m_s2 = [0.0, 1.25, 0.0], duration_s = 0.1 },
+  { acceleration_m_s2 = [0.0, -1.25, 0.0], duration_s = 0.1 },
+  { acceleration_m_s2 = [0.0, -9.81, 0.0], duration_s = 0.050481877734615224 },
+] }
+"#;
+    let w: crate::model::walls::WallConfig = toml::from_str(text).expect("parses");
+    let m = w.motion.expect("motion").resolve::<3>("m").expect("valid");
+    assert!((m.displacement(7.2)[1] - H).abs() < 1e-15);
+    assert!(m.displacement(7.3)[1].abs() < 1e-15);
+    assert!((m.velocity_at(7.25)[1] + 9.81 * 0.05).abs() < 1e-12);
+}
