@@ -17,7 +17,7 @@ use crate::model::eos::Tait;
 use crate::model::rheology::{Rheology, SlipPreset};
 use crate::model::walls::motion::Motion;
 use crate::model::walls::repulsive::Repulsive;
-use crate::model::walls::{build_walls, WallCondition};
+use crate::model::walls::{build_walls_in, WallCondition};
 use crate::particles::neighbours::Domain;
 use crate::particles::{Fluid, Walls};
 use checks::Problems;
@@ -135,13 +135,15 @@ impl<const D: usize> Setup<D> {
         if let Some(msg) = rheology.as_ref().and_then(|r| sph.sigma_n.check(r)) {
             problems.push("sph.sigma_n", msg);
         }
-        if case.fluid.is_empty() {
+        if case.fluid.is_empty() && case.fluid_shapes.is_empty() {
             problems.push(
                 "fluid",
                 "is empty: give at least one [[fluid]] block (an empty domain cannot run)",
             );
         }
         let (blocks, block_boxes) = fluid_blocks::<D>(case, dx, &mut problems);
+        let base_dir = file.parent().unwrap_or(Path::new(""));
+        let shape_fills = fluid_shape_fills::<D>(case, dx, lattice_origin, base_dir, &mut problems);
         let g = gravity.unwrap_or_else(Vector::<D>::zeros);
         let gnorm = g.norm();
         let up = if gnorm > 0.0 {
@@ -151,7 +153,9 @@ impl<const D: usize> Setup<D> {
         };
         let fluid_height_m = blocks
             .iter()
-            .map(|(lo, hi, _, _)| {
+            .map(|(lo, hi, _, _)| (lo, hi))
+            .chain(shape_fills.iter().map(|s| (&s.lo, &s.hi)))
+            .map(|(lo, hi)| {
                 if gnorm > 0.0 {
                     ((hi - lo).abs()).dot(&up.abs())
                 } else {
@@ -192,23 +196,40 @@ impl<const D: usize> Setup<D> {
             .unwrap_or(((2.0 * h / dx) - 1e-9).ceil() as usize);
         let (wall_conditions, wall_motion) =
             wall_conditions_and_motion::<D>(case, slip_preset, &mut problems);
-        let walls = wall_particles::<D>(case, dx, lattice_origin, default_layers, &mut problems);
+        let walls = wall_particles::<D>(
+            case,
+            dx,
+            lattice_origin,
+            default_layers,
+            base_dir,
+            &mut problems,
+        );
         // Fluid particles on the lattice.
         let eos = Tait::new(rho0, c0.max(1e-12));
-        let fluid = fill_blocks::<D>(
+        let lattice = LatticeFill {
+            origin: lattice_origin,
+            dx,
+            up,
+            gnorm,
+            rho0,
+            // The shapes' particles are counted with the walls for the memory check.
+            n_walls: walls.len() + shape_fills.iter().map(|s| s.nodes.len()).sum::<usize>(),
+        };
+        let mut fluid = fill_blocks::<D>(
             case,
             &blocks,
-            LatticeFill {
-                origin: lattice_origin,
-                dx,
-                up,
-                gnorm,
-                rho0,
-                n_walls: walls.len(),
-            },
+            lattice,
             &eos,
             rheology.as_ref(),
             &mut problems,
+        );
+        fill_shapes::<D>(
+            case,
+            &shape_fills,
+            &lattice,
+            &eos,
+            rheology.as_ref(),
+            &mut fluid,
         );
         if !blocks.is_empty() && fluid.is_empty() && dx > 0.0 {
             problems.push("fluid", "holds no lattice node: blocks are smaller than dx");
@@ -362,6 +383,7 @@ fn domain_of<const D: usize>(
 /// Where and how the blocks are filled: the lattice origin and spacing, the upward direction
 /// and the gravity (for the hydrostatic initial density), rho0, and the number of wall
 /// particles (for the memory check).
+#[derive(Clone, Copy)]
 struct LatticeFill<const D: usize> {
     origin: Option<Vector<D>>,
     dx: f64,
@@ -450,6 +472,87 @@ fn fill_blocks<const D: usize>(
         }
     }
     fluid
+}
+
+/// A `[[fluid_shape]]` fill as resolved: its lattice nodes, its bounding box and its velocity.
+struct ShapeFill<const D: usize> {
+    nodes: Vec<Vector<D>>,
+    lo: Vector<D>,
+    hi: Vector<D>,
+    vel: Vector<D>,
+}
+
+/// The `[[fluid_shape]]` fills, checked (`stl` paths relative to `base_dir`).
+fn fluid_shape_fills<const D: usize>(
+    case: &Case,
+    dx: f64,
+    lattice_origin: Option<Vector<D>>,
+    base_dir: &Path,
+    problems: &mut Problems,
+) -> Vec<ShapeFill<D>> {
+    let mut out = Vec::new();
+    let Some(origin) = lattice_origin.filter(|_| dx > 0.0 && dx.is_finite()) else {
+        return out;
+    };
+    for (k, f) in case.fluid_shapes.iter().enumerate() {
+        let prefix = format!("fluid_shape[{k}]");
+        let vel = match &f.velocity_m_s {
+            Some(v) => problems.vector::<D>(&format!("{prefix}.velocity_m_s"), v, "m/s"),
+            None => Some(Vector::<D>::zeros()),
+        };
+        let mut errs = Vec::new();
+        let got = crate::model::walls::shapes::fluid_shape_nodes::<D>(
+            f, &prefix, dx, &origin, base_dir, &mut errs,
+        );
+        for (key, msg) in errs {
+            problems.push(&key, msg);
+        }
+        if let (Some((nodes, lo, hi)), Some(vel)) = (got, vel) {
+            if nodes.is_empty() {
+                problems.push(
+                    &prefix,
+                    "holds no lattice node: the shape is smaller than dx",
+                );
+            }
+            out.push(ShapeFill { nodes, lo, hi, vel });
+        }
+    }
+    out
+}
+
+/// The fluid particles of the shape fills, appended after the blocks' (density as for the
+/// blocks: hydrostatic from the top of the shape's bounding box if `sph.hydrostatic_init`).
+fn fill_shapes<const D: usize>(
+    case: &Case,
+    fills: &[ShapeFill<D>],
+    lattice: &LatticeFill<D>,
+    eos: &Tait,
+    rheology: Option<&Rheology>,
+    fluid: &mut Fluid<D>,
+) {
+    let vol = lattice.dx.powi(D as i32);
+    let up = lattice.up;
+    for s in fills {
+        let top = (0..D)
+            .map(|k| up[k] * if up[k] > 0.0 { s.hi[k] } else { s.lo[k] })
+            .sum::<f64>();
+        for x in &s.nodes {
+            let depth = (top - x.dot(&up)).max(0.0);
+            let rho = if case.sph.hydrostatic_init && lattice.gnorm > 0.0 {
+                eos.density(lattice.rho0 * lattice.gnorm * depth)
+            } else {
+                lattice.rho0
+            };
+            fluid.id.push(fluid.x.len() as u32);
+            fluid.x.push(*x);
+            fluid.v.push(s.vel);
+            fluid.rho.push(rho);
+            fluid.mass.push(rho * vol);
+            if let Some(r) = rheology {
+                fluid.state.push(r.initial_state());
+            }
+        }
+    }
 }
 
 /// A fluid block as resolved: corners, initial velocity and velocity gradient.
@@ -564,12 +667,13 @@ fn wall_particles<const D: usize>(
     dx: f64,
     lattice_origin: Option<Vector<D>>,
     default_layers: usize,
+    base_dir: &Path,
     problems: &mut Problems,
 ) -> Walls<D> {
     let mut walls = Walls::<D>::default();
     if dx > 0.0 && dx.is_finite() {
         if let Some(origin) = lattice_origin {
-            match build_walls::<D>(&case.walls, dx, &origin, default_layers) {
+            match build_walls_in::<D>(&case.walls, dx, &origin, default_layers, base_dir) {
                 Ok(w) => {
                     walls = w;
                     // Surface velocities of fixed walls (conveyor, Couette plates).

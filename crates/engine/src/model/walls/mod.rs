@@ -4,6 +4,7 @@
 //! - [`repulsive`]: Monaghan's repulsive force, which keeps fluid particles out of walls.
 //! - [`slip`]: the tangential condition per wall (free-slip, no-slip, Murata's slip law Eq. 20).
 //! - [`motion`]: prescribed wall motion (the L-flow gate).
+//! - [`shapes`]: cylinders, frustums, discs and STL meshes (walls and fluid fill).
 //!
 //! Geometry. Wall particles sit on the fluid lattice (cell-centred, spacing dx) behind the wall
 //! surface, in `layers` rows at depths dx/2, 3dx/2, ... so that a fluid particle next to a wall
@@ -13,19 +14,22 @@
 
 pub mod motion;
 pub mod repulsive;
+pub mod shapes;
 pub mod slip;
 
 use crate::base::dim::{from_slice, Vector};
 use crate::particles::Walls;
 use serde::Deserialize;
 use std::collections::HashSet;
+use std::path::Path;
 
 pub use motion::MotionConfig;
+pub use shapes::FluidSide;
 pub use slip::WallCondition;
 
-/// The shape of a wall.
-#[derive(Clone, Debug, Deserialize, serde::Serialize, PartialEq)]
-#[serde(rename_all = "kebab-case")]
+/// The shape of a wall. The curved and meshed shapes carry their own keys ([`ShapeKeys`]),
+/// written beside `kind` in the case file (`kind = "frustum"`, `bottom_radius_m = 0.05`, ...).
+#[derive(Clone, Debug, PartialEq)]
 pub enum WallShape {
     /// A hollow container whose inside, the box `min_m..max_m`, holds the fluid; `open` lists
     /// faces without a wall, e.g. `["+y"]` for an open top.
@@ -36,11 +40,66 @@ pub enum WallShape {
     /// spanned by `edges_m[0]` and `edges_m[1]`. The fluid is on the side of the normal
     /// (2D: the edge rotated +90 degrees; 3D: edge0 x edge1).
     Panel,
+    /// A cylinder: `origin_m` (centre of the bottom end), `axis_m`, `radius_m`, `height_m`;
+    /// `open` may list "bottom" and "top"; `fluid_side`.
+    Cylinder(ShapeKeys),
+    /// A frustum (truncated cone): `origin_m`, `axis_m`, `bottom_radius_m`, `top_radius_m`,
+    /// `height_m`; `open` may list "bottom" and "top"; `fluid_side`.
+    Frustum(ShapeKeys),
+    /// A flat circular plate: `origin_m` (centre), `normal_m`, `radius_m`; the fluid on the
+    /// side of the normal.
+    Disc(ShapeKeys),
+    /// A closed triangle mesh: `stl` (path relative to the case file), `fluid_side` (3D only).
+    Mesh(ShapeKeys),
 }
 
-/// One `[[walls]]` entry of a case file.
+/// The keys of the curved and meshed wall shapes (each shape reads its own; any other given is
+/// refused, naming it).
+#[derive(Clone, Debug, Default, Deserialize, serde::Serialize, PartialEq)]
+pub struct ShapeKeys {
+    /// Axis direction from the bottom end to the top (any length), cylinder and frustum.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub axis_m: Option<Vec<f64>>,
+    /// Normal of a disc (any length), pointing into the fluid.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub normal_m: Option<Vec<f64>>,
+    /// Radius (m), cylinder and disc.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius_m: Option<f64>,
+    /// Bottom radius (m), frustum.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bottom_radius_m: Option<f64>,
+    /// Top radius (m), frustum.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub top_radius_m: Option<f64>,
+    /// Height along the axis (m), cylinder and frustum.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub height_m: Option<f64>,
+    /// "inside" (default) or "outside", cylinder, frustum and mesh.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fluid_side: Option<FluidSide>,
+    /// The STL file (ASCII or binary), relative to the case file, mesh.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stl: Option<String>,
+}
+
+/// The `kind` key as written.
+#[derive(Clone, Copy, Debug, Deserialize, serde::Serialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+enum WallKind {
+    Tank,
+    Block,
+    Panel,
+    Cylinder,
+    Frustum,
+    Disc,
+    Mesh,
+}
+
+/// One `[[walls]]` entry of a case file (read and written through [`WallConfigToml`], the
+/// flat form with the shape keys beside `kind`).
 #[derive(Clone, Debug, Deserialize, serde::Serialize, PartialEq)]
-#[serde(deny_unknown_fields)]
+#[serde(try_from = "WallConfigToml", into = "WallConfigToml")]
 pub struct WallConfig {
     /// A name for messages and outputs.
     #[serde(default)]
@@ -76,6 +135,143 @@ pub struct WallConfig {
     /// wall terms; the particles stay in place. Tangential to the wall; not with `motion`.
     #[serde(default)]
     pub surface_velocity_m_s: Option<Vec<f64>>,
+}
+
+/// A `[[walls]]` entry as written: [`WallConfig`]'s keys with the shape keys beside `kind`
+/// (unknown keys refused).
+#[derive(Clone, Debug, Deserialize, serde::Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct WallConfigToml {
+    #[serde(default)]
+    name: Option<String>,
+    kind: WallKind,
+    #[serde(default)]
+    min_m: Option<Vec<f64>>,
+    #[serde(default)]
+    max_m: Option<Vec<f64>>,
+    #[serde(default)]
+    open: Vec<String>,
+    #[serde(default)]
+    origin_m: Option<Vec<f64>>,
+    #[serde(default)]
+    edges_m: Option<Vec<Vec<f64>>>,
+    #[serde(default)]
+    layers: Option<usize>,
+    #[serde(default)]
+    condition: WallCondition,
+    #[serde(default)]
+    motion: Option<MotionConfig>,
+    #[serde(default)]
+    surface_velocity_m_s: Option<Vec<f64>>,
+    // The shape keys last and only when given, so that the JSON of a case without them is
+    // byte for byte what it was before they existed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    axis_m: Option<Vec<f64>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    normal_m: Option<Vec<f64>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    radius_m: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    bottom_radius_m: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    top_radius_m: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    height_m: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    fluid_side: Option<FluidSide>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    stl: Option<String>,
+}
+
+impl TryFrom<WallConfigToml> for WallConfig {
+    type Error = String;
+    fn try_from(t: WallConfigToml) -> Result<Self, String> {
+        let keys = ShapeKeys {
+            axis_m: t.axis_m,
+            normal_m: t.normal_m,
+            radius_m: t.radius_m,
+            bottom_radius_m: t.bottom_radius_m,
+            top_radius_m: t.top_radius_m,
+            height_m: t.height_m,
+            fluid_side: t.fluid_side,
+            stl: t.stl,
+        };
+        if matches!(t.kind, WallKind::Tank | WallKind::Block | WallKind::Panel) {
+            let given = [
+                (keys.axis_m.is_some(), "axis_m"),
+                (keys.normal_m.is_some(), "normal_m"),
+                (keys.radius_m.is_some(), "radius_m"),
+                (keys.bottom_radius_m.is_some(), "bottom_radius_m"),
+                (keys.top_radius_m.is_some(), "top_radius_m"),
+                (keys.height_m.is_some(), "height_m"),
+                (keys.fluid_side.is_some(), "fluid_side"),
+                (keys.stl.is_some(), "stl"),
+            ];
+            if let Some((_, name)) = given.iter().find(|g| g.0) {
+                return Err(format!(
+                    "key `{name}` is not a key of kind = \"{}\" (it belongs to cylinder, frustum, disc or mesh walls)",
+                    format!("{:?}", t.kind).to_lowercase()
+                ));
+            }
+        }
+        let kind = match t.kind {
+            WallKind::Tank => WallShape::Tank,
+            WallKind::Block => WallShape::Block,
+            WallKind::Panel => WallShape::Panel,
+            WallKind::Cylinder => WallShape::Cylinder(keys),
+            WallKind::Frustum => WallShape::Frustum(keys),
+            WallKind::Disc => WallShape::Disc(keys),
+            WallKind::Mesh => WallShape::Mesh(keys),
+        };
+        Ok(WallConfig {
+            name: t.name,
+            kind,
+            min_m: t.min_m,
+            max_m: t.max_m,
+            open: t.open,
+            origin_m: t.origin_m,
+            edges_m: t.edges_m,
+            layers: t.layers,
+            condition: t.condition,
+            motion: t.motion,
+            surface_velocity_m_s: t.surface_velocity_m_s,
+        })
+    }
+}
+
+impl From<WallConfig> for WallConfigToml {
+    fn from(w: WallConfig) -> Self {
+        let (kind, k) = match w.kind {
+            WallShape::Tank => (WallKind::Tank, ShapeKeys::default()),
+            WallShape::Block => (WallKind::Block, ShapeKeys::default()),
+            WallShape::Panel => (WallKind::Panel, ShapeKeys::default()),
+            WallShape::Cylinder(k) => (WallKind::Cylinder, k),
+            WallShape::Frustum(k) => (WallKind::Frustum, k),
+            WallShape::Disc(k) => (WallKind::Disc, k),
+            WallShape::Mesh(k) => (WallKind::Mesh, k),
+        };
+        WallConfigToml {
+            name: w.name,
+            kind,
+            min_m: w.min_m,
+            max_m: w.max_m,
+            open: w.open,
+            origin_m: w.origin_m,
+            edges_m: w.edges_m,
+            axis_m: k.axis_m,
+            normal_m: k.normal_m,
+            radius_m: k.radius_m,
+            bottom_radius_m: k.bottom_radius_m,
+            top_radius_m: k.top_radius_m,
+            height_m: k.height_m,
+            fluid_side: k.fluid_side,
+            stl: k.stl,
+            layers: w.layers,
+            condition: w.condition,
+            motion: w.motion,
+            surface_velocity_m_s: w.surface_velocity_m_s,
+        }
+    }
 }
 
 /// A problem with a wall entry: (key, message).
@@ -133,6 +329,7 @@ fn wall_candidates<const D: usize>(
     dx: f64,
     lattice_origin: &Vector<D>,
     default_layers: usize,
+    base_dir: &Path,
     errs: &mut Vec<GeometryError>,
 ) -> Vec<Candidate<D>> {
     let p = format!("walls[{index}]");
@@ -301,6 +498,21 @@ fn wall_candidates<const D: usize>(
                 }
             }
         }
+        WallShape::Cylinder(ref keys)
+        | WallShape::Frustum(ref keys)
+        | WallShape::Disc(ref keys)
+        | WallShape::Mesh(ref keys) => {
+            out = shapes::wall_shape_candidates::<D>(
+                w,
+                keys,
+                &p,
+                dx,
+                lattice_origin,
+                layers,
+                base_dir,
+                errs,
+            );
+        }
     }
     out
 }
@@ -321,18 +533,39 @@ fn panel_normal<const D: usize>(edges: &[Vector<D>]) -> Vector<D> {
 }
 
 /// Builds all wall particles. Particles of later walls that coincide (within dx/4) with an
-/// earlier one are dropped, so walls may overlap at corners.
+/// earlier one are dropped, so walls may overlap at corners. A mesh's `stl` path is taken
+/// relative to the working folder ([`build_walls_in`] takes it relative to a case file's).
 pub fn build_walls<const D: usize>(
     walls: &[WallConfig],
     dx: f64,
     lattice_origin: &Vector<D>,
     default_layers: usize,
 ) -> Result<Walls<D>, Vec<GeometryError>> {
+    build_walls_in(walls, dx, lattice_origin, default_layers, Path::new(""))
+}
+
+/// [`build_walls`], with the `stl` paths of meshes relative to `base_dir` (the case file's
+/// folder).
+pub fn build_walls_in<const D: usize>(
+    walls: &[WallConfig],
+    dx: f64,
+    lattice_origin: &Vector<D>,
+    default_layers: usize,
+    base_dir: &Path,
+) -> Result<Walls<D>, Vec<GeometryError>> {
     let mut errs = Vec::new();
     let mut out = Walls::<D>::default();
     let mut seen: HashSet<[i64; D]> = HashSet::new();
     for (wi, w) in walls.iter().enumerate() {
-        for (x, n, depth) in wall_candidates(w, wi, dx, lattice_origin, default_layers, &mut errs) {
+        for (x, n, depth) in wall_candidates(
+            w,
+            wi,
+            dx,
+            lattice_origin,
+            default_layers,
+            base_dir,
+            &mut errs,
+        ) {
             let key: [i64; D] =
                 std::array::from_fn(|k| ((x[k] - lattice_origin[k]) / (0.25 * dx)).round() as i64);
             if !seen.insert(key) {
