@@ -652,4 +652,107 @@ mod tests {
         let e = build_walls::<2>(&[t], 0.1, &Vector::<2>::zeros(), 3).unwrap_err();
         assert!(e.iter().any(|(k, _)| k == "walls[0].max_m"), "{e:?}");
     }
+
+    const SHAPES_CASE: &str = r#"
+dimension = 3
+dx_m = 0.005
+gravity_m_s2 = [0.0, 0.0, -9.81]
+end_time_s = 0.01
+output_interval_s = 0.005
+[material]
+model = "newtonian"
+mu_pa_s = 1.0
+density_kg_m3 = 2300.0
+[[fluid_shape]]
+shape = "frustum"
+origin_m = [0.0, 0.0, 0.0]
+axis_m = [0.0, 0.0, 1.0]
+bottom_radius_m = 0.05
+top_radius_m = 0.035
+height_m = 0.06
+[[walls]]
+kind = "frustum"
+origin_m = [0.0, 0.0, 0.0]
+axis_m = [0.0, 0.0, 1.0]
+bottom_radius_m = 0.05
+top_radius_m = 0.035
+height_m = 0.06
+open = ["bottom", "top"]
+[[walls]]
+kind = "disc"
+origin_m = [0.0, 0.0, 0.0]
+normal_m = [0.0, 0.0, 1.0]
+radius_m = 0.15
+"#;
+
+    /// A frustum of fluid in an open frustum mould on a disc sets up (no overlap), its fill
+    /// holds the frustum's volume within 2 %, and the walls survive a JSON round trip (as in
+    /// `summary.json` and checkpoints).
+    #[test]
+    fn shape_walls_and_fill_from_a_case() {
+        use crate::case::Case;
+        let case = Case::from_toml(SHAPES_CASE, Path::new("s.toml")).expect("parses");
+        let s = crate::setup::Setup::<3>::new(&case, Path::new("s.toml")).expect("sets up");
+        let exact = std::f64::consts::PI * 0.06 * (0.0025 + 0.05 * 0.035 + 0.035 * 0.035) / 3.0;
+        let vol = s.fluid.len() as f64 * 0.005f64.powi(3);
+        assert!((vol - exact).abs() / exact < 0.02, "{vol} vs {exact}");
+        assert!(s.walls.wall.contains(&0) && s.walls.wall.contains(&1));
+        let json = serde_json::to_string(&case).expect("json");
+        let back: Case = serde_json::from_str(&json).expect("back");
+        assert_eq!(back, case);
+        // A case without shapes writes the same JSON as before they existed: no new key.
+        let plain = Case::from_toml(
+            &SHAPES_CASE.split("[[fluid_shape]]").next().unwrap_or("").replace(
+                "density_kg_m3 = 2300.0",
+                "density_kg_m3 = 2300.0\n[[walls]]\nkind = \"tank\"\nmin_m = [0, 0, 0]\nmax_m = [1, 1, 1]",
+            ),
+            Path::new("p.toml"),
+        )
+        .expect("plain");
+        let j = serde_json::to_string(&plain).expect("json");
+        assert!(
+            !j.contains("fluid_shape") && !j.contains("radius_m") && !j.contains("stl"),
+            "{j}"
+        );
+    }
+
+    /// A mesh wall whose STL file is open is a case error naming the key, the file and the
+    /// problem; a mesh in 2D and a radius on a tank are refused naming the key.
+    #[test]
+    fn bad_mesh_and_stray_keys_are_case_errors() {
+        use crate::case::Case;
+        let dir = std::env::temp_dir().join(format!("rheosph-walls-mesh-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        // A tetrahedron with one face missing.
+        std::fs::write(
+            dir.join("open.stl"),
+            "solid t\nfacet normal 0 0 0\nouter loop\nvertex 0 0 0\nvertex 0 1 0\nvertex 1 0 0\nendloop\nendfacet\nfacet normal 0 0 0\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 0 1\nendloop\nendfacet\nendsolid t\n",
+        )
+        .expect("write");
+        let text = SHAPES_CASE.replace(
+            "kind = \"disc\"\norigin_m = [0.0, 0.0, 0.0]\nnormal_m = [0.0, 0.0, 1.0]\nradius_m = 0.15",
+            "kind = \"mesh\"\nstl = \"open.stl\"",
+        );
+        let file = dir.join("case.toml");
+        let case = Case::from_toml(&text, &file).expect("parses");
+        let e = crate::setup::Setup::<3>::new(&case, &file)
+            .expect_err("open mesh")
+            .to_string();
+        assert!(
+            e.contains("walls[1].stl") && e.contains("open.stl") && e.contains("open"),
+            "{e}"
+        );
+        let e = crate::setup::Setup::<2>::new(&case, &file)
+            .expect_err("2D mesh")
+            .to_string();
+        assert!(e.contains("3D only"), "{e}");
+        let e = Case::from_toml(
+            &SHAPES_CASE.replace("kind = \"disc\"", "kind = \"tank\""),
+            Path::new("t.toml"),
+        )
+        .expect_err("radius on a tank")
+        .to_string();
+        assert!(e.contains("normal_m") || e.contains("radius_m"), "{e}");
+        std::fs::remove_dir_all(&dir).ok();
+    }
 }

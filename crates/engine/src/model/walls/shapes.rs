@@ -64,6 +64,9 @@ fn frame<const D: usize>(axis: &Vector<D>) -> (Vector<D>, Vector<D>) {
     (e1, e2)
 }
 
+/// A profile segment: start point, unit direction, length (m), wall-side unit normal.
+type Segment = ([f64; 2], [f64; 2], f64, [f64; 2]);
+
 /// A surface of revolution: a meridian profile turned about an axis (mirrored in 2D).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Revolved<const D: usize> {
@@ -198,7 +201,7 @@ impl<const D: usize> Revolved<D> {
         let side = if self.fluid_inside { 1.0 } else { -1.0 };
         // The wall-side unit normal of each segment (right of the travel direction when the
         // fluid is inside), its direction and its length.
-        let segs: Vec<([f64; 2], [f64; 2], f64, [f64; 2])> = self
+        let segs: Vec<Segment> = self
             .profile
             .windows(2)
             .filter_map(|w| {
@@ -336,7 +339,8 @@ impl Mesh {
             }
             let [a, b, c] = t.map(|i| vertices[i]);
             let area = 0.5 * cross(&(b - a), &(c - a)).norm();
-            if !(area > 1e-12 * size * size) {
+            // NaN areas count as degenerate too.
+            if area.is_nan() || area <= 1e-12 * size * size {
                 return Err(format!(
                     "STL file {f}: degenerate triangle {k} (zero area) with vertices {:?}, {:?}, {:?}",
                     a.as_slice(),
@@ -380,7 +384,7 @@ impl Mesh {
             triangles,
         };
         let vol = mesh.signed_volume();
-        if !(vol > 0.0) {
+        if vol.is_nan() || vol <= 0.0 {
             return Err(format!(
                 "STL file {f}: inverted normals: the signed volume is {vol:e} m^3 (negative: the triangles' vertex order gives inward normals; reverse it)"
             ));
