@@ -5,7 +5,7 @@
 use super::viscous::wall_laplacian_weight;
 use super::viscous::ViscousOperator;
 use super::wall_pressure::{
-    mirror_pressure, split_gradient, wall_pressure_direction, WallPressure,
+    body_force, mirror_pressure, split_gradient, wall_pressure_direction, WallPressure,
 };
 use super::ForceContext;
 use super::MomentumNeighbour;
@@ -238,7 +238,9 @@ pub(crate) fn momentum_as<const D: usize, const PERIODIC: bool>(
                     }
                     if ctx.wall_pressure != WallPressure::Shepard {
                         // (p_i/rho_i^2 + p_m/rho_i^2) rho_i V, the mirror's density rho_i.
-                        let p_m2 = mirror_pressure(di.p, rho_i, &ctx.gravity, &r) * inv_rho_i2;
+                        let p_m2 =
+                            mirror_pressure(di.p, rho_i, &body_force(ctx.gravity, walls, w), &r)
+                                * inv_rho_i2;
                         a -= g_mirror * ((p_i + p_m2 + extra(p_m2)) * rho_i * wall_mass_factor);
                     }
                 }

@@ -17,6 +17,7 @@ use serde::Deserialize;
 pub enum WallPressure {
     /// Adami, Hu & Adams (2012), Eq. 27: one pressure per wall particle, the Shepard average of
     /// its fluid neighbours plus the hydrostatic increment ([`wall_pressure`]).
+    #[default]
     Shepard,
     /// Per pair: the wall particle mirrors the fluid particle it acts on, with its pressure
     /// extrapolated hydrostatically, `p_w = p_i + rho_i g . (x_w - x_i)`, and its density
@@ -28,7 +29,6 @@ pub enum WallPressure {
     /// kernel gradient) the mirrored one ([`split_gradient`]): the wall pushes with the
     /// smooth wall pressure and exerts no net along-wall force under a varying pressure; the
     /// hydrostatic support beside a side wall is the mirrored fluid's.
-    #[default]
     Split,
 }
 

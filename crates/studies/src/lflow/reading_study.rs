@@ -13,6 +13,7 @@ use crate::case_file::CaseFile;
 use crate::lflow::report::CASES;
 use crate::runs::run_case_file;
 use rheosph_engine::base::kernel::Kernel;
+use rheosph_engine::forces::WallPressure;
 use rheosph_engine::model::rheology::vgm::{FailureSigmaN, FailureSwitch, Unloading};
 use rheosph_engine::model::rheology::{ModelKind, SigmaNMode};
 use rheosph_engine::model::walls::slip::SlipLaw;
@@ -60,6 +61,8 @@ pub struct Combo {
     pub density_diffusion: f64,
     /// `[lflow] channel_length_m`.
     pub channel_length_m: f64,
+    /// `sph.wall_pressure` (the seventh field; Adami's Shepard pressure when left out).
+    pub wall_pressure: WallPressure,
 }
 
 fn sigma_label(s: SigmaNMode) -> String {
@@ -82,6 +85,7 @@ impl Combo {
             sigma_n: SigmaNMode::Overburden,
             density_diffusion: 0.0,
             channel_length_m: 0.9,
+            wall_pressure: WallPressure::Shepard,
         }
     }
 
@@ -90,8 +94,8 @@ impl Combo {
     /// `stress`; failure sigma_n `local` or `T2`; sigma_n `over`, `press`, `const`, `sur`.
     pub fn parse(s: &str) -> Result<Combo, String> {
         let p: Vec<&str> = s.split(',').map(str::trim).collect();
-        if p.len() != 6 {
-            return Err(format!("{s}: want 6 comma-separated fields"));
+        if p.len() != 6 && p.len() != 7 {
+            return Err(format!("{s}: want 6 or 7 comma-separated fields"));
         }
         Ok(Combo {
             slip_law: match p[0] {
@@ -119,13 +123,19 @@ impl Combo {
             },
             density_diffusion: p[4].parse().map_err(|e| format!("dd {}: {e}", p[4]))?,
             channel_length_m: p[5].parse().map_err(|e| format!("channel {}: {e}", p[5]))?,
+            wall_pressure: match p.get(6).copied() {
+                None | Some("shepard") => WallPressure::Shepard,
+                Some("split") => WallPressure::Split,
+                Some("mirror") => WallPressure::Mirror,
+                Some(o) => return Err(format!("wall pressure {o}")),
+            },
         })
     }
 
     /// A short label: slip / unloading / failure sigma_n / tau_f* sigma_n / dd / channel.
     pub fn label(&self) -> String {
         format!(
-            "{} {} fail:{} tf*:{} dd{} L{}",
+            "{} {} fail:{} tf*:{} dd{} L{}{}",
             match self.slip_law {
                 SlipLaw::PaSPerM => "Pa.s/m",
                 SlipLaw::PaSOverDelta => "Pa.s/delta",
@@ -137,7 +147,11 @@ impl Combo {
             },
             sigma_label(self.sigma_n),
             self.density_diffusion,
-            self.channel_length_m
+            self.channel_length_m,
+            match self.wall_pressure {
+                WallPressure::Shepard => String::new(),
+                w => format!(" wp:{}", w.name()),
+            }
         )
     }
 
@@ -148,6 +162,7 @@ impl Combo {
         c.dx_m = dx_m;
         c.output.vtk = false;
         c.sph.density_diffusion = self.density_diffusion;
+        c.sph.wall_pressure = self.wall_pressure;
         c.material.slip_law = Some(self.slip_law);
         if c.material.model == Some(ModelKind::Vgm) {
             c.sph.sigma_n = self.sigma_n;
@@ -185,8 +200,10 @@ impl Combo {
             )
         };
         format!(
-            "{name}|{slip}|{vgm}|dd{}|L{}",
-            self.density_diffusion, self.channel_length_m
+            "{name}|{slip}|{vgm}|dd{}|L{}|{}",
+            self.density_diffusion,
+            self.channel_length_m,
+            self.wall_pressure.name()
         )
     }
 }

@@ -4,6 +4,7 @@
 //! - [`repulsive`]: Monaghan's repulsive force, which keeps fluid particles out of walls.
 //! - [`slip`]: the tangential condition per wall (free-slip, no-slip, Murata's slip law Eq. 20).
 //! - [`motion`]: prescribed wall motion (the L-flow gate).
+//! - [`shapes`]: cylinders, frustums, discs and STL meshes (walls and fluid fill).
 //!
 //! Geometry. Wall particles sit on the fluid lattice (cell-centred, spacing dx) behind the wall
 //! surface, in `layers` rows at depths dx/2, 3dx/2, ... so that a fluid particle next to a wall
@@ -13,19 +14,22 @@
 
 pub mod motion;
 pub mod repulsive;
+pub mod shapes;
 pub mod slip;
 
 use crate::base::dim::{from_slice, Vector};
 use crate::particles::Walls;
 use serde::Deserialize;
 use std::collections::HashSet;
+use std::path::Path;
 
 pub use motion::MotionConfig;
+pub use shapes::FluidSide;
 pub use slip::WallCondition;
 
-/// The shape of a wall.
-#[derive(Clone, Debug, Deserialize, serde::Serialize, PartialEq)]
-#[serde(rename_all = "kebab-case")]
+/// The shape of a wall. The curved and meshed shapes carry their own keys ([`ShapeKeys`]),
+/// written beside `kind` in the case file (`kind = "frustum"`, `bottom_radius_m = 0.05`, ...).
+#[derive(Clone, Debug, PartialEq)]
 pub enum WallShape {
     /// A hollow container whose inside, the box `min_m..max_m`, holds the fluid; `open` lists
     /// faces without a wall, e.g. `["+y"]` for an open top.
@@ -36,11 +40,66 @@ pub enum WallShape {
     /// spanned by `edges_m[0]` and `edges_m[1]`. The fluid is on the side of the normal
     /// (2D: the edge rotated +90 degrees; 3D: edge0 x edge1).
     Panel,
+    /// A cylinder: `origin_m` (centre of the bottom end), `axis_m`, `radius_m`, `height_m`;
+    /// `open` may list "bottom" and "top"; `fluid_side`.
+    Cylinder(ShapeKeys),
+    /// A frustum (truncated cone): `origin_m`, `axis_m`, `bottom_radius_m`, `top_radius_m`,
+    /// `height_m`; `open` may list "bottom" and "top"; `fluid_side`.
+    Frustum(ShapeKeys),
+    /// A flat circular plate: `origin_m` (centre), `normal_m`, `radius_m`; the fluid on the
+    /// side of the normal.
+    Disc(ShapeKeys),
+    /// A closed triangle mesh: `stl` (path relative to the case file), `fluid_side` (3D only).
+    Mesh(ShapeKeys),
 }
 
-/// One `[[walls]]` entry of a case file.
+/// The keys of the curved and meshed wall shapes (each shape reads its own; any other given is
+/// refused, naming it).
+#[derive(Clone, Debug, Default, Deserialize, serde::Serialize, PartialEq)]
+pub struct ShapeKeys {
+    /// Axis direction from the bottom end to the top (any length), cylinder and frustum.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub axis_m: Option<Vec<f64>>,
+    /// Normal of a disc (any length), pointing into the fluid.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub normal_m: Option<Vec<f64>>,
+    /// Radius (m), cylinder and disc.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius_m: Option<f64>,
+    /// Bottom radius (m), frustum.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bottom_radius_m: Option<f64>,
+    /// Top radius (m), frustum.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub top_radius_m: Option<f64>,
+    /// Height along the axis (m), cylinder and frustum.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub height_m: Option<f64>,
+    /// "inside" (default) or "outside", cylinder, frustum and mesh.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fluid_side: Option<FluidSide>,
+    /// The STL file (ASCII or binary), relative to the case file, mesh.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stl: Option<String>,
+}
+
+/// The `kind` key as written.
+#[derive(Clone, Copy, Debug, Deserialize, serde::Serialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+enum WallKind {
+    Tank,
+    Block,
+    Panel,
+    Cylinder,
+    Frustum,
+    Disc,
+    Mesh,
+}
+
+/// One `[[walls]]` entry of a case file (read and written through [`WallConfigToml`], the
+/// flat form with the shape keys beside `kind`).
 #[derive(Clone, Debug, Deserialize, serde::Serialize, PartialEq)]
-#[serde(deny_unknown_fields)]
+#[serde(try_from = "WallConfigToml", into = "WallConfigToml")]
 pub struct WallConfig {
     /// A name for messages and outputs.
     #[serde(default)]
@@ -76,6 +135,143 @@ pub struct WallConfig {
     /// wall terms; the particles stay in place. Tangential to the wall; not with `motion`.
     #[serde(default)]
     pub surface_velocity_m_s: Option<Vec<f64>>,
+}
+
+/// A `[[walls]]` entry as written: [`WallConfig`]'s keys with the shape keys beside `kind`
+/// (unknown keys refused).
+#[derive(Clone, Debug, Deserialize, serde::Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct WallConfigToml {
+    #[serde(default)]
+    name: Option<String>,
+    kind: WallKind,
+    #[serde(default)]
+    min_m: Option<Vec<f64>>,
+    #[serde(default)]
+    max_m: Option<Vec<f64>>,
+    #[serde(default)]
+    open: Vec<String>,
+    #[serde(default)]
+    origin_m: Option<Vec<f64>>,
+    #[serde(default)]
+    edges_m: Option<Vec<Vec<f64>>>,
+    #[serde(default)]
+    layers: Option<usize>,
+    #[serde(default)]
+    condition: WallCondition,
+    #[serde(default)]
+    motion: Option<MotionConfig>,
+    #[serde(default)]
+    surface_velocity_m_s: Option<Vec<f64>>,
+    // The shape keys last and only when given, so that the JSON of a case without them is
+    // byte for byte what it was before they existed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    axis_m: Option<Vec<f64>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    normal_m: Option<Vec<f64>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    radius_m: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    bottom_radius_m: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    top_radius_m: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    height_m: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    fluid_side: Option<FluidSide>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    stl: Option<String>,
+}
+
+impl TryFrom<WallConfigToml> for WallConfig {
+    type Error = String;
+    fn try_from(t: WallConfigToml) -> Result<Self, String> {
+        let keys = ShapeKeys {
+            axis_m: t.axis_m,
+            normal_m: t.normal_m,
+            radius_m: t.radius_m,
+            bottom_radius_m: t.bottom_radius_m,
+            top_radius_m: t.top_radius_m,
+            height_m: t.height_m,
+            fluid_side: t.fluid_side,
+            stl: t.stl,
+        };
+        if matches!(t.kind, WallKind::Tank | WallKind::Block | WallKind::Panel) {
+            let given = [
+                (keys.axis_m.is_some(), "axis_m"),
+                (keys.normal_m.is_some(), "normal_m"),
+                (keys.radius_m.is_some(), "radius_m"),
+                (keys.bottom_radius_m.is_some(), "bottom_radius_m"),
+                (keys.top_radius_m.is_some(), "top_radius_m"),
+                (keys.height_m.is_some(), "height_m"),
+                (keys.fluid_side.is_some(), "fluid_side"),
+                (keys.stl.is_some(), "stl"),
+            ];
+            if let Some((_, name)) = given.iter().find(|g| g.0) {
+                return Err(format!(
+                    "key `{name}` is not a key of kind = \"{}\" (it belongs to cylinder, frustum, disc or mesh walls)",
+                    format!("{:?}", t.kind).to_lowercase()
+                ));
+            }
+        }
+        let kind = match t.kind {
+            WallKind::Tank => WallShape::Tank,
+            WallKind::Block => WallShape::Block,
+            WallKind::Panel => WallShape::Panel,
+            WallKind::Cylinder => WallShape::Cylinder(keys),
+            WallKind::Frustum => WallShape::Frustum(keys),
+            WallKind::Disc => WallShape::Disc(keys),
+            WallKind::Mesh => WallShape::Mesh(keys),
+        };
+        Ok(WallConfig {
+            name: t.name,
+            kind,
+            min_m: t.min_m,
+            max_m: t.max_m,
+            open: t.open,
+            origin_m: t.origin_m,
+            edges_m: t.edges_m,
+            layers: t.layers,
+            condition: t.condition,
+            motion: t.motion,
+            surface_velocity_m_s: t.surface_velocity_m_s,
+        })
+    }
+}
+
+impl From<WallConfig> for WallConfigToml {
+    fn from(w: WallConfig) -> Self {
+        let (kind, k) = match w.kind {
+            WallShape::Tank => (WallKind::Tank, ShapeKeys::default()),
+            WallShape::Block => (WallKind::Block, ShapeKeys::default()),
+            WallShape::Panel => (WallKind::Panel, ShapeKeys::default()),
+            WallShape::Cylinder(k) => (WallKind::Cylinder, k),
+            WallShape::Frustum(k) => (WallKind::Frustum, k),
+            WallShape::Disc(k) => (WallKind::Disc, k),
+            WallShape::Mesh(k) => (WallKind::Mesh, k),
+        };
+        WallConfigToml {
+            name: w.name,
+            kind,
+            min_m: w.min_m,
+            max_m: w.max_m,
+            open: w.open,
+            origin_m: w.origin_m,
+            edges_m: w.edges_m,
+            axis_m: k.axis_m,
+            normal_m: k.normal_m,
+            radius_m: k.radius_m,
+            bottom_radius_m: k.bottom_radius_m,
+            top_radius_m: k.top_radius_m,
+            height_m: k.height_m,
+            fluid_side: k.fluid_side,
+            stl: k.stl,
+            layers: w.layers,
+            condition: w.condition,
+            motion: w.motion,
+            surface_velocity_m_s: w.surface_velocity_m_s,
+        }
+    }
 }
 
 /// A problem with a wall entry: (key, message).
@@ -133,6 +329,7 @@ fn wall_candidates<const D: usize>(
     dx: f64,
     lattice_origin: &Vector<D>,
     default_layers: usize,
+    base_dir: &Path,
     errs: &mut Vec<GeometryError>,
 ) -> Vec<Candidate<D>> {
     let p = format!("walls[{index}]");
@@ -301,6 +498,21 @@ fn wall_candidates<const D: usize>(
                 }
             }
         }
+        WallShape::Cylinder(ref keys)
+        | WallShape::Frustum(ref keys)
+        | WallShape::Disc(ref keys)
+        | WallShape::Mesh(ref keys) => {
+            out = shapes::wall_shape_candidates::<D>(
+                w,
+                keys,
+                &p,
+                dx,
+                lattice_origin,
+                layers,
+                base_dir,
+                errs,
+            );
+        }
     }
     out
 }
@@ -321,18 +533,39 @@ fn panel_normal<const D: usize>(edges: &[Vector<D>]) -> Vector<D> {
 }
 
 /// Builds all wall particles. Particles of later walls that coincide (within dx/4) with an
-/// earlier one are dropped, so walls may overlap at corners.
+/// earlier one are dropped, so walls may overlap at corners. A mesh's `stl` path is taken
+/// relative to the working folder ([`build_walls_in`] takes it relative to a case file's).
 pub fn build_walls<const D: usize>(
     walls: &[WallConfig],
     dx: f64,
     lattice_origin: &Vector<D>,
     default_layers: usize,
 ) -> Result<Walls<D>, Vec<GeometryError>> {
+    build_walls_in(walls, dx, lattice_origin, default_layers, Path::new(""))
+}
+
+/// [`build_walls`], with the `stl` paths of meshes relative to `base_dir` (the case file's
+/// folder).
+pub fn build_walls_in<const D: usize>(
+    walls: &[WallConfig],
+    dx: f64,
+    lattice_origin: &Vector<D>,
+    default_layers: usize,
+    base_dir: &Path,
+) -> Result<Walls<D>, Vec<GeometryError>> {
     let mut errs = Vec::new();
     let mut out = Walls::<D>::default();
     let mut seen: HashSet<[i64; D]> = HashSet::new();
     for (wi, w) in walls.iter().enumerate() {
-        for (x, n, depth) in wall_candidates(w, wi, dx, lattice_origin, default_layers, &mut errs) {
+        for (x, n, depth) in wall_candidates(
+            w,
+            wi,
+            dx,
+            lattice_origin,
+            default_layers,
+            base_dir,
+            &mut errs,
+        ) {
             let key: [i64; D] =
                 std::array::from_fn(|k| ((x[k] - lattice_origin[k]) / (0.25 * dx)).round() as i64);
             if !seen.insert(key) {
@@ -418,5 +651,108 @@ mod tests {
         t.max_m = Some(vec![-1.0, 0.5]);
         let e = build_walls::<2>(&[t], 0.1, &Vector::<2>::zeros(), 3).unwrap_err();
         assert!(e.iter().any(|(k, _)| k == "walls[0].max_m"), "{e:?}");
+    }
+
+    const SHAPES_CASE: &str = r#"
+dimension = 3
+dx_m = 0.005
+gravity_m_s2 = [0.0, 0.0, -9.81]
+end_time_s = 0.01
+output_interval_s = 0.005
+[material]
+model = "newtonian"
+mu_pa_s = 1.0
+density_kg_m3 = 2300.0
+[[fluid_shape]]
+shape = "frustum"
+origin_m = [0.0, 0.0, 0.0]
+axis_m = [0.0, 0.0, 1.0]
+bottom_radius_m = 0.05
+top_radius_m = 0.035
+height_m = 0.06
+[[walls]]
+kind = "frustum"
+origin_m = [0.0, 0.0, 0.0]
+axis_m = [0.0, 0.0, 1.0]
+bottom_radius_m = 0.05
+top_radius_m = 0.035
+height_m = 0.06
+open = ["bottom", "top"]
+[[walls]]
+kind = "disc"
+origin_m = [0.0, 0.0, 0.0]
+normal_m = [0.0, 0.0, 1.0]
+radius_m = 0.15
+"#;
+
+    /// A frustum of fluid in an open frustum mould on a disc sets up (no overlap), its fill
+    /// holds the frustum's volume within 2 %, and the walls survive a JSON round trip (as in
+    /// `summary.json` and checkpoints).
+    #[test]
+    fn shape_walls_and_fill_from_a_case() {
+        use crate::case::Case;
+        let case = Case::from_toml(SHAPES_CASE, Path::new("s.toml")).expect("parses");
+        let s = crate::setup::Setup::<3>::new(&case, Path::new("s.toml")).expect("sets up");
+        let exact = std::f64::consts::PI * 0.06 * (0.0025 + 0.05 * 0.035 + 0.035 * 0.035) / 3.0;
+        let vol = s.fluid.len() as f64 * 0.005f64.powi(3);
+        assert!((vol - exact).abs() / exact < 0.02, "{vol} vs {exact}");
+        assert!(s.walls.wall.contains(&0) && s.walls.wall.contains(&1));
+        let json = serde_json::to_string(&case).expect("json");
+        let back: Case = serde_json::from_str(&json).expect("back");
+        assert_eq!(back, case);
+        // A case without shapes writes the same JSON as before they existed: no new key.
+        let plain = Case::from_toml(
+            &SHAPES_CASE.split("[[fluid_shape]]").next().unwrap_or("").replace(
+                "density_kg_m3 = 2300.0",
+                "density_kg_m3 = 2300.0\n[[walls]]\nkind = \"tank\"\nmin_m = [0, 0, 0]\nmax_m = [1, 1, 1]",
+            ),
+            Path::new("p.toml"),
+        )
+        .expect("plain");
+        let j = serde_json::to_string(&plain).expect("json");
+        assert!(
+            !j.contains("fluid_shape") && !j.contains("radius_m") && !j.contains("stl"),
+            "{j}"
+        );
+    }
+
+    /// A mesh wall whose STL file is open is a case error naming the key, the file and the
+    /// problem; a mesh in 2D and a radius on a tank are refused naming the key.
+    #[test]
+    fn bad_mesh_and_stray_keys_are_case_errors() {
+        use crate::case::Case;
+        let dir = std::env::temp_dir().join(format!("rheosph-walls-mesh-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        // A tetrahedron with one face missing.
+        std::fs::write(
+            dir.join("open.stl"),
+            "solid t\nfacet normal 0 0 0\nouter loop\nvertex 0 0 0\nvertex 0 1 0\nvertex 1 0 0\nendloop\nendfacet\nfacet normal 0 0 0\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 0 1\nendloop\nendfacet\nendsolid t\n",
+        )
+        .expect("write");
+        let text = SHAPES_CASE.replace(
+            "kind = \"disc\"\norigin_m = [0.0, 0.0, 0.0]\nnormal_m = [0.0, 0.0, 1.0]\nradius_m = 0.15",
+            "kind = \"mesh\"\nstl = \"open.stl\"",
+        );
+        let file = dir.join("case.toml");
+        let case = Case::from_toml(&text, &file).expect("parses");
+        let e = crate::setup::Setup::<3>::new(&case, &file)
+            .expect_err("open mesh")
+            .to_string();
+        assert!(
+            e.contains("walls[1].stl") && e.contains("open.stl") && e.contains("open"),
+            "{e}"
+        );
+        let e = crate::setup::Setup::<2>::new(&case, &file)
+            .expect_err("2D mesh")
+            .to_string();
+        assert!(e.contains("3D only"), "{e}");
+        let e = Case::from_toml(
+            &SHAPES_CASE.replace("kind = \"disc\"", "kind = \"tank\""),
+            Path::new("t.toml"),
+        )
+        .expect_err("radius on a tank")
+        .to_string();
+        assert!(e.contains("normal_m") || e.contains("radius_m"), "{e}");
+        std::fs::remove_dir_all(&dir).ok();
     }
 }

@@ -252,7 +252,12 @@ impl<const D: usize> PressureSolver<D> {
                         g: gw,
                         g_shepard,
                         g_mirror,
-                        h_mirror: mirror_pressure(0.0, fluid.rho[i], &ctx.gravity, &r),
+                        h_mirror: mirror_pressure(
+                            0.0,
+                            fluid.rho[i],
+                            &crate::forces::wall_pressure::body_force(ctx.gravity, walls, w),
+                            &r,
+                        ),
                     };
                 }
                 *q = 1.0 / (fluid.rho[i] * fluid.rho[i]);
