@@ -223,8 +223,8 @@ pub(crate) fn momentum_as<const D: usize, const PERIODIC: bool>(
                     } else {
                         gw
                     };
-                    let (g_shepard, g_mirror) =
-                        split_gradient(ctx.wall_pressure, &gp, &walls.normal[w]);
+                    let parts =
+                        split_gradient(ctx.wall_pressure, &gp, &r, &walls.normal[w], &ctx.gravity);
                     let extra = |p_w2: f64| {
                         if ap.is_on() {
                             ap.pair(ctx.kernel.w(rr), p_i, p_w2)
@@ -232,16 +232,27 @@ pub(crate) fn momentum_as<const D: usize, const PERIODIC: bool>(
                             0.0
                         }
                     };
-                    if ctx.wall_pressure != WallPressure::Mirror {
-                        let p_w2 = p_w / (rho_w * rho_w);
-                        a -= g_shepard * ((p_i + p_w2 + extra(p_w2)) * rho_w * wall_mass_factor);
+                    let p_w2 = p_w / (rho_w * rho_w);
+                    match ctx.wall_pressure {
+                        // Adami's term as one product (the shipped cases' bits).
+                        WallPressure::Shepard => {
+                            a -= gp * ((p_i + p_w2 + extra(p_w2)) * rho_w * wall_mass_factor)
+                        }
+                        WallPressure::Mirror => {}
+                        _ => {
+                            a -= (parts.own * (p_i + extra(p_w2)) + parts.wall * p_w2)
+                                * (rho_w * wall_mass_factor)
+                        }
                     }
-                    if ctx.wall_pressure != WallPressure::Shepard {
+                    if matches!(
+                        ctx.wall_pressure,
+                        WallPressure::Mirror | WallPressure::Split
+                    ) {
                         // (p_i/rho_i^2 + p_m/rho_i^2) rho_i V, the mirror's density rho_i.
-                        let p_m2 =
-                            mirror_pressure(di.p, rho_i, &body_force(ctx.gravity, walls, w), &r)
-                                * inv_rho_i2;
-                        a -= g_mirror * ((p_i + p_m2 + extra(p_m2)) * rho_i * wall_mass_factor);
+                        let p_m =
+                            mirror_pressure(di.p, rho_i, &body_force(ctx.gravity, walls, w), &r);
+                        let p_m2 = p_m * inv_rho_i2;
+                        a -= parts.mirror * ((p_i + p_m2 + extra(p_m2)) * rho_i * wall_mass_factor);
                     }
                 }
                 a -= gw * (pi_iw * rho_w * wall_mass_factor);

@@ -30,6 +30,10 @@ pub enum WallPressure {
     /// smooth wall pressure and exerts no net along-wall force under a varying pressure; the
     /// hydrostatic support beside a side wall is the mirrored fluid's.
     Split,
+    /// Adami's Shepard pressure, with the wall particle's half of the pressure term (`p_w /
+    /// rho_w^2`) along the wall normal and gravity only ([`wall_pressure_direction`]) and the
+    /// fluid particle's half (`p_i / rho_i^2`) along the whole gradient.
+    ShepardNormal,
 }
 
 impl WallPressure {
@@ -39,26 +43,60 @@ impl WallPressure {
             WallPressure::Shepard => "shepard",
             WallPressure::Mirror => "mirror",
             WallPressure::Split => "split",
+            WallPressure::ShepardNormal => "shepard-normal",
         }
     }
 }
 
-/// The kernel gradient `g` of a fluid-wall pair (wall normal `n`) split into the part that
-/// carries the Shepard wall pressure and the part that carries the mirrored one
-/// ([`WallPressure`]): `(g, 0)`, `(0, g)` or `(n (n . g), g - n (n . g))`.
+/// The parts of the kernel gradient `g` of a fluid-wall pair (fluid particle at `r = x_i -
+/// x_w`, wall normal `n`) that carry the three pressures of the pair term of Eq. 10
+/// ([`WallPressure`]): `own` carries `p_i / rho_i^2` and `wall` carries `p_w / rho_w^2` (both
+/// times the Shepard wall mass `rho_w V`), `mirror` carries `(p_i + p_m) / rho_i^2` (times
+/// `rho_i V`, `p_m` the mirrored pressure).
+#[derive(Clone, Copy, Debug)]
+pub struct PressureParts<const D: usize> {
+    /// Carries the fluid particle's pressure against the Shepard wall mass.
+    pub own: Vector<D>,
+    /// Carries the Shepard wall pressure.
+    pub wall: Vector<D>,
+    /// Carries the mirrored pair.
+    pub mirror: Vector<D>,
+}
+
+/// [`PressureParts`] of the gradient `g` under `mode`.
 #[inline]
 pub fn split_gradient<const D: usize>(
     mode: WallPressure,
     g: &Vector<D>,
+    r: &Vector<D>,
     n: &Vector<D>,
-) -> (Vector<D>, Vector<D>) {
+    gravity: &Vector<D>,
+) -> PressureParts<D> {
+    let z = Vector::<D>::zeros();
     match mode {
-        WallPressure::Shepard => (*g, Vector::<D>::zeros()),
-        WallPressure::Mirror => (Vector::<D>::zeros(), *g),
+        WallPressure::Shepard => PressureParts {
+            own: *g,
+            wall: *g,
+            mirror: z,
+        },
+        WallPressure::Mirror => PressureParts {
+            own: z,
+            wall: z,
+            mirror: *g,
+        },
         WallPressure::Split => {
             let gn = n * n.dot(g);
-            (gn, g - gn)
+            PressureParts {
+                own: gn,
+                wall: gn,
+                mirror: g - gn,
+            }
         }
+        WallPressure::ShepardNormal => PressureParts {
+            own: *g,
+            wall: wall_pressure_direction(g, r, n, gravity),
+            mirror: z,
+        },
     }
 }
 

@@ -485,3 +485,47 @@ fn explore_bingham_film() {
         100.0 * (r.surface_speed_m_s / r.exact_m_s - 1.0)
     );
 }
+
+/// Issue 18, item 5a: a Bingham heap near its yield stress on a level Murata floor with weak
+/// slip resistance (`cases/plug_at_rest_2d.toml`) must not slide: a level floor exerts no net
+/// horizontal force. Measured from `momentum_x / mass` at every output: with the split wall
+/// pressure (the case's) |mean velocity| <= 4.1 mm/s over 3 s (the heap's own creep, whose
+/// local speeds are 3-5 mm/s) and the front within 1.1 mm of its start; bound 5 mm/s and dx/2.
+/// The same heap with Adami's Shepard pressure slides at 40 mm/s after 3 s, and this test checks
+/// that it still does (> 20 mm/s), so that the case keeps showing the defect it guards against.
+#[test]
+fn plug_at_rest_on_a_level_murata_floor() {
+    let base = load("plug_at_rest_2d.toml");
+    let mean_vx = |case: &rheosph_engine::case::Case, tag: &str| -> (Vec<f64>, f64) {
+        let dir = common::out_dir(tag);
+        common::run(case, &dir, None);
+        let ts = dir.join("timeseries.csv");
+        let col = |c: &str| {
+            rheosph_studies::validation::closed_form::read_timeseries(&ts, c)
+                .unwrap_or_else(|e| panic!("{e}"))
+        };
+        let m = col("mass_kg")[0].1;
+        let v: Vec<f64> = col("momentum_x_kg_m_s").iter().map(|p| p.1 / m).collect();
+        let front = col("front_m").last().expect("rows").1;
+        let _ = std::fs::remove_dir_all(&dir);
+        (v, front - 0.2)
+    };
+    let (v, moved) = mean_vx(&base, "plug-split");
+    let worst = v.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+    assert!(
+        worst < 5e-3,
+        "split: mean velocity up to {worst:.2e} m/s: {v:?}"
+    );
+    assert!(
+        moved.abs() < 0.5 * base.dx_m,
+        "split: front moved {moved:.2e} m"
+    );
+    let mut shepard = base.clone();
+    shepard.sph.wall_pressure = rheosph_engine::forces::WallPressure::Shepard;
+    let (v, _) = mean_vx(&shepard, "plug-shepard");
+    let last = *v.last().expect("rows");
+    assert!(
+        last > 0.02,
+        "shepard no longer slides ({last:.2e} m/s): update the case's comment"
+    );
+}

@@ -28,6 +28,7 @@ use super::cg::dot_scalar as dot;
 use super::{force_context, ImplicitSolver};
 use crate::base::dim::Vector;
 use crate::base::kernel::Kernel;
+use crate::forces::wall_pressure::PressureParts;
 use crate::forces::{
     mirror_pressure, split_gradient, wall_pressure_direction, ForceContext, WallPressure,
 };
@@ -43,11 +44,10 @@ use crate::base::parallel::{IMPLICIT_MAX_CHUNK as MAX_CHUNK, MIN_CHUNK};
 pub struct WallPair<const D: usize> {
     /// `grad_i W_iw`.
     g: Vector<D>,
-    /// The part of it (projected by `forces::wall_pressure_direction` where asked) that
-    /// carries the Shepard wall pressure, and the part that carries the mirrored one
+    /// Its parts (projected by `forces::wall_pressure_direction` where asked) that carry the
+    /// fluid particle's and the Shepard wall pressure and the mirrored pair
     /// (`forces::split_gradient`).
-    g_shepard: Vector<D>,
-    g_mirror: Vector<D>,
+    parts: PressureParts<D>,
     /// The hydrostatic part of the mirrored wall pressure, `-rho_i g . (x_i - x_w)` (Pa).
     h_mirror: f64,
 }
@@ -57,8 +57,11 @@ impl<const D: usize> Default for WallPair<D> {
         let z = Vector::<D>::zeros();
         Self {
             g: z,
-            g_shepard: z,
-            g_mirror: z,
+            parts: PressureParts {
+                own: z,
+                wall: z,
+                mirror: z,
+            },
             h_mirror: 0.0,
         }
     }
@@ -246,12 +249,15 @@ impl<const D: usize> PressureSolver<D> {
                     } else {
                         gw
                     };
-                    let (g_shepard, g_mirror) =
-                        split_gradient(ctx.wall_pressure, &gp, &walls.normal[w]);
                     *gk = WallPair {
                         g: gw,
-                        g_shepard,
-                        g_mirror,
+                        parts: split_gradient(
+                            ctx.wall_pressure,
+                            &gp,
+                            &r,
+                            &walls.normal[w],
+                            &ctx.gravity,
+                        ),
                         h_mirror: mirror_pressure(
                             0.0,
                             fluid.rho[i],
@@ -359,8 +365,8 @@ impl<const D: usize> PressureSolver<D> {
                     // The coefficient of p_i in the wall term of G: rho_w V on the Shepard part
                     // (its dependence on p_i through p_w left out), 2 rho_i V on the mirrored.
                     let q = &g_fw[wbase + k];
-                    sum_g += q.g_shepard * (rho_w[w as usize] * vol)
-                        + q.g_mirror * (2.0 * fluid.rho[i] * vol);
+                    sum_g += q.parts.own * (rho_w[w as usize] * vol)
+                        + q.parts.mirror * (2.0 * fluid.rho[i] * vol);
                 }
                 let g_ii = sum_g * (-q);
                 let mut c = 0.0;
@@ -389,8 +395,13 @@ impl<const D: usize> PressureSolver<D> {
         let (s_wf, h_w) = (&self.s_wf, &self.h_w);
         let (shepard, mirror) = (
             ctx.wall_pressure != WallPressure::Mirror,
-            ctx.wall_pressure != WallPressure::Shepard,
+            matches!(
+                ctx.wall_pressure,
+                WallPressure::Mirror | WallPressure::Split
+            ),
         );
+        // Adami's term as one product (the shipped cases' bits).
+        let plain = ctx.wall_pressure == WallPressure::Shepard;
         // The Shepard wall pressure (not needed mirrored).
         let nw = if shepard { self.pw.len() } else { 0 };
         self.pw[..nw]
@@ -430,12 +441,17 @@ impl<const D: usize> PressureSolver<D> {
                     let q = &g_fw[wbase + k];
                     if shepard {
                         let rw = rho_w[w as usize];
-                        acc -= q.g_shepard * ((qi + pw[w as usize] / (rw * rw)) * rw * vol);
+                        let pw2 = pw[w as usize] / (rw * rw);
+                        acc -= if plain {
+                            q.parts.own * ((qi + pw2) * rw * vol)
+                        } else {
+                            (q.parts.own * qi + q.parts.wall * pw2) * (rw * vol)
+                        };
                     }
                     if mirror {
                         // (p_i/rho_i^2 + p_w/rho_i^2) rho_i V with p_w = p_i + h_iw.
                         let h = if affine { q.h_mirror } else { 0.0 };
-                        acc -= q.g_mirror * ((2.0 * p[i] + h) * inv_rho_i * vol);
+                        acc -= q.parts.mirror * ((2.0 * p[i] + h) * inv_rho_i * vol);
                     }
                 }
                 *a = acc;
