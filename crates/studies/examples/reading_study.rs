@@ -86,17 +86,20 @@ fn main() {
             let c = Combo::parse(&a[1]).expect("combo");
             let dx: f64 = a[2].parse().expect("dx");
             let t_end: f64 = a[3].parse().expect("end time");
-            println!("| case | density diffusion | t (s) | particles | in tension | rms(p - <p>) (Pa) | rho0 g H (Pa) | ratio |");
-            println!("|---|---|---|---|---|---|---|---|");
+            println!("| case | density diffusion | t (s) | particles | in tension | below -1 % | interior in tension | lowest p (Pa) | rms(p - <p>) (Pa) | rho0 g H (Pa) | ratio |");
+            println!("|---|---|---|---|---|---|---|---|---|---|---|");
             let row =
                 |case: &str,
                  dd: f64,
                  t: f64,
                  p: &rheosph_studies::lflow::reading_study::PressureNoise| {
                     println!(
-                        "| {case} | {dd} | {t:.3} | {} | {:.1} % | {:.0} | {:.0} | {:.3} |",
+                        "| {case} | {dd} | {t:.3} | {} | {:.1} % | {:.1} % | {:.1} % | {:.0} | {:.0} | {:.0} | {:.3} |",
                         p.n,
                         100.0 * p.tension_share,
+                        100.0 * p.tension_beyond_1pc_share,
+                        100.0 * p.interior_tension_share,
+                        p.min_p_pa,
                         p.rms_deviation_pa,
                         p.hydrostatic_pa,
                         p.relative

@@ -76,14 +76,15 @@ fn sigma_label(s: SigmaNMode) -> String {
 }
 
 impl Combo {
-    /// The shipped reading (all defaults), channel 0.9 m.
+    /// The shipped reading of `cases/lflow/` (combination 20 of the study: Eq. 20 as printed
+    /// and density diffusion 0.1, the engine's other defaults), channel 0.9 m.
     pub fn shipped() -> Self {
         Combo {
-            slip_law: SlipLaw::PaSPerM,
+            slip_law: SlipLaw::PaSOverDelta,
             unloading: UnloadingReading::PreFailureLine,
             failure_sigma_n: FailureSigmaN::Local,
             sigma_n: SigmaNMode::Overburden,
-            density_diffusion: 0.0,
+            density_diffusion: 0.1,
             channel_length_m: 0.9,
             wall_pressure: WallPressure::Shepard,
         }
@@ -672,6 +673,14 @@ pub struct PressureNoise {
     pub hydrostatic_pa: f64,
     /// `rms_deviation_pa / hydrostatic_pa`.
     pub relative: f64,
+    /// Share of fluid particles with p < -0.01 rho0 |g| H (tension beyond 1 % of the
+    /// hydrostatic scale).
+    pub tension_beyond_1pc_share: f64,
+    /// Share of fluid particles in tension among those with a full neighbourhood (at least
+    /// 90 % of the largest neighbour count; the free-surface particles left out).
+    pub interior_tension_share: f64,
+    /// The lowest pressure (Pa).
+    pub min_p_pa: f64,
 }
 
 /// Measures [`PressureNoise`] from `sim.derived[i].p` and the fluid neighbour lists.
@@ -714,6 +723,18 @@ pub fn pressure_noise<const D: usize>(sim: &Simulation<D>) -> PressureNoise {
     }
     let rms = if n > 0 { (sq / n as f64).sqrt() } else { 0.0 };
     let hydro = s.eos.rho0_kg_m3 * s.gravity.norm() * (hi - lo).max(0.0);
+    let share = |k: usize, of: usize| if of > 0 { k as f64 / of as f64 } else { 0.0 };
+    let counts: Vec<usize> = (0..n)
+        .map(|i| {
+            nl.of(i)
+                .iter()
+                .filter(|&&j| s.domain.displacement(&f.x[i], &f.x[j as usize]).norm() < support)
+                .count()
+        })
+        .collect();
+    let full = (0.9 * counts.iter().copied().max().unwrap_or(0) as f64).ceil() as usize;
+    let interior: Vec<usize> = (0..n).filter(|&i| counts[i] >= full).collect();
+    let p = |i: usize| sim.derived[i].p;
     PressureNoise {
         n,
         tension_share: if n > 0 {
@@ -724,6 +745,12 @@ pub fn pressure_noise<const D: usize>(sim: &Simulation<D>) -> PressureNoise {
         rms_deviation_pa: rms,
         hydrostatic_pa: hydro,
         relative: if hydro > 0.0 { rms / hydro } else { f64::NAN },
+        tension_beyond_1pc_share: share((0..n).filter(|&i| p(i) < -0.01 * hydro).count(), n),
+        interior_tension_share: share(
+            interior.iter().filter(|&&i| p(i) < 0.0).count(),
+            interior.len(),
+        ),
+        min_p_pa: (0..n).map(p).fold(f64::INFINITY, f64::min),
     }
 }
 

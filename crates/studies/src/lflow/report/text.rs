@@ -224,6 +224,14 @@ fn methods(md: &mut String, study: &Study, runs: &[LflowRun]) {
             1.0 / PAPER_DX_M
         )
     };
+    let reading_text = if law == "pa-s-over-delta" {
+        "This is the reading of Eq. 20 that the reading study (docs/lflow-reading-study.md) \
+         found best: with density diffusion it reproduces 8 of the paper's 12 statements at dx \
+         = 10 mm against 5 for ηs in Pa s/m, and it is the only reading in which the slip \
+         resistance matters for No.1 and No.2 as Section 4.2 says."
+    } else {
+        "The reading study (docs/lflow-reading-study.md) found the as-printed reading better."
+    };
     let sigma = sph_key(runs, "sigma_n").unwrap_or_else(|| "overburden".into());
     let sigma_text = match sigma.as_str() {
         "overburden" => "the weight of the mortar above the particle, ρ g times its depth below \
@@ -267,7 +275,7 @@ fn methods(md: &mut String, study: &Study, runs: &[LflowRun]) {
          **Slip at the walls (Murata, Eq. 20).** The mortar slides along the floor, the walls \
          and the gate against a resistance τs = τsy + ηs x slip velocity, with Table 2's τsy \
          and ηs; {slip_reading}. The runs \"without slip resistance\" (the paper's \"nss\" \
-         runs) have frictionless walls.\n\n\
+         runs) have frictionless walls. {reading_text}\n\n\
          **Time stepping.** The paper advances the particles with an explicit \
          predictor-corrector (Eqs. 21-25). With the viscosity before failure (up to 7690 Pa s \
          for No.1) an explicit step must stay below about 4e-7 s: millions of steps per second \
@@ -326,6 +334,24 @@ fn geometry(md: &mut String, study: &Study) {
 
 fn resolution(md: &mut String, study: &Study, runs: &[LflowRun]) {
     let dx_mm = 1e3 * study.dx_m;
+    let diffusion = sph_key(runs, "density_diffusion")
+        .and_then(|v| v.parse::<f64>().ok())
+        .unwrap_or(0.0);
+    let pressure_text = if diffusion > 0.0 {
+        format!(
+            "the weakly compressible pressure is noisy from particle to particle (odd-even \
+             stripes) without smoothing. These runs smooth it with density diffusion (delta = \
+             {diffusion}): at rest the pressure then differs from its neighbourhood's average by \
+             0.5-1 % of rho g H (36-78 % without). It changes the flow distances by up to 30 %; \
+             the reading study (docs/lflow-reading-study.md) keeps it because it does not lower \
+             the number of the paper's statements reproduced."
+        )
+    } else {
+        "the weakly compressible pressure is noisy from particle to particle. Smoothing it \
+         (density diffusion, `sph.density_diffusion`) removes the stripes and changes the flow \
+         distances by up to 30 %; these runs do not smooth it."
+            .to_string()
+    };
     let n = runs.first().map_or(0, |r| r.summary.fluid_particles);
     let _ = write!(
         md,
@@ -344,9 +370,7 @@ fn resolution(md: &mut String, study: &Study, runs: &[LflowRun]) {
          - **Time step** (at 3.2 mm): the step the runs use (an acoustic Courant number of 2) \
          changes the flow distances over 5 s by at most 2.2 % (No.1), 0.6 % (No.2) and 0.2 % \
          (No.3) against half that step.\n\
-         - **Pressure noise**: the weakly compressible pressure is noisy from particle to \
-         particle. Smoothing it (density diffusion) made the mortars flow about 30 % farther in \
-         an earlier coarse test; the runs keep the paper's plain scheme.\n",
+         - **Pressure noise**: {pressure_text}\n",
     );
     let (d2, d3) = (
         runs.iter().find(|r| r.name == "series2_vgm"),
