@@ -95,6 +95,10 @@ pub struct RunSummary {
     pub end_time_s: f64,
     /// The case as read ([`RunInput::as_given`]).
     pub case: serde_json::Value,
+    /// The last values of a study's columns ([`RunInput::columns`]), as `final_<name>`
+    /// (e.g. `final_spread_m`), written at the top level of `summary.json`.
+    #[serde(flatten)]
+    pub study_finals: std::collections::BTreeMap<String, Option<f64>>,
 }
 
 /// What a run is given: the case the engine runs and what a study adds to it.
@@ -113,6 +117,19 @@ pub struct RunInput {
     /// end time), in words for messages, e.g. "ends at flow stop"; None: the run goes to its
     /// end time.
     pub stop_rule: Option<String>,
+    /// Columns a study adds to `timeseries.csv` (after the engine's), measured at every
+    /// output; their last values go into `summary.json` as `final_<name>`. None: no columns.
+    pub columns: Option<std::sync::Arc<dyn StudyColumns>>,
+}
+
+/// Columns a study measures at every output time and appends to `timeseries.csv` (the flow
+/// table's spread): names with their units (`spread_m`), and the values of a snapshot, one
+/// per name (NaN: not measurable now, written as an empty field).
+pub trait StudyColumns: Send + Sync + fmt::Debug {
+    /// The column names, units in the names.
+    fn names(&self) -> Vec<String>;
+    /// The values at this output, one per name.
+    fn values(&self, snapshot: &Snapshot) -> Vec<f64>;
 }
 
 impl RunInput {
@@ -125,6 +142,7 @@ impl RunInput {
             as_given: serde_json::to_value(case).unwrap_or_default(),
             flow: FlowMeasure::default(),
             stop_rule: None,
+            columns: None,
         }
     }
 }
@@ -532,6 +550,7 @@ fn run_dim<const D: usize>(
         None => {
             prepare_out_dir(&opts.out_dir, opts.overwrite)?;
             let mut rec = Recorder::new(&opts.out_dir, &sim, input.flow)?;
+            rec.set_columns(input.columns.clone());
             let row = rec.record(&sim)?;
             // A stop at the first output is ignored, as the loop has not started.
             let _ = observer.output(&Observation {
@@ -549,6 +568,7 @@ fn run_dim<const D: usize>(
                 ))
             })?;
             let mut rec = Recorder::new(&opts.out_dir, &sim, input.flow)?;
+            rec.set_columns(input.columns.clone());
             rec.restore(ck.recorder)?;
             let next_ckpt = match (every, ck.next_checkpoint_s, ck.checkpoint_every_s) {
                 (Some(e), Some(n), Some(old)) if e == old => Some(n),
@@ -673,11 +693,32 @@ fn run_dim<const D: usize>(
         stop_reason,
         end_time_s: end,
         case: input.as_given.clone(),
+        study_finals: study_finals(input, rec.rows.last()),
     };
     let json =
         serde_json::to_string_pretty(&summary).map_err(|e| RunError::Other(e.to_string()))?;
     write_atomic(&opts.out_dir.join("summary.json"), json.as_bytes())?;
     Ok(summary)
+}
+
+/// `final_<name>` of each study column, from the last row (None for NaN: `null`).
+fn study_finals(
+    input: &RunInput,
+    last: Option<&Row>,
+) -> std::collections::BTreeMap<String, Option<f64>> {
+    let names = input
+        .columns
+        .as_ref()
+        .map(|c| c.names())
+        .unwrap_or_default();
+    names
+        .into_iter()
+        .enumerate()
+        .map(|(k, n)| {
+            let v = last.and_then(|r| r.extra.get(k).copied());
+            (format!("final_{n}"), v.filter(|x| x.is_finite()))
+        })
+        .collect()
 }
 
 /// What `rheosph check` prints.

@@ -109,6 +109,33 @@ enum Command {
         #[arg(long, default_value_t = rheosph_studies::bench::EXPLICIT_SAMPLE_STEPS)]
         explicit_steps: u64,
     },
+    /// The flow-table test of Table 1 predicted from Table 2: the six cases of
+    /// cases/flow_table/ (series 1-3 x VGM, Bingham) into DIR/runs/, then DIR/report.md with
+    /// the predicted and measured spreads, the spread against time and a top view of each
+    /// final deposit.
+    Flowtable {
+        /// Report folder.
+        #[arg(long, default_value = "flowtable-report")]
+        out: PathBuf,
+        /// Override dx of every case (m); default: the cases' 5 mm.
+        #[arg(long)]
+        dx: Option<f64>,
+        /// Override the end time of every case (s).
+        #[arg(long)]
+        end_time: Option<f64>,
+        /// Runs at a time (default: the number of cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Only these cases (repeatable), e.g. --only series1_vgm.
+        #[arg(long)]
+        only: Vec<String>,
+        #[arg(long = "set", value_name = "KEY=VALUE", help = concat!(set_help!(), ". Applied to all six cases, before --dx and --end-time, e.g. --set flow_table.drops=0"))]
+        set: Vec<String>,
+        /// Instead: time one run (series1_vgm, or the first --only) and print its
+        /// particle-steps per second and time to solution; no report.
+        #[arg(long)]
+        bench: bool,
+    },
     /// Run the validation cases of cases/ and compare them with their references; writes
     /// validation.md and one PNG per case, exits 1 if a check fails.
     Validate {
@@ -312,7 +339,7 @@ fn main() -> ExitCode {
                         num(r.flow_speed_m_s, 2)
                     );
                     if let Some(rule) = stop_rule {
-                        println!("the run may end earlier: it {rule} (lflow.stop_when_arrested)");
+                        println!("the run may end earlier: it {rule} (lflow.stop_when_arrested or flow_table.stop_when_at_rest)");
                     }
                     ExitCode::SUCCESS
                 }
@@ -400,6 +427,64 @@ fn main() -> ExitCode {
                 }
             }
         }
+        Command::Flowtable {
+            out,
+            dx,
+            end_time,
+            jobs,
+            only,
+            set,
+            bench,
+        } => {
+            let sets = match overrides(&set) {
+                Ok(o) => o,
+                Err(code) => return code,
+            };
+            let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+            let jobs = jobs.unwrap_or(cores).max(1);
+            let opts = rheosph_studies::flow_table::report::FlowTableOptions {
+                out_dir: out.clone(),
+                dx_m: dx,
+                end_time_s: end_time,
+                jobs,
+                threads_per_job: threads.unwrap_or(cores / jobs).max(1),
+                only,
+            };
+            if let Err(e) = with_overrides(&sets, || flowtable_check(&opts)) {
+                eprintln!("error: {e}");
+                return ExitCode::from(2);
+            }
+            if bench {
+                let mut o = opts.clone();
+                o.threads_per_job = threads.unwrap_or(2).max(1);
+                return match with_overrides(&sets, || {
+                    rheosph_studies::flow_table::report::bench(&o)
+                }) {
+                    Ok(lines) => {
+                        for l in lines {
+                            println!("{l}");
+                        }
+                        ExitCode::SUCCESS
+                    }
+                    Err(e) => {
+                        eprintln!("error: {e}");
+                        ExitCode::FAILURE
+                    }
+                };
+            }
+            match with_overrides(&sets, || {
+                rheosph_studies::flow_table::report::run_flowtable(&opts)
+            }) {
+                Ok(_) => {
+                    println!("report: {}", out.join("report.md").display());
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::FAILURE
+                }
+            }
+        }
         Command::Validate { out, quick } => {
             let mut opts = ValidateOptions::new(out, quick);
             opts.threads = threads;
@@ -413,6 +498,18 @@ fn main() -> ExitCode {
             }
         }
     }
+}
+
+/// Reads and sets up the flow-table cases (as `rheosph check` does) without running them.
+fn flowtable_check(
+    opts: &rheosph_studies::flow_table::report::FlowTableOptions,
+) -> Result<(), String> {
+    for (name, cf) in rheosph_studies::flow_table::report::cases(opts)? {
+        let file = PathBuf::from(format!("cases/flow_table/{name}.toml"));
+        let input = cf.run_input(&file).map_err(|e| e.to_string())?;
+        rheosph_engine::run::check_case(&input.case, &file).map_err(|e| e.to_string())?;
+    }
+    Ok(())
 }
 
 /// Reads and sets up the study's cases (as `rheosph check` does) without running them.

@@ -21,6 +21,7 @@
 //! in messages stay those of the file; a problem on a line an override wrote names the
 //! `--set` instead.
 
+use crate::flow_table::geometry::FlowTableConfig;
 use crate::lflow::geometry::LflowConfig;
 use rheosph_engine::case::{parse_toml, Case, CaseError};
 use rheosph_engine::measure::{FlowMeasure, FlowOrigin};
@@ -32,7 +33,7 @@ use std::path::Path;
 use toml_edit::{DocumentMut, Item, TableLike, Value};
 
 /// The top-level sections owned by studies, not by the engine.
-pub const STUDY_SECTIONS: [&str; 1] = ["lflow"];
+pub const STUDY_SECTIONS: [&str; 2] = ["lflow", "flow_table"];
 
 /// The study sections of a case file.
 #[derive(Clone, Debug, Default, Deserialize, serde::Serialize, PartialEq)]
@@ -41,6 +42,9 @@ pub struct StudySections {
     /// `[lflow]`: the L-flow test geometry (adds a fluid block, the box and the gate).
     #[serde(default)]
     pub lflow: Option<LflowConfig>,
+    /// `[flow_table]`: the flow-table test (adds the filled mould, the table and the drops).
+    #[serde(default)]
+    pub flow_table: Option<FlowTableConfig>,
 }
 
 /// A whole case file: the engine's case and the study sections.
@@ -468,6 +472,11 @@ impl CaseFile {
             let at = map.keys().position(|k| k == "health").unwrap_or(map.len());
             let lflow = serde_json::to_value(&self.studies.lflow).unwrap_or_default();
             map.shift_insert(at, "lflow".to_string(), lflow);
+            // Only when given, so the case of every other run reads as before.
+            if let Some(ft) = &self.studies.flow_table {
+                let ft = serde_json::to_value(ft).unwrap_or_default();
+                map.shift_insert(at + 1, "flow_table".to_string(), ft);
+            }
         }
         v
     }
@@ -479,12 +488,18 @@ impl CaseFile {
             .as_object_mut()
             .and_then(|m| m.shift_remove("lflow"))
             .unwrap_or_default();
+        let flow_table = v
+            .as_object_mut()
+            .and_then(|m| m.shift_remove("flow_table"))
+            .unwrap_or_default();
         let case: Case = serde_json::from_value(v).map_err(|e| e.to_string())?;
         let lflow: Option<LflowConfig> =
             serde_json::from_value(lflow).map_err(|e| e.to_string())?;
+        let flow_table: Option<FlowTableConfig> =
+            serde_json::from_value(flow_table).map_err(|e| e.to_string())?;
         Ok(CaseFile {
             case,
-            studies: StudySections { lflow },
+            studies: StudySections { lflow, flow_table },
         })
     }
 
@@ -492,6 +507,9 @@ impl CaseFile {
     /// its channel floor from its gate. Problems of the study sections are reported together
     /// with the engine's problems of the expanded case.
     pub fn run_input(&self, file: &Path) -> Result<RunInput, CaseError> {
+        if let Some(ft) = &self.studies.flow_table {
+            return self.flow_table_input(ft, file);
+        }
         let Some(l) = &self.studies.lflow else {
             let mut input = RunInput::plain(&self.case, file);
             input.as_given = self.as_given();
@@ -533,7 +551,39 @@ impl CaseFile {
             stop_rule: m
                 .stop_when_arrested
                 .then(|| "ends at flow stop or at the end wall".to_string()),
+            columns: None,
         })
+    }
+
+    /// [`CaseFile::run_input`] of a `[flow_table]` case: the mould, its fill and the table
+    /// expanded, the spread columns and the stop at rest installed.
+    fn flow_table_input(&self, ft: &FlowTableConfig, file: &Path) -> Result<RunInput, CaseError> {
+        let mut problems: Vec<String> = ft
+            .validate(&self.case)
+            .into_iter()
+            .map(|(key, msg)| format!("key `{key}` {msg}"))
+            .collect();
+        if self.studies.lflow.is_some() {
+            problems
+                .push("[lflow] and [flow_table]: a case is one study; give one of the two".into());
+        }
+        if !problems.is_empty() {
+            return Err(CaseError {
+                file: file.to_path_buf(),
+                problems,
+            });
+        }
+        let case = ft.expand(&self.case);
+        let m = ft.measure(&self.case);
+        let mut input = RunInput::plain(&case, file);
+        input.as_given = self.as_given();
+        input.stop_rule = m
+            .stop_when_at_rest
+            .then(|| "ends when the deposit is at rest after the last drop".to_string());
+        input.columns = Some(std::sync::Arc::new(
+            crate::flow_table::measure::FlowTableColumns::new(&m),
+        ));
+        Ok(input)
     }
 }
 

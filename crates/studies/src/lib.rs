@@ -4,6 +4,7 @@
 //! benchmark ([`bench`]) and the PNG plots ([`plot`]).
 pub mod bench;
 pub mod case_file;
+pub mod flow_table;
 pub mod format;
 pub mod lflow;
 pub mod plot;

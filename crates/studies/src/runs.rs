@@ -3,6 +3,7 @@
 //! run loop ([`rheosph_engine::run`]).
 
 use crate::case_file::{CaseFile, Override};
+use crate::flow_table::measure::FlowTableStop;
 use crate::lflow::geometry::LflowStop;
 use rheosph_engine::run::{
     self, CheckReport, Observers, RunError, RunObserver, RunOptions, RunSummary,
@@ -56,6 +57,20 @@ pub fn ending(s: &RunSummary) -> String {
 /// What came out: the flow distance (L-flow: from the gate) or the front, at the final time.
 pub fn outcome(s: &RunSummary) -> String {
     let r = &s.last;
+    if let Some(Some(d)) = s.study_finals.get("final_spread_m") {
+        let h = s
+            .study_finals
+            .get("final_centre_height_m")
+            .copied()
+            .flatten()
+            .unwrap_or(f64::NAN);
+        return format!(
+            "spread {} m (height at the axis {} m) at {} s",
+            metres(*d),
+            metres(h),
+            num(s.final_time_s, 3)
+        );
+    }
     if lflow_of(s).is_some() {
         format!(
             "flow distance {} m past the gate at {} s (flow velocity {} m/s)",
@@ -117,20 +132,27 @@ pub fn result_line(s: &RunSummary, out_dir: &Path) -> String {
 }
 
 /// The stop rules the study sections of a case install.
-fn stop_rules(cf: &CaseFile) -> Option<LflowStop> {
-    cf.studies.lflow.as_ref().map(|l| LflowStop {
-        measure: l.measure(cf.case.dx_m),
-    })
+fn stop_rules(cf: &CaseFile) -> Vec<Box<dyn RunObserver>> {
+    let mut out: Vec<Box<dyn RunObserver>> = Vec::new();
+    if let Some(l) = &cf.studies.lflow {
+        out.push(Box::new(LflowStop {
+            measure: l.measure(cf.case.dx_m),
+        }));
+    }
+    if let Some(ft) = &cf.studies.flow_table {
+        out.push(Box::new(FlowTableStop::new(ft.measure(&cf.case))));
+    }
+    out
 }
 
 /// The study's stop rules, then `observer`, as one observer.
 fn with_stop_rules<'a>(
-    stop: &'a mut Option<LflowStop>,
+    stop: &'a mut [Box<dyn RunObserver>],
     observer: &'a mut dyn RunObserver,
 ) -> Observers<'a> {
     let mut all: Vec<&mut dyn RunObserver> = Vec::new();
-    if let Some(s) = stop.as_mut() {
-        all.push(s);
+    for s in stop.iter_mut() {
+        all.push(s.as_mut());
     }
     all.push(observer);
     Observers(all)

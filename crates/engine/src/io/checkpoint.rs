@@ -42,7 +42,7 @@ use std::path::{Path, PathBuf};
 /// The first bytes of a checkpoint file.
 pub const MAGIC: &[u8; 12] = b"RHEOSPH-CKPT";
 /// The format version this build writes and reads.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 /// Folder of the checkpoints inside an output folder.
 pub const FOLDER: &str = "checkpoint";
 /// The latest checkpoint.

@@ -69,6 +69,10 @@ pub struct Row {
     /// Implicit pressure, last step: RMS residual of the density equation over rho0.
     #[serde(default)]
     pub pressure_residual: f64,
+    /// The values of a study's columns ([`crate::run::StudyColumns`]), in their order (empty:
+    /// none); NaN is written as an empty field.
+    #[serde(default)]
+    pub extra: Vec<f64>,
 }
 
 /// Window of the backward difference of `flow_velocity_m_s` (s): smooths the particle-scale
@@ -184,6 +188,7 @@ pub struct Recorder {
     potential_ref_j: Option<f64>,
     dimension: usize,
     flow: FlowMeasure,
+    columns: Option<(Vec<String>, std::sync::Arc<dyn crate::run::StudyColumns>)>,
 }
 
 impl Recorder {
@@ -230,7 +235,14 @@ impl Recorder {
             potential_ref_j: None,
             dimension: D,
             flow,
+            columns: None,
         })
+    }
+
+    /// Adds a study's columns to `timeseries.csv` (after the engine's), measured at every
+    /// output from a [`crate::run::Snapshot`].
+    pub fn set_columns(&mut self, columns: Option<std::sync::Arc<dyn crate::run::StudyColumns>>) {
+        self.columns = columns.map(|c| (c.names(), c));
     }
 
     /// The state to store in a checkpoint.
@@ -416,10 +428,20 @@ impl Recorder {
             picard_passes: stats.picard_passes,
             pressure_iterations: stats.pressure_iterations,
             pressure_residual: stats.pressure_residual,
+            extra: match &self.columns {
+                Some((_, c)) => c.values(&crate::run::Snapshot::of(sim)),
+                None => Vec::new(),
+            },
         };
         self.rows.push(row.clone());
         let mut csv = String::with_capacity(160 * (self.rows.len() + 1));
         csv.push_str(&timeseries_header(self.dimension));
+        if let Some((names, _)) = &self.columns {
+            for n in names {
+                csv.push(',');
+                csv.push_str(n);
+            }
+        }
         csv.push('\n');
         // The Fig. 12 means are empty fields when no particle qualifies (NaN in the row).
         let mean = |x: f64| {
@@ -449,7 +471,7 @@ impl Recorder {
             for m in &r.momentum_kg_m_s {
                 let _ = write!(csv, ",{m:.9e}");
             }
-            let _ = writeln!(
+            let _ = write!(
                 csv,
                 ",{:.9e},{:.9e},{},{:.3e},{},{},{:.3e}",
                 r.potential_energy_j,
@@ -460,6 +482,11 @@ impl Recorder {
                 r.pressure_iterations,
                 r.pressure_residual
             );
+            for x in &r.extra {
+                csv.push(',');
+                csv.push_str(&mean(*x));
+            }
+            csv.push('\n');
         }
         write_atomic(&self.dir.join("timeseries.csv"), csv.as_bytes())?;
         if self.vtk {

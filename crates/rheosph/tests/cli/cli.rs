@@ -360,3 +360,54 @@ fn lflow_takes_quiet_threads_and_set() {
     let (code, _, err) = cmd(&["bench".as_ref(), "--threads".as_ref(), "2".as_ref()]);
     assert_eq!(code, 2, "{err}");
 }
+
+/// `flowtable` on a tiny configuration (dx 10 mm, 0.1 s) writes the six run folders, each
+/// with `final_spread_m` in its summary, and the report with its figures; a bad --set is
+/// refused before any run.
+#[test]
+fn flowtable_writes_six_runs_and_the_report() {
+    let out_dir =
+        std::env::temp_dir().join(format!("rheosph-cli-flowtable-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out_dir);
+    let (code, _, err) = cmd(&[
+        "flowtable".as_ref(),
+        "--out".as_ref(),
+        out_dir.as_os_str(),
+        "--set".as_ref(),
+        "flow_table.lift_speed_m_s=-1".as_ref(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("flow_table.lift_speed_m_s"), "{err}");
+    assert!(!out_dir.exists());
+    let (code, out, err) = cmd(&[
+        "flowtable".as_ref(),
+        "--quiet".as_ref(),
+        "--threads".as_ref(),
+        "1".as_ref(),
+        "--jobs".as_ref(),
+        "2".as_ref(),
+        "--dx".as_ref(),
+        "0.01".as_ref(),
+        "--end-time".as_ref(),
+        "0.1".as_ref(),
+        "--out".as_ref(),
+        out_dir.as_os_str(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.starts_with("report: "), "{out}");
+    for s in 1..=3 {
+        for m in ["vgm", "bingham"] {
+            let p = out_dir.join(format!("runs/series{s}_{m}/summary.json"));
+            let j = std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            assert!(j.contains("\"final_spread_m\""), "{j}");
+        }
+    }
+    let md = std::fs::read_to_string(out_dir.join("report.md")).expect("report");
+    assert!(
+        md.contains("168") && md.contains("205") && md.contains("208"),
+        "{md}"
+    );
+    assert!(out_dir.join("spread.png").exists());
+    assert!(out_dir.join("top_series1_vgm.png").exists());
+    let _ = std::fs::remove_dir_all(&out_dir);
+}

@@ -3,6 +3,7 @@
 mod check_estimate;
 mod common;
 mod engine_validation;
+mod flow_table;
 mod implicit;
 mod implicit_pressure;
 mod lflow;

@@ -1,0 +1,305 @@
+//! What a flow-table run measures at every output ([`FlowTableColumns`], the columns it adds to
+//! `timeseries.csv`) and its stop rule ([`FlowTableStop`]).
+//!
+//! The deposit's footprint: the fluid particles within [`FOOTPRINT_DX`] dx above the table's
+//! top (the table moves: its height at the output time comes from its motion law), projected
+//! on a grid of dx x dx cells; only the largest 8-connected patch of occupied cells counts, so
+//! a particle splashed off the deposit or one fallen off the table's edge does not widen it.
+//!
+//! - `spread_x_m`, `spread_y_m`: the footprint's extent along x and along y, in cells times dx
+//!   (so a disc of particles of diameter D gives D within dx). The standard measures the
+//!   spread's largest diameter and the one perpendicular to it; the deposit of an
+//!   axisymmetric test is round, so its extents along two fixed perpendicular axes are taken.
+//! - `spread_m`: their mean, the quantity JIS R 5201 reports.
+//! - `spread_area_m`: the diameter of the circle of the footprint's area, `sqrt(4 A / pi)` with
+//!   A the occupied cells times dx^2 (below `spread_m` when the edge is ragged or thin).
+//! - `centre_height_m`: the deposit's height at the axis above the table's top: the highest
+//!   particle within dx of the axis plus dx/2 (a particle stands for a cell of side dx); 0 with
+//!   none there.
+//! - `table_z_m`: the table's top (m), from its motion law.
+
+use super::geometry::{FlowTableMeasure, REST_WINDOW_S};
+use rheosph_engine::model::walls::motion::Motion;
+use rheosph_engine::run::{Control, Observation, RunObserver, Snapshot, StudyColumns};
+use std::collections::BTreeSet;
+
+/// A particle counts in the footprint within this many dx above the table's top.
+pub const FOOTPRINT_DX: f64 = 3.0;
+
+/// The columns added to `timeseries.csv`, in order.
+pub const COLUMNS: [&str; 6] = [
+    "spread_m",
+    "spread_x_m",
+    "spread_y_m",
+    "spread_area_m",
+    "centre_height_m",
+    "table_z_m",
+];
+
+/// The measures of one deposit.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Deposit {
+    /// Mean of the extents along x and y (m).
+    pub spread_m: f64,
+    /// Extent along x (m).
+    pub spread_x_m: f64,
+    /// Extent along y (m).
+    pub spread_y_m: f64,
+    /// Equivalent-area diameter (m).
+    pub spread_area_m: f64,
+    /// Height at the axis (m).
+    pub centre_height_m: f64,
+}
+
+/// The largest 8-connected patch of `cells` (ties: the one holding the smallest cell).
+fn largest_patch(cells: &BTreeSet<(i64, i64)>) -> Vec<(i64, i64)> {
+    let mut seen: BTreeSet<(i64, i64)> = BTreeSet::new();
+    let mut best: Vec<(i64, i64)> = Vec::new();
+    for &start in cells {
+        if seen.contains(&start) {
+            continue;
+        }
+        let mut patch = vec![start];
+        seen.insert(start);
+        let mut k = 0;
+        while k < patch.len() {
+            let (i, j) = patch[k];
+            k += 1;
+            for di in -1..=1 {
+                for dj in -1..=1 {
+                    let c = (i + di, j + dj);
+                    if cells.contains(&c) && seen.insert(c) {
+                        patch.push(c);
+                    }
+                }
+            }
+        }
+        if patch.len() > best.len() {
+            best = patch;
+        }
+    }
+    best
+}
+
+/// The deposit of particles at `x` (m) on a table whose top is at `table_z_m`, the axis at
+/// x = y = 0, for particle spacing `dx_m`.
+pub fn deposit(x: &[[f64; 3]], table_z_m: f64, dx_m: f64) -> Deposit {
+    let mut cells = BTreeSet::new();
+    let mut top: Option<f64> = None;
+    for p in x {
+        if !(p.iter().all(|c| c.is_finite())) {
+            continue;
+        }
+        let above = p[2] - table_z_m;
+        if above > -dx_m && above < FOOTPRINT_DX * dx_m {
+            cells.insert(((p[0] / dx_m).floor() as i64, (p[1] / dx_m).floor() as i64));
+        }
+        if p[0].hypot(p[1]) < dx_m && above > -dx_m {
+            top = Some(top.map_or(above, |t: f64| t.max(above)));
+        }
+    }
+    let patch = largest_patch(&cells);
+    if patch.is_empty() {
+        return Deposit::default();
+    }
+    let (mut i0, mut i1, mut j0, mut j1) = (patch[0].0, patch[0].0, patch[0].1, patch[0].1);
+    for &(i, j) in &patch {
+        i0 = i0.min(i);
+        i1 = i1.max(i);
+        j0 = j0.min(j);
+        j1 = j1.max(j);
+    }
+    let sx = (i1 - i0 + 1) as f64 * dx_m;
+    let sy = (j1 - j0 + 1) as f64 * dx_m;
+    let area = patch.len() as f64 * dx_m * dx_m;
+    Deposit {
+        spread_m: 0.5 * (sx + sy),
+        spread_x_m: sx,
+        spread_y_m: sy,
+        spread_area_m: (4.0 * area / std::f64::consts::PI).sqrt(),
+        centre_height_m: top.map_or(0.0, |t| (t + 0.5 * dx_m).max(0.0)),
+    }
+}
+
+/// The flow table's columns of `timeseries.csv` ([`COLUMNS`]).
+#[derive(Clone, Debug)]
+pub struct FlowTableColumns {
+    dx_m: f64,
+    table: Option<Motion<3>>,
+}
+
+impl FlowTableColumns {
+    /// The columns of a run measured by `m` (the table's motion resolved; a law the engine
+    /// refuses is refused by the setup first, so here it counts as a table at rest).
+    pub fn new(m: &FlowTableMeasure) -> Self {
+        Self {
+            dx_m: m.dx_m,
+            table: m
+                .table_motion
+                .as_ref()
+                .and_then(|c| c.resolve::<3>("flow_table").ok()),
+        }
+    }
+
+    /// The table's top at `t_s` (m).
+    pub fn table_z(&self, t_s: f64) -> f64 {
+        self.table.as_ref().map_or(0.0, |m| m.displacement(t_s)[2])
+    }
+}
+
+impl StudyColumns for FlowTableColumns {
+    fn names(&self) -> Vec<String> {
+        COLUMNS.iter().map(|s| s.to_string()).collect()
+    }
+
+    fn values(&self, snapshot: &Snapshot) -> Vec<f64> {
+        let z = self.table_z(snapshot.time_s);
+        let d = deposit(&snapshot.x, z, self.dx_m);
+        vec![
+            d.spread_m,
+            d.spread_x_m,
+            d.spread_y_m,
+            d.spread_area_m,
+            d.centre_height_m,
+            z,
+        ]
+    }
+}
+
+/// The stop rule (`flow_table.stop_when_at_rest`): from the last drop's landing (the lift's
+/// end with no drops) on, the run ends at the first output at which `spread_m` and
+/// `centre_height_m` have both changed by less than `rest_speed_m_s` times [`REST_WINDOW_S`]
+/// over the last [`REST_WINDOW_S`].
+#[derive(Clone, Debug)]
+pub struct FlowTableStop {
+    /// The measurement.
+    pub measure: FlowTableMeasure,
+    /// (t, spread, centre height) of the outputs since the last landing.
+    history: Vec<(f64, f64, f64)>,
+}
+
+impl FlowTableStop {
+    /// The stop rule of a run measured by `m`.
+    pub fn new(measure: FlowTableMeasure) -> Self {
+        Self {
+            measure,
+            history: Vec::new(),
+        }
+    }
+}
+
+impl RunObserver for FlowTableStop {
+    fn output(&mut self, obs: &Observation<'_>) -> Control {
+        let m = &self.measure;
+        let r = obs.row;
+        if !m.stop_when_at_rest || r.time_s < m.settle_from_s - 1e-9 {
+            return Control::Continue;
+        }
+        let (Some(&s), Some(&h)) = (r.extra.first(), r.extra.get(4)) else {
+            return Control::Continue;
+        };
+        self.history.push((r.time_s, s, h));
+        let t = r.time_s;
+        let Some(&(t0, s0, h0)) = self
+            .history
+            .iter()
+            .rev()
+            .find(|e| e.0 <= t - REST_WINDOW_S + 1e-9)
+        else {
+            return Control::Continue;
+        };
+        let w = t - t0;
+        let limit = m.rest_speed_m_s * w;
+        if (s - s0).abs() <= limit && (h - h0).abs() <= limit {
+            return Control::Stop(format!(
+                "the deposit is at rest at {} s (spread {} m, changing by less than {} m/s)",
+                crate::format::num(t, 3),
+                crate::format::num(s, 3),
+                crate::format::num(m.rest_speed_m_s, 3)
+            ));
+        }
+        Control::Continue
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Lattice nodes `(i + 1/2) dx` within a disc of diameter `d`, `layers` deep above `z0`.
+    fn disc(d: f64, dx: f64, layers: usize, z0: f64, cx: f64) -> Vec<[f64; 3]> {
+        let n = (d / dx).ceil() as i64 + 2;
+        let mut out = Vec::new();
+        for k in 0..layers {
+            for i in -n..n {
+                for j in -n..n {
+                    let (x, y) = ((i as f64 + 0.5) * dx, (j as f64 + 0.5) * dx);
+                    if x.hypot(y) <= 0.5 * d {
+                        out.push([x + cx, y, z0 + (k as f64 + 0.5) * dx]);
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// A disc of particles of known diameter gives that diameter within dx, by both measures;
+    /// its height at the axis is its thickness.
+    #[test]
+    fn a_disc_of_particles_gives_its_diameter_within_dx() {
+        for (d, dx) in [(0.2, 0.005), (0.168, 0.0025), (0.205, 0.01), (0.1, 0.004)] {
+            let p = disc(d, dx, 2, 0.0, 0.0);
+            let r = deposit(&p, 0.0, dx);
+            for (what, v) in [
+                ("spread", r.spread_m),
+                ("x", r.spread_x_m),
+                ("y", r.spread_y_m),
+                ("area", r.spread_area_m),
+            ] {
+                assert!(
+                    (v - d).abs() <= dx * (1.0 + 1e-9),
+                    "d {d} dx {dx}: {what} {v}"
+                );
+            }
+            assert!((r.centre_height_m - 2.0 * dx).abs() < 1e-12, "{r:?}");
+        }
+    }
+
+    /// Particles high above the table, a splash off the deposit and particles fallen below
+    /// the table do not count; the table's height is followed.
+    #[test]
+    fn splashes_and_high_particles_do_not_widen_the_footprint() {
+        let dx = 0.005;
+        let z = 0.0125;
+        let mut p = disc(0.2, dx, 2, z, 0.0);
+        let base = deposit(&p, z, dx);
+        p.push([0.14, 0.0, z + 0.5 * dx]); // splash, not connected
+        p.push([0.0, -0.13, z - 0.5 * dx]); // below the top, within dx: still a splash
+        p.push([0.3, 0.3, z - 0.05]); // fallen off
+        p.extend(disc(0.3, dx, 1, z + 0.05, 0.0)); // a layer high above
+        let r = deposit(&p, z, dx);
+        assert_eq!(r.spread_m, base.spread_m);
+        assert_eq!(r.spread_area_m, base.spread_area_m);
+        assert!(r.centre_height_m > 0.05, "{r:?}");
+        assert_eq!(deposit(&[], 0.0, dx), Deposit::default());
+    }
+
+    /// An elongated deposit: the mean of the two extents.
+    #[test]
+    fn an_ellipse_gives_the_mean_of_its_axes() {
+        let dx = 0.005;
+        let mut p = Vec::new();
+        for i in -60..60 {
+            for j in -60..60 {
+                let (x, y) = ((i as f64 + 0.5) * dx, (j as f64 + 0.5) * dx);
+                if (x / 0.12).powi(2) + (y / 0.08).powi(2) <= 1.0 {
+                    p.push([x, y, 0.5 * dx]);
+                }
+            }
+        }
+        let r = deposit(&p, 0.0, dx);
+        assert!((r.spread_x_m - 0.24).abs() <= 2.0 * dx, "{r:?}");
+        assert!((r.spread_y_m - 0.16).abs() <= 2.0 * dx, "{r:?}");
+        assert!((r.spread_m - 0.2).abs() <= 2.0 * dx, "{r:?}");
+    }
+}

@@ -1,0 +1,453 @@
+//! `rheosph flowtable --out DIR`: the flow-table test of Cao & Li (2017, Section 3.1, Table 1)
+//! predicted from Table 2's parameters. Runs the six cases of `cases/flow_table/` (series 1-3 x
+//! VGM, Bingham; embedded in the binary), several at a time, each into `DIR/runs/NAME/`, and
+//! writes `DIR/report.md`: the predicted spreads against the measured ones (168, 205 and 208 mm,
+//! with their ranges), the spread against time of every run (`spread.png`) and a top view of
+//! every final deposit coloured by height (`top_NAME.png`). Nothing is tuned to the measured
+//! spreads: the material parameters are the presets of Table 2.
+
+use crate::case_file::CaseFile;
+use crate::format::num;
+use crate::plot::{FieldPlot, LinePlot, Series, Style, PALETTE};
+use crate::runs::{ending, run_case_file};
+use rheosph_engine::io::atomic::write_atomic;
+use rheosph_engine::run::{Control, OnOutput, RunOptions, RunSummary, Snapshot};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// The six cases: (name, TOML text).
+pub const CASES: [(&str, &str); 6] = [
+    (
+        "series1_vgm",
+        include_str!("../../../../cases/flow_table/series1_vgm.toml"),
+    ),
+    (
+        "series2_vgm",
+        include_str!("../../../../cases/flow_table/series2_vgm.toml"),
+    ),
+    (
+        "series3_vgm",
+        include_str!("../../../../cases/flow_table/series3_vgm.toml"),
+    ),
+    (
+        "series1_bingham",
+        include_str!("../../../../cases/flow_table/series1_bingham.toml"),
+    ),
+    (
+        "series2_bingham",
+        include_str!("../../../../cases/flow_table/series2_bingham.toml"),
+    ),
+    (
+        "series3_bingham",
+        include_str!("../../../../cases/flow_table/series3_bingham.toml"),
+    ),
+];
+
+/// Table 1's measured spreads (m): the mean of three tests and their range, series No.1-3.
+pub const MEASURED_M: [(f64, f64, f64); 3] = [
+    (0.168, 0.165, 0.172),
+    (0.205, 0.201, 0.208),
+    (0.208, 0.207, 0.210),
+];
+
+/// How to run the study.
+#[derive(Clone, Debug)]
+pub struct FlowTableOptions {
+    /// Report folder.
+    pub out_dir: PathBuf,
+    /// Overrides dx (m) of every case (None: the cases' 5 mm).
+    pub dx_m: Option<f64>,
+    /// Overrides the end time (s).
+    pub end_time_s: Option<f64>,
+    /// Runs at a time.
+    pub jobs: usize,
+    /// Threads per run.
+    pub threads_per_job: usize,
+    /// Only these cases (names); empty: all six.
+    pub only: Vec<String>,
+}
+
+/// One finished run.
+#[derive(Clone, Debug)]
+pub struct FlowTableRun {
+    /// Case name.
+    pub name: String,
+    /// Its summary.
+    pub summary: RunSummary,
+    /// (t, spread_m, spread_area_m, centre_height_m) at every output.
+    pub series: Vec<[f64; 4]>,
+    /// The final particles.
+    pub last: Snapshot,
+    /// The table's top at the end (m).
+    pub table_z_m: f64,
+}
+
+/// The series number (1-3) and model ("VGM", "Bingham") of a case name.
+pub fn parts(name: &str) -> (usize, &'static str) {
+    let k = name
+        .strip_prefix("series")
+        .and_then(|r| r.chars().next())
+        .and_then(|c| c.to_digit(10))
+        .map_or(0, |d| d as usize);
+    (
+        k,
+        if name.ends_with("_vgm") {
+            "VGM"
+        } else {
+            "Bingham"
+        },
+    )
+}
+
+/// The cases with the options applied.
+pub fn cases(opts: &FlowTableOptions) -> Result<Vec<(String, CaseFile)>, String> {
+    let mut out = Vec::new();
+    for (name, text) in CASES {
+        if !opts.only.is_empty() && !opts.only.iter().any(|o| o == name) {
+            continue;
+        }
+        let file = format!("cases/flow_table/{name}.toml");
+        let mut cf = CaseFile::from_toml(text, Path::new(&file)).map_err(|e| e.to_string())?;
+        let case = &mut cf.case;
+        case.name = Some(name.to_string());
+        if let Some(dx) = opts.dx_m {
+            case.dx_m = dx;
+        }
+        if let Some(t) = opts.end_time_s {
+            case.end_time_s = t;
+            case.output_interval_s = case.output_interval_s.min(t);
+        }
+        out.push((name.to_string(), cf));
+    }
+    if out.is_empty() {
+        return Err(format!(
+            "--only {}: no such case; the cases are {}",
+            opts.only.join(", "),
+            CASES.map(|c| c.0).join(", ")
+        ));
+    }
+    Ok(out)
+}
+
+/// Runs one case into `dir`, recording its spread and its final particles.
+pub fn run_one(
+    name: &str,
+    cf: &CaseFile,
+    dir: &Path,
+    threads: usize,
+) -> Result<FlowTableRun, String> {
+    let _ = std::fs::remove_dir_all(dir);
+    let ro = RunOptions {
+        out_dir: dir.to_path_buf(),
+        threads: Some(threads.max(1)),
+        end_time_s: None,
+        overwrite: true,
+        checkpoint_every_s: None,
+    };
+    let mut series = Vec::new();
+    let mut last: Option<(Snapshot, f64)> = None;
+    let summary = run_case_file(
+        cf,
+        Path::new(&format!("cases/flow_table/{name}.toml")),
+        &ro,
+        &mut OnOutput(|o: &rheosph_engine::run::Observation<'_>| {
+            let r = o.row;
+            let e = |k: usize| r.extra.get(k).copied().unwrap_or(f64::NAN);
+            series.push([r.time_s, e(0), e(3), e(4)]);
+            last = Some((o.snapshot(), e(5)));
+            Control::Continue
+        }),
+    )
+    .map_err(|e| format!("{name}: {e}"))?;
+    let (last, table_z_m) = last.unwrap_or_default();
+    Ok(FlowTableRun {
+        name: name.to_string(),
+        summary,
+        series,
+        last,
+        table_z_m,
+    })
+}
+
+/// Runs the cases (several at a time) and writes the report.
+pub fn run_flowtable(opts: &FlowTableOptions) -> Result<Vec<FlowTableRun>, String> {
+    let list = cases(opts)?;
+    std::fs::create_dir_all(opts.out_dir.join("runs"))
+        .map_err(|e| format!("{}: {e}", opts.out_dir.display()))?;
+    let t0 = std::time::Instant::now();
+    let n = list.len();
+    let next = Mutex::new(0usize);
+    let slots: Vec<Mutex<Option<Result<FlowTableRun, String>>>> =
+        (0..n).map(|_| Mutex::new(None)).collect();
+    // A plain job queue over OS threads, each run with its own pool (as `rheosph lflow`).
+    std::thread::scope(|sc| {
+        for _ in 0..opts.jobs.max(1).min(n) {
+            sc.spawn(|| loop {
+                let k = {
+                    let Ok(mut g) = next.lock() else { return };
+                    let k = *g;
+                    *g += 1;
+                    k
+                };
+                if k >= n {
+                    return;
+                }
+                let (name, cf) = &list[k];
+                let started = std::time::Instant::now();
+                let dir = opts.out_dir.join("runs").join(name);
+                let r = run_one(name, cf, &dir, opts.threads_per_job);
+                if let Ok(run) = &r {
+                    eprintln!(
+                        "flowtable: {name} done in {:.1} s: spread {} mm; {}",
+                        started.elapsed().as_secs_f64(),
+                        num(1e3 * final_spread(run), 3),
+                        ending(&run.summary)
+                    );
+                }
+                if let Ok(mut slot) = slots[k].lock() {
+                    *slot = Some(r);
+                }
+            });
+        }
+    });
+    let mut runs = Vec::new();
+    for m in slots {
+        let r = m
+            .into_inner()
+            .ok()
+            .flatten()
+            .unwrap_or_else(|| Err("a run did not finish".into()));
+        runs.push(r?);
+    }
+    write_report(opts, &runs, t0.elapsed().as_secs_f64())?;
+    Ok(runs)
+}
+
+/// `final_spread_m` of a run (NaN if none).
+pub fn final_spread(r: &FlowTableRun) -> f64 {
+    r.summary
+        .study_finals
+        .get("final_spread_m")
+        .copied()
+        .flatten()
+        .unwrap_or(f64::NAN)
+}
+
+fn final_of(r: &FlowTableRun, key: &str) -> f64 {
+    r.summary
+        .study_finals
+        .get(key)
+        .copied()
+        .flatten()
+        .unwrap_or(f64::NAN)
+}
+
+/// Writes `report.md` and its figures.
+pub fn write_report(
+    opts: &FlowTableOptions,
+    runs: &[FlowTableRun],
+    wall_s: f64,
+) -> Result<(), String> {
+    let dir = &opts.out_dir;
+    let mut md = String::new();
+    let dx = runs
+        .first()
+        .and_then(|r| r.summary.case.get("dx_m"))
+        .and_then(|v| v.as_f64())
+        .unwrap_or(f64::NAN);
+    let _ = writeln!(
+        md,
+        "# Flow-table test: predicted spreads of the three mortars\n"
+    );
+    let _ = writeln!(
+        md,
+        "The mortars of Cao & Li (2017) were tested on the flow table of JIS R 5201:2015: a \
+         cone-shaped mould (100 mm across at the bottom, 70 mm at the top, 60 mm high) is \
+         filled with mortar on a flat table 300 mm across and lifted off; the table is then \
+         dropped 15 times in 15 s through 12.5 mm, and the diameter of the spread mortar is \
+         measured in two perpendicular directions. Table 1 gives the mean of three tests and \
+         their range. Here each test is simulated (3D SPH, the same solver settings and wall \
+         slip as the paper's L-flow study) with the VGM and the Bingham model, using only the \
+         material parameters the paper measured with its rheometer (Table 2): a prediction, \
+         with nothing adjusted to the measured spreads.\n"
+    );
+    let _ = writeln!(
+        md,
+        "How it is simulated: the mould is lifted at 0.05 m/s by 0.1 m (it clears the mortar \
+         after 1.2 s; the lift speed is not in the paper), then the table, a rigid disc, is \
+         raised 12.5 mm by a cam in 0.2 s and falls freely onto its frame, once a second; the \
+         mortar moves with it (its walls push with g minus the table's acceleration). The \
+         mould and the table resist slip by Murata's law with Table 2's slip parameters. The \
+         spread is the mean of the deposit's extents along x and along y, taken on the \
+         particles within 3 particle spacings of the table (the largest connected patch, so a \
+         splash does not count); the equivalent-area diameter is also given. Particle spacing \
+         dx = {} mm; a spread is resolved to about one dx. A run ends when the spread and the \
+         height at the centre have changed by less than 2 mm/s over 0.2 s after the last drop, \
+         or at its end time.\n",
+        num(dx * 1e3, 3)
+    );
+    let _ = writeln!(md, "## Predicted and measured spreads\n");
+    let _ = writeln!(
+        md,
+        "| mortar | model | predicted spread (mm) | equivalent-area diameter (mm) | height at the centre (mm) | measured (mm) | error (mm) | error (%) | within the measured range | how the run ended |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
+    for r in runs {
+        let (k, model) = parts(&r.name);
+        let (mean, lo, hi) =
+            MEASURED_M
+                .get(k.wrapping_sub(1))
+                .copied()
+                .unwrap_or((f64::NAN, f64::NAN, f64::NAN));
+        let s = final_spread(r);
+        let within = if s.is_finite() {
+            if s >= lo - 1e-9 && s <= hi + 1e-9 {
+                "yes"
+            } else {
+                "no"
+            }
+        } else {
+            "-"
+        };
+        let _ = writeln!(
+            md,
+            "| No.{k} | {model} | {} | {} | {} | {} ({}-{}) | {} | {} | {within} | {} |",
+            num(1e3 * s, 3),
+            num(1e3 * final_of(r, "final_spread_area_m"), 3),
+            num(1e3 * final_of(r, "final_centre_height_m"), 3),
+            num(1e3 * mean, 3),
+            num(1e3 * lo, 3),
+            num(1e3 * hi, 3),
+            num(1e3 * (s - mean), 3),
+            num(100.0 * (s - mean) / mean, 3),
+            ending(&r.summary)
+        );
+    }
+    let _ = writeln!(md);
+    let fig = "spread.png";
+    let mut p = LinePlot::new(
+        "Spread against time (the mould is lifted, then the table dropped)",
+        "time (s)",
+        "spread (mm)",
+    );
+    for r in runs {
+        let (k, model) = parts(&r.name);
+        let st = if model == "VGM" {
+            Style::Line
+        } else {
+            Style::Dashed
+        };
+        let pts = r.series.iter().map(|s| (s[0], 1e3 * s[1])).collect();
+        p.add(
+            Series::new(&format!("No.{k} {model}"), pts, st)
+                .with_color(PALETTE[k.saturating_sub(1) % 3]),
+        );
+    }
+    p.save_png(&dir.join(fig), 1000, 600)
+        .map_err(|e| format!("{fig}: {e}"))?;
+    let _ = writeln!(md, "## Spread against time\n");
+    let _ = writeln!(
+        md,
+        "![spread against time]({fig})\n\nThe spread of every run (VGM solid, Bingham dashed; \
+         No.1 blue, No.2 orange, No.3 green): the slump after the lift, then a step at each \
+         drop.\n"
+    );
+    let _ = writeln!(md, "## The final deposits, seen from above\n");
+    for r in runs {
+        let file = format!("top_{}.png", r.name);
+        let (k, model) = parts(&r.name);
+        let mut idx: Vec<usize> = (0..r.last.x.len()).collect();
+        // Higher particles drawn last, so the view is the deposit's top.
+        idx.sort_by(|&a, &b| r.last.x[a][2].total_cmp(&r.last.x[b][2]));
+        let mut f = FieldPlot::new(
+            &format!("No.{k} {model}: final deposit from above"),
+            "height above the table (mm)",
+        );
+        f.points = idx
+            .iter()
+            .map(|&i| (r.last.x[i][0], r.last.x[i][1]))
+            .collect();
+        f.values = idx
+            .iter()
+            .map(|&i| 1e3 * (r.last.x[i][2] - r.table_z_m))
+            .collect();
+        f.spacing = dx.is_finite().then_some(dx);
+        f.view = Some(((-0.15, 0.15), (-0.15, 0.15)));
+        f.save_png(&dir.join(&file), 700)
+            .map_err(|e| format!("{file}: {e}"))?;
+        let _ = writeln!(
+            md,
+            "![No.{k} {model}]({file})\n\nNo.{k} {model} at {} s: spread {} mm (the view is the \
+             300 mm table).\n",
+            num(r.summary.final_time_s, 3),
+            num(1e3 * final_spread(r), 3)
+        );
+    }
+    let _ = writeln!(md, "## Runs\n");
+    let _ = writeln!(
+        md,
+        "| run | particles | steps | wall time (s) | particle-steps/s | threads |\n|---|---|---|---|---|---|"
+    );
+    for r in runs {
+        let s = &r.summary;
+        let _ = writeln!(
+            md,
+            "| runs/{} | {} | {} | {} | {} | {} |",
+            r.name,
+            s.fluid_particles,
+            s.steps,
+            num(s.wall_time_s, 3),
+            num(s.particle_steps_per_s, 3),
+            s.threads
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\nTotal wall time {} s ({} runs at a time). Each run folder holds `timeseries.csv` \
+         (with `spread_m`, `spread_area_m`, `centre_height_m` at every output) and \
+         `summary.json` (with `final_spread_m`).",
+        num(wall_s, 3),
+        opts.jobs
+    );
+    write_atomic(&dir.join("report.md"), md.as_bytes())
+        .map_err(|e| format!("{}: {e}", dir.join("report.md").display()))
+}
+
+/// `rheosph flowtable --bench`: one run (the first case of the options) into
+/// `out_dir/bench/NAME/`, timed; the lines to print: particles, steps, simulated and wall
+/// time, particle-steps per second, threads.
+pub fn bench(opts: &FlowTableOptions) -> Result<Vec<String>, String> {
+    let list = cases(opts)?;
+    let Some((name, cf)) = list.first() else {
+        return Err("no case to time".into());
+    };
+    let dir = opts.out_dir.join("bench").join(name);
+    let t0 = std::time::Instant::now();
+    let r = run_one(name, cf, &dir, opts.threads_per_job)?;
+    let wall = t0.elapsed().as_secs_f64();
+    let s = &r.summary;
+    Ok(vec![
+        format!(
+            "flowtable bench: {name}, dx {} m, {} fluid + {} wall particles, {} threads",
+            num(cf.case.dx_m, 3),
+            s.fluid_particles,
+            s.wall_particles,
+            s.threads
+        ),
+        format!(
+            "{} steps to {} s simulated ({}); spread {} mm",
+            s.steps,
+            num(s.final_time_s, 4),
+            ending(s),
+            num(1e3 * final_spread(&r), 3)
+        ),
+        format!(
+            "time to solution {} s (time loop {} s), {} particle-steps/s (fluid particles x steps / time loop)",
+            num(wall, 4),
+            num(s.wall_time_s, 4),
+            num(s.particle_steps_per_s, 4)
+        ),
+        format!("outputs: {}", dir.display()),
+    ])
+}
