@@ -7,4 +7,5 @@ mod implicit;
 mod implicit_pressure;
 mod lflow;
 mod rheology_validation;
+mod slump;
 mod viscous_sheet;

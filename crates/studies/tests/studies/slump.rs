@@ -1,0 +1,189 @@
+//! A Bingham cylinder released on a no-slip floor, 3D (issue 16; validation.md 2.6): the spread
+//! (Roussel & Coussot 2005) and the slump (Pashias et al. 1996) of its deposit. Both shipped
+//! cases are the quarter x >= 0, y >= 0 between free-slip symmetry planes.
+//! docs/validation.md "Slump and spread of a released cylinder (issue 16)".
+
+use crate::common::{case_path, load};
+use rheosph_studies::validation::slump::{release, Deposit};
+
+/// The deposit counts as stopped when its 99 % radius and its axis height each move slower
+/// than 1 mm/s (the 2D arrest case's threshold).
+const ARREST_SPEED_M_S: f64 = 1e-3;
+
+fn run(name: &str, dx: Option<f64>, end: Option<f64>, verbose: bool) -> Deposit {
+    let mut case = load(name);
+    if verbose {
+        if let Some(v) = env_f64("ETA_B") {
+            case.material.eta_b_pa_s = Some(v);
+        }
+        if let Some(v) = env_f64("BETA") {
+            case.material.beta_s = Some(v);
+        }
+    }
+    if let Some(dx) = dx {
+        case.dx_m = dx;
+    }
+    if let Some(end) = end {
+        case.end_time_s = end;
+    }
+    case.output.vtk = false;
+    let min_time = 0.5;
+    let d = release(&case, &case_path(name), ARREST_SPEED_M_S, min_time, |row| {
+        if verbose {
+            eprintln!(
+                "t {:.2} s: r99 {:.4} m, axis height {:.4} m, max speed {:.4} m/s",
+                row.0, row.1, row.2, row.3
+            );
+        }
+    })
+    .unwrap_or_else(|e| panic!("{e}"));
+    eprintln!(
+        "{name} dx {}: {} particles (quarter {}), volume {:.4e} m^3, H {:.4} m; arrested {} at {} s; \
+         r99 {:.4} m, footprint {:.4} m, R {:.4} m vs Roussel-Coussot {:.4} m ({:+.2} %, h(0)/R {:.3}); \
+         axis height {:.4} m, slump/H {:.4} (from the top {:.4}) vs Pashias {:.4} (tau0' {:.4}, {:+.2} %)",
+        case.dx_m,
+        d.particles,
+        d.quarter,
+        d.volume_m3,
+        d.height0_m,
+        d.arrested,
+        d.arrest_time_s,
+        d.r99_m,
+        d.footprint_m,
+        d.spread_radius_m(),
+        d.spread_radius_exact_m(),
+        100.0 * d.spread_error(),
+        d.spread_aspect(),
+        d.axis_height_m,
+        d.slump(),
+        d.slump_from_top(),
+        d.slump_exact(),
+        d.tau0_dimless(),
+        100.0 * (d.slump() / d.slump_exact() - 1.0),
+    );
+    d
+}
+
+fn env_f64(key: &str) -> Option<f64> {
+    std::env::var(key).ok().map(|v| v.parse().expect(key))
+}
+
+/// Exploration, not a check: runs `CASE` (default `slump_spread_3d.toml`) at `DX` to `END` and
+/// prints the history (`ETA_B`, `BETA`: the material's). `CASE=slump_pashias_3d.toml DX=5e-3 RAYON_NUM_THREADS=1 cargo test
+/// --release -p rheosph-studies --test studies slump::explore_slump -- --ignored --nocapture`
+#[test]
+#[ignore]
+fn explore_slump() {
+    let name = std::env::var("CASE").unwrap_or_else(|_| "slump_spread_3d.toml".into());
+    run(&name, env_f64("DX"), env_f64("END"), true);
+}
+
+/// Coarse spread (dx = 4.5 mm, 512 particles in the quarter, about 30 s on one core): the run
+/// completes, the deposit stops (1 mm/s) before the end (20 s), and its radius (r99 over the
+/// closed form's r99/R = 0.9745) is within 15 % of Roussel & Coussot (2005)'s
+/// R = (225 rho g Omega^2/(128 pi^2 tau0))^(1/5) = 0.0905 m. The band: at 4.5 mm the centre of
+/// the deposit is 3 particles thick (h(0) = 13.6 mm), and half a particle row on its mean
+/// thickness (8/15 h(0) = 7.2 mm) moves R by dx/4 / 7.2 mm = 15 % (R^2 h_mean is the volume).
+/// Measured -6.6 %, stopped at 2.6 s.
+#[test]
+fn spread_coarse() {
+    let d = run("slump_spread_3d.toml", Some(4.5e-3), None, false);
+    assert!(d.quarter);
+    assert!(d.arrested, "still moving at {} s", d.arrest_time_s);
+    assert!(
+        d.spread_error().abs() < 0.15,
+        "R {} vs {}",
+        d.spread_radius_m(),
+        d.spread_radius_exact_m()
+    );
+}
+
+/// Full resolution of the spread (the shipped dx = 2.25 mm, 4267 particles in the quarter, the
+/// centre of the deposit 6 particles thick, h(0)/R = 0.15): R within 5 % of Roussel & Coussot
+/// (2005, J. Rheol. 49:705), R = (225 rho g Omega^2/(128 pi^2 tau0))^(1/5), the deposit stopped
+/// (1 mm/s). `RAYON_NUM_THREADS=1 cargo test --release -p rheosph-studies --test studies
+/// slump::full_slump_spread -- --ignored --nocapture` (docs/validation.md "Slump and spread").
+#[test]
+#[ignore]
+fn full_slump_spread() {
+    let d = run("slump_spread_3d.toml", None, None, true);
+    assert!(d.arrested, "still moving at {} s", d.arrest_time_s);
+    assert!(
+        d.spread_error().abs() < 0.05,
+        "R {} vs {} ({:+.2} %)",
+        d.spread_radius_m(),
+        d.spread_radius_exact_m(),
+        100.0 * d.spread_error()
+    );
+}
+
+/// Full resolution of the slump (the shipped dx = 2 mm, 5370 particles in the quarter, H = 60
+/// mm = 30 dx, R = 30 mm, tau0' = 0.15): the slump at the axis within 5 % of Pashias, Boger,
+/// Summers & Glenister (1996, J. Rheol. 40:1179), s' = 1 - 2 tau0' (1 - ln(2 tau0')) = 0.3388.
+/// `RAYON_NUM_THREADS=1 cargo test --release -p rheosph-studies --test studies
+/// slump::full_slump_pashias -- --ignored --nocapture` (docs/validation.md "Slump and spread").
+#[test]
+#[ignore]
+fn full_slump_pashias() {
+    let d = run("slump_pashias_3d.toml", None, None, true);
+    assert!(d.arrested, "still moving at {} s", d.arrest_time_s);
+    let e = d.slump() / d.slump_exact() - 1.0;
+    assert!(
+        e.abs() < 0.05,
+        "slump/H {} vs {} ({:+.2} %)",
+        d.slump(),
+        d.slump_exact(),
+        100.0 * e
+    );
+}
+
+/// The quarter between free-slip symmetry planes against the whole cylinder (coarse slump, dx
+/// = 5 mm: 336 and 1344 particles, about a minute): the slump at the axis and the 99 % radius
+/// agree within one particle spacing (dx/H = 0.083 on s', dx on r99). A free-slip wall is a
+/// mirror only approximately (its particles carry the extrapolated pressure, not the mirrored
+/// fluid), so the two are not identical.
+#[test]
+fn slump_quarter_matches_full() {
+    use rheosph_engine::case::{FluidShapeConfig, FluidShapeKind};
+    let dx = 5e-3;
+    let q = run("slump_pashias_3d.toml", Some(dx), None, false);
+    let mut case = load("slump_pashias_3d.toml");
+    case.dx_m = dx;
+    case.output.vtk = false;
+    case.fluid_shapes = vec![FluidShapeConfig {
+        shape: FluidShapeKind::Cylinder,
+        origin_m: Some(vec![0.0, 0.0, 0.0]),
+        axis_m: Some(vec![0.0, 0.0, 1.0]),
+        radius_m: Some(0.03),
+        bottom_radius_m: None,
+        top_radius_m: None,
+        height_m: Some(0.06),
+        stl: None,
+        velocity_m_s: None,
+    }];
+    case.walls.truncate(1);
+    case.walls[0].origin_m = Some(vec![-0.09, -0.09, 0.0]);
+    case.walls[0].edges_m = Some(vec![vec![0.18, 0.0, 0.0], vec![0.0, 0.18, 0.0]]);
+    let f = release(
+        &case,
+        &case_path("slump_pashias_3d.toml"),
+        ARREST_SPEED_M_S,
+        0.5,
+        |_| {},
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    eprintln!(
+        "quarter: {} particles, slump {:.4}, r99 {:.4} m, stop {} s; full: {} particles, slump {:.4}, r99 {:.4} m, stop {} s",
+        q.particles, q.slump(), q.r99_m, q.arrest_time_s, f.particles, f.slump(), f.r99_m, f.arrest_time_s
+    );
+    assert!(q.quarter && !f.quarter);
+    assert_eq!(4 * q.particles, f.particles);
+    assert!((q.volume_m3 - f.volume_m3).abs() < 1e-9 * f.volume_m3);
+    assert!(
+        (q.slump() - f.slump()).abs() < dx / q.height0_m,
+        "{} {}",
+        q.slump(),
+        f.slump()
+    );
+    assert!((q.r99_m - f.r99_m).abs() < dx, "{} {}", q.r99_m, f.r99_m);
+}
