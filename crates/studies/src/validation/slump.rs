@@ -119,6 +119,23 @@ pub fn axis_top(sim: &Simulation<3>, r_c: f64) -> f64 {
         + 0.5 * sim.setup.dx
 }
 
+/// The particle volume of the column within `r_c` of the z axis in layers dx thick, over
+/// `per_layer` (m^3): (z of the layer's centre (m), ratio).
+pub fn axis_layers(sim: &Simulation<3>, r_c: f64, per_layer: f64) -> Vec<(f64, f64)> {
+    let f = &sim.setup.fluid;
+    let dx = sim.setup.dx;
+    let mut layers: std::collections::BTreeMap<i64, f64> = Default::default();
+    for i in 0..f.len() {
+        if f.x[i][0].hypot(f.x[i][1]) < r_c {
+            *layers.entry((f.x[i][2] / dx).floor() as i64).or_insert(0.0) += f.mass[i] / f.rho[i];
+        }
+    }
+    layers
+        .into_iter()
+        .map(|(k, v)| ((k as f64 + 0.5) * dx, v / per_layer))
+        .collect()
+}
+
 /// Radius of the column about the axis whose volume gives the axis height, in dx (its quarter
 /// holds about 7 particle columns).
 pub const AXIS_COLUMN_OVER_DX: f64 = 3.0;
@@ -153,6 +170,10 @@ pub struct Deposit {
     /// The top of the fluid near the axis at the end (m), [`axis_top`] over the same column:
     /// a second reading of the axis height, for a flat (unyielded) top.
     pub axis_top_m: f64,
+    /// The column of the axis readings at the end, layer by layer: (z of the layer's centre (m),
+    /// its particle volume over that of a full layer at the start); 1 where the column is
+    /// as densely filled as the lattice.
+    pub axis_layers: Vec<(f64, f64)>,
     /// History every output interval: (t (s), r99 (m), axis height (m), largest speed (m/s)).
     pub history: Vec<(f64, f64, f64, f64)>,
 }
@@ -248,7 +269,12 @@ pub fn release(
     loop {
         let t = (k as f64 * dt_out).min(case.end_time_s);
         advance(&mut sim, t)?;
-        let row = (t, radius_quantile(&sim, 0.99), axis_h(&sim), max_speed(&sim));
+        let row = (
+            t,
+            radius_quantile(&sim, 0.99),
+            axis_h(&sim),
+            max_speed(&sim),
+        );
         progress(&row);
         let prev = history[history.len() - 1];
         history.push(row);
@@ -277,6 +303,7 @@ pub fn release(
         footprint_m: footprint_radius(&sim),
         axis_height_m: last.2,
         axis_top_m: axis_top(&sim, r_c),
+        axis_layers: axis_layers(&sim, r_c, v0 * dx / height0_m),
         history,
     })
 }

@@ -75,7 +75,10 @@ fn env_f64(key: &str) -> Option<f64> {
 #[ignore]
 fn explore_slump() {
     let name = std::env::var("CASE").unwrap_or_else(|_| "slump_spread_3d.toml".into());
-    run(&name, env_f64("DX"), env_f64("END"), true);
+    let d = run(&name, env_f64("DX"), env_f64("END"), true);
+    for (z, ratio) in &d.axis_layers {
+        eprintln!("axis column at z = {z:.4} m: {ratio:.3} of a full layer");
+    }
 }
 
 /// Coarse spread (dx = 4.5 mm, 512 particles in the quarter, about 30 s on one core): the run
@@ -117,8 +120,10 @@ fn full_slump_spread() {
     );
 }
 
-/// Full resolution of the slump (the shipped dx = 2 mm, 5370 particles in the quarter, H = 60
-/// mm = 30 dx, R = 30 mm, tau0' = 0.15): the slump at the axis within 5 % of Pashias, Boger,
+/// Full resolution of the slump (the shipped dx = 3 mm, 1580 particles in the quarter, H = 60
+/// mm = 20 dx, R = 30 mm, tau0' = 0.15, eta_b = 50 Pa s; about 5 minutes): the slump at the axis (H minus the
+/// top of the fluid within 3 dx of the axis, `Deposit::slump_from_top`: the column below the
+/// plug holds less particle volume than its height, docs/validation.md) within 5 % of Pashias, Boger,
 /// Summers & Glenister (1996, J. Rheol. 40:1179), s' = 1 - 2 tau0' (1 - ln(2 tau0')) = 0.3388.
 /// `RAYON_NUM_THREADS=1 cargo test --release -p rheosph-studies --test studies
 /// slump::full_slump_pashias -- --ignored --nocapture` (docs/validation.md "Slump and spread").
@@ -127,18 +132,18 @@ fn full_slump_spread() {
 fn full_slump_pashias() {
     let d = run("slump_pashias_3d.toml", None, None, true);
     assert!(d.arrested, "still moving at {} s", d.arrest_time_s);
-    let e = d.slump() / d.slump_exact() - 1.0;
+    let e = d.slump_from_top() / d.slump_exact() - 1.0;
     assert!(
         e.abs() < 0.05,
         "slump/H {} vs {} ({:+.2} %)",
-        d.slump(),
+        d.slump_from_top(),
         d.slump_exact(),
         100.0 * e
     );
 }
 
 /// The quarter between free-slip symmetry planes against the whole cylinder (coarse slump, dx
-/// = 5 mm: 336 and 1344 particles, about a minute): the slump at the axis and the 99 % radius
+/// = 5 mm: 336 and 1344 particles, with eta_b = 2 Pa s, which stops in 0.2 s: about 30 s): the slump at the axis and the 99 % radius
 /// agree within one particle spacing (dx/H = 0.083 on s', dx on r99). A free-slip wall is a
 /// mirror only approximately (its particles carry the extrapolated pressure, not the mirrored
 /// fluid), so the two are not identical.
@@ -146,10 +151,18 @@ fn full_slump_pashias() {
 fn slump_quarter_matches_full() {
     use rheosph_engine::case::{FluidShapeConfig, FluidShapeKind};
     let dx = 5e-3;
-    let q = run("slump_pashias_3d.toml", Some(dx), None, false);
     let mut case = load("slump_pashias_3d.toml");
     case.dx_m = dx;
+    case.material.eta_b_pa_s = Some(2.0);
     case.output.vtk = false;
+    let q = release(
+        &case,
+        &case_path("slump_pashias_3d.toml"),
+        ARREST_SPEED_M_S,
+        0.5,
+        |_| {},
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
     case.fluid_shapes = vec![FluidShapeConfig {
         shape: FluidShapeKind::Cylinder,
         origin_m: Some(vec![0.0, 0.0, 0.0]),
@@ -173,8 +186,8 @@ fn slump_quarter_matches_full() {
     )
     .unwrap_or_else(|e| panic!("{e}"));
     eprintln!(
-        "quarter: {} particles, slump {:.4}, r99 {:.4} m, stop {} s; full: {} particles, slump {:.4}, r99 {:.4} m, stop {} s",
-        q.particles, q.slump(), q.r99_m, q.arrest_time_s, f.particles, f.slump(), f.r99_m, f.arrest_time_s
+        "quarter: {} particles, slump {:.4} (top {:.4}), r99 {:.4} m, stop {} s; full: {} particles, slump {:.4} (top {:.4}), r99 {:.4} m, stop {} s",
+        q.particles, q.slump(), q.slump_from_top(), q.r99_m, q.arrest_time_s, f.particles, f.slump(), f.slump_from_top(), f.r99_m, f.arrest_time_s
     );
     assert!(q.quarter && !f.quarter);
     assert_eq!(4 * q.particles, f.particles);
