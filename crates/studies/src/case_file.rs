@@ -762,7 +762,7 @@ mod tests {
             threads_per_job: 1,
             only: Vec::new(),
         };
-        let o = set(&["lflow.channel_length_m=0.65", "sph.density_diffusion=0.1"]);
+        let o = set(&["lflow.channel_length_m=0.65", "sph.density_diffusion=0.2"]);
         let list = with_overrides(&o, || crate::lflow::report::cases(&opts)).expect("cases");
         assert_eq!(list.len(), 9);
         for (name, cf) in &list {
@@ -771,12 +771,13 @@ mod tests {
                 Some(0.65),
                 "{name}"
             );
-            assert_eq!(cf.case.sph.density_diffusion, 0.1, "{name}");
+            assert_eq!(cf.case.sph.density_diffusion, 0.2, "{name}");
         }
+        // The shipped cases' own 0.1 once the scope has ended.
         let after = crate::lflow::report::cases(&opts).expect("cases");
         assert!(after
             .iter()
-            .all(|(_, cf)| cf.case.sph.density_diffusion == 0.0));
+            .all(|(_, cf)| cf.case.sph.density_diffusion == 0.1));
         let bad = set(&["lflow.no_such=1"]);
         let e = with_overrides(&bad, || crate::lflow::report::cases(&opts)).unwrap_err();
         assert!(e.contains("--set lflow.no_such=1"), "{e}");

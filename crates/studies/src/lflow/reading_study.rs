@@ -873,7 +873,7 @@ mod tests {
         assert_eq!(a.run_key("series1_bingham"), b.run_key("series1_bingham"));
         assert_ne!(a.run_key("series1_vgm"), b.run_key("series1_vgm"));
         let mut c = a.clone();
-        c.slip_law = SlipLaw::PaSOverDelta;
+        c.slip_law = SlipLaw::PaSPerM;
         assert_eq!(
             a.run_key("series2_vgm_noslip"),
             c.run_key("series2_vgm_noslip")
