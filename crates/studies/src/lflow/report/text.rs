@@ -225,12 +225,13 @@ fn methods(md: &mut String, study: &Study, runs: &[LflowRun]) {
         )
     };
     let reading_text = if law == "pa-s-over-delta" {
-        "This is the reading of Eq. 20 that the reading study (docs/lflow-reading-study.md) \
-         found best: with density diffusion it reproduces 8 of the paper's 12 statements at dx \
+        "This is the reading of Eq. 20 that the project's reading study of the paper's vague \
+         points found best: with density diffusion it reproduces 8 of the paper's 12 statements at dx \
          = 10 mm against 5 for ηs in Pa s/m, and it is the only reading in which the slip \
          resistance matters for No.1 and No.2 as Section 4.2 says."
     } else {
-        "The reading study (docs/lflow-reading-study.md) found the as-printed reading better."
+        "The project's reading study of the paper's vague points found the as-printed reading \
+         (Pa s over a slip layer) better."
     };
     let sigma = sph_key(runs, "sigma_n").unwrap_or_else(|| "overburden".into());
     let sigma_text = match sigma.as_str() {
@@ -343,8 +344,8 @@ fn resolution(md: &mut String, study: &Study, runs: &[LflowRun]) {
              stripes) without smoothing. These runs smooth it with density diffusion (delta = \
              {diffusion}): at rest the pressure then differs from its neighbourhood's average by \
              0.5-1 % of rho g H (36-78 % without). It changes the flow distances by up to 30 %; \
-             the reading study (docs/lflow-reading-study.md) keeps it because it does not lower \
-             the number of the paper's statements reproduced."
+             the project's reading study keeps it because it does not lower the number of the \
+             paper's statements reproduced."
         )
     } else {
         "the weakly compressible pressure is noisy from particle to particle. Smoothing it \
