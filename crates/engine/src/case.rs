@@ -375,50 +375,7 @@ pub struct FluidBlock {
     pub velocity_gradient_1_s: Option<Vec<Vec<f64>>>,
 }
 
-/// `[[fluid_shape]] shape`: the solid a fluid fill takes.
-#[derive(Clone, Copy, Debug, Deserialize, serde::Serialize, PartialEq, Eq)]
-#[serde(rename_all = "kebab-case")]
-pub enum FluidShapeKind {
-    /// `origin_m`, `axis_m`, `radius_m`, `height_m`.
-    Cylinder,
-    /// `origin_m`, `axis_m`, `bottom_radius_m`, `top_radius_m`, `height_m`.
-    Frustum,
-    /// `stl` (3D only).
-    Mesh,
-}
-
-/// `[[fluid_shape]]`: the lattice nodes inside a solid filled with fluid (at rest or at
-/// `velocity_m_s`). The keys are those of the wall of the same shape.
-#[derive(Clone, Debug, Deserialize, serde::Serialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct FluidShapeConfig {
-    /// "cylinder", "frustum" or "mesh".
-    pub shape: FluidShapeKind,
-    /// Centre of the bottom end (m), cylinder and frustum.
-    #[serde(default)]
-    pub origin_m: Option<Vec<f64>>,
-    /// Axis from the bottom end to the top (any length), cylinder and frustum.
-    #[serde(default)]
-    pub axis_m: Option<Vec<f64>>,
-    /// Radius (m), cylinder.
-    #[serde(default)]
-    pub radius_m: Option<f64>,
-    /// Bottom radius (m), frustum.
-    #[serde(default)]
-    pub bottom_radius_m: Option<f64>,
-    /// Top radius (m), frustum.
-    #[serde(default)]
-    pub top_radius_m: Option<f64>,
-    /// Height along the axis (m), cylinder and frustum.
-    #[serde(default)]
-    pub height_m: Option<f64>,
-    /// The STL file (ASCII or binary, closed), relative to the case file, mesh.
-    #[serde(default)]
-    pub stl: Option<String>,
-    /// Initial velocity (m/s), default zero.
-    #[serde(default)]
-    pub velocity_m_s: Option<Vec<f64>>,
-}
+pub use crate::model::walls::shapes::{FluidShapeConfig, FluidShapeKind};
 
 /// `[[probes]]`: a line probe sampling SPH-interpolated velocity and pressure.
 #[derive(Clone, Debug, Deserialize, serde::Serialize, PartialEq)]

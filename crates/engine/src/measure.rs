@@ -276,6 +276,56 @@ pub fn failed_means<const D: usize>(sim: &Simulation<D>, speed_m_s: f64) -> (f64
     }
 }
 
+/// Columns a study measures at every output time and appends to `timeseries.csv` (the flow
+/// table's spread): names with their units (`spread_m`), and the values of a snapshot, one
+/// per name (NaN: not measurable now, written as an empty field).
+pub trait StudyColumns: Send + Sync + std::fmt::Debug {
+    /// The column names, units in the names.
+    fn names(&self) -> Vec<String>;
+    /// The values at this output, one per name.
+    fn values(&self, snapshot: &Snapshot) -> Vec<f64>;
+}
+
+/// The particles at one output time, dimension-free, for reports and plots.
+#[derive(Clone, Debug, Default)]
+pub struct Snapshot {
+    /// Simulated time (s).
+    pub time_s: f64,
+    /// Positions (m), padded to 3 components.
+    pub x: Vec<[f64; 3]>,
+    /// Speed (m/s).
+    pub speed_m_s: Vec<f64>,
+    /// Yield stress tau_f* (VGM; tau0 for Bingham) (Pa).
+    pub tau_f_star_pa: Vec<f64>,
+    /// Plastic viscosity eta_t (VGM; eta_b for Bingham) (Pa s).
+    pub eta_t_pa_s: Vec<f64>,
+    /// Failed (VGM, on the Eq. 17 branch).
+    pub failed: Vec<bool>,
+}
+
+impl Snapshot {
+    /// The snapshot of a simulation's current state.
+    pub fn of<const D: usize>(sim: &Simulation<D>) -> Self {
+        let s = &sim.setup;
+        let f = &s.fluid;
+        let mut out = Snapshot {
+            time_s: sim.time_s,
+            ..Default::default()
+        };
+        for i in 0..f.len() {
+            let r = s
+                .rheology
+                .response(sim.derived[i].gamma_dot, sim.sigma_n[i], &f.state[i]);
+            out.x.push(crate::base::dim::to_3d(&f.x[i]));
+            out.speed_m_s.push(f.v[i].norm());
+            out.tau_f_star_pa.push(r.yield_stress_pa);
+            out.eta_t_pa_s.push(r.eta_t_pa_s);
+            out.failed.push(f.state[i].failed);
+        }
+        out
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::FlowStop;

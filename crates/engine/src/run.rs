@@ -21,6 +21,7 @@ use crate::io::atomic::write_atomic;
 use crate::io::checkpoint::{self, Checkpoint};
 use crate::io::run_output::{Recorder, Row};
 use crate::measure::FlowMeasure;
+pub use crate::measure::{Snapshot, StudyColumns};
 use crate::setup::{dimension_of, Setup};
 use crate::solver::timestep::DtLimit;
 use crate::solver::{Divergence, Simulation};
@@ -120,16 +121,6 @@ pub struct RunInput {
     /// Columns a study adds to `timeseries.csv` (after the engine's), measured at every
     /// output; their last values go into `summary.json` as `final_<name>`. None: no columns.
     pub columns: Option<std::sync::Arc<dyn StudyColumns>>,
-}
-
-/// Columns a study measures at every output time and appends to `timeseries.csv` (the flow
-/// table's spread): names with their units (`spread_m`), and the values of a snapshot, one
-/// per name (NaN: not measurable now, written as an empty field).
-pub trait StudyColumns: Send + Sync + fmt::Debug {
-    /// The column names, units in the names.
-    fn names(&self) -> Vec<String>;
-    /// The values at this output, one per name.
-    fn values(&self, snapshot: &Snapshot) -> Vec<f64>;
 }
 
 impl RunInput {
@@ -336,46 +327,6 @@ fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool, RunError> {
 /// Runs a parsed case (`file` is used in messages).
 pub fn run_case(case: &Case, file: &Path, opts: &RunOptions) -> Result<RunSummary, RunError> {
     run(&RunInput::plain(case, file), opts, &mut NoObserver)
-}
-
-/// The particles at one output time, dimension-free, for reports and plots.
-#[derive(Clone, Debug, Default)]
-pub struct Snapshot {
-    /// Simulated time (s).
-    pub time_s: f64,
-    /// Positions (m), padded to 3 components.
-    pub x: Vec<[f64; 3]>,
-    /// Speed (m/s).
-    pub speed_m_s: Vec<f64>,
-    /// Yield stress tau_f* (VGM; tau0 for Bingham) (Pa).
-    pub tau_f_star_pa: Vec<f64>,
-    /// Plastic viscosity eta_t (VGM; eta_b for Bingham) (Pa s).
-    pub eta_t_pa_s: Vec<f64>,
-    /// Failed (VGM, on the Eq. 17 branch).
-    pub failed: Vec<bool>,
-}
-
-impl Snapshot {
-    /// The snapshot of a simulation's current state.
-    pub fn of<const D: usize>(sim: &Simulation<D>) -> Self {
-        let s = &sim.setup;
-        let f = &s.fluid;
-        let mut out = Snapshot {
-            time_s: sim.time_s,
-            ..Default::default()
-        };
-        for i in 0..f.len() {
-            let r = s
-                .rheology
-                .response(sim.derived[i].gamma_dot, sim.sigma_n[i], &f.state[i]);
-            out.x.push(crate::base::dim::to_3d(&f.x[i]));
-            out.speed_m_s.push(f.v[i].norm());
-            out.tau_f_star_pa.push(r.yield_stress_pa);
-            out.eta_t_pa_s.push(r.eta_t_pa_s);
-            out.failed.push(f.state[i].failed);
-        }
-        out
-    }
 }
 
 /// Runs a case as a study prepared it, with an observer.

@@ -69,7 +69,7 @@ pub struct Row {
     /// Implicit pressure, last step: RMS residual of the density equation over rho0.
     #[serde(default)]
     pub pressure_residual: f64,
-    /// The values of a study's columns ([`crate::run::StudyColumns`]), in their order (empty:
+    /// The values of a study's columns ([`crate::measure::StudyColumns`]), in their order (empty:
     /// none); NaN is written as an empty field.
     #[serde(default)]
     pub extra: Vec<f64>,
@@ -188,7 +188,10 @@ pub struct Recorder {
     potential_ref_j: Option<f64>,
     dimension: usize,
     flow: FlowMeasure,
-    columns: Option<(Vec<String>, std::sync::Arc<dyn crate::run::StudyColumns>)>,
+    columns: Option<(
+        Vec<String>,
+        std::sync::Arc<dyn crate::measure::StudyColumns>,
+    )>,
 }
 
 impl Recorder {
@@ -240,8 +243,11 @@ impl Recorder {
     }
 
     /// Adds a study's columns to `timeseries.csv` (after the engine's), measured at every
-    /// output from a [`crate::run::Snapshot`].
-    pub fn set_columns(&mut self, columns: Option<std::sync::Arc<dyn crate::run::StudyColumns>>) {
+    /// output from a [`crate::measure::Snapshot`].
+    pub fn set_columns(
+        &mut self,
+        columns: Option<std::sync::Arc<dyn crate::measure::StudyColumns>>,
+    ) {
         self.columns = columns.map(|c| (c.names(), c));
     }
 
@@ -429,7 +435,7 @@ impl Recorder {
             pressure_iterations: stats.pressure_iterations,
             pressure_residual: stats.pressure_residual,
             extra: match &self.columns {
-                Some((_, c)) => c.values(&crate::run::Snapshot::of(sim)),
+                Some((_, c)) => c.values(&crate::measure::Snapshot::of(sim)),
                 None => Vec::new(),
             },
         };

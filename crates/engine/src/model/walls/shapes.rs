@@ -27,6 +27,51 @@ use serde::Deserialize;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
+/// `[[fluid_shape]] shape`: the solid a fluid fill takes.
+#[derive(Clone, Copy, Debug, Deserialize, serde::Serialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum FluidShapeKind {
+    /// `origin_m`, `axis_m`, `radius_m`, `height_m`.
+    Cylinder,
+    /// `origin_m`, `axis_m`, `bottom_radius_m`, `top_radius_m`, `height_m`.
+    Frustum,
+    /// `stl` (3D only).
+    Mesh,
+}
+
+/// `[[fluid_shape]]`: the lattice nodes inside a solid filled with fluid (at rest or at
+/// `velocity_m_s`). The keys are those of the wall of the same shape.
+#[derive(Clone, Debug, Deserialize, serde::Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FluidShapeConfig {
+    /// "cylinder", "frustum" or "mesh".
+    pub shape: FluidShapeKind,
+    /// Centre of the bottom end (m), cylinder and frustum.
+    #[serde(default)]
+    pub origin_m: Option<Vec<f64>>,
+    /// Axis from the bottom end to the top (any length), cylinder and frustum.
+    #[serde(default)]
+    pub axis_m: Option<Vec<f64>>,
+    /// Radius (m), cylinder.
+    #[serde(default)]
+    pub radius_m: Option<f64>,
+    /// Bottom radius (m), frustum.
+    #[serde(default)]
+    pub bottom_radius_m: Option<f64>,
+    /// Top radius (m), frustum.
+    #[serde(default)]
+    pub top_radius_m: Option<f64>,
+    /// Height along the axis (m), cylinder and frustum.
+    #[serde(default)]
+    pub height_m: Option<f64>,
+    /// The STL file (ASCII or binary, closed), relative to the case file, mesh.
+    #[serde(default)]
+    pub stl: Option<String>,
+    /// Initial velocity (m/s), default zero.
+    #[serde(default)]
+    pub velocity_m_s: Option<Vec<f64>>,
+}
+
 /// On which side of a closed wall shape the fluid is.
 #[derive(Clone, Copy, Debug, Default, Deserialize, serde::Serialize, PartialEq, Eq)]
 #[serde(rename_all = "kebab-case")]
@@ -923,14 +968,13 @@ pub fn load_mesh_key<const D: usize>(
 /// The lattice nodes inside a `[[fluid_shape]]` solid and its bounding box (m); problems are
 /// pushed naming the key (`prefix`: "fluid_shape[k]").
 pub fn fluid_shape_nodes<const D: usize>(
-    f: &crate::case::FluidShapeConfig,
+    f: &FluidShapeConfig,
     prefix: &str,
     dx: f64,
     lattice_origin: &Vector<D>,
     base_dir: &Path,
     errs: &mut Vec<Problem>,
 ) -> Option<(Vec<Vector<D>>, Vector<D>, Vector<D>)> {
-    use crate::case::FluidShapeKind;
     let keys = super::ShapeKeys {
         axis_m: f.axis_m.clone(),
         normal_m: None,
