@@ -78,6 +78,26 @@ pub struct HealthConfig {
     /// Smallest acceptable time step (s) (default 1e-12).
     #[serde(default = "default_dt_floor")]
     pub dt_floor_s: f64,
+    /// What a fluid particle that leaves the domain does (default `"stop"`: the run stops as
+    /// diverged).
+    #[serde(default)]
+    pub leaving_domain: LeavingDomain,
+    /// With `leaving_domain = "remove"`: the largest share of the fluid's initial mass that
+    /// may leave before the run counts as diverged (default 0.05).
+    #[serde(default = "default_removed_max")]
+    pub removed_mass_fraction_max: f64,
+}
+
+/// `health.leaving_domain`: what a fluid particle that leaves the domain does.
+#[derive(Clone, Copy, Debug, Default, Deserialize, serde::Serialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum LeavingDomain {
+    /// The run stops as diverged (exit status 3), keeping its last good snapshot.
+    #[default]
+    Stop,
+    /// The particle is taken out of the run at the end of the step (an outflow: mortar that
+    /// falls off the flow table). The count and mass removed go into `summary.json`.
+    Remove,
 }
 
 fn default_ratio_min() -> f64 {
@@ -89,6 +109,9 @@ fn default_ratio_max() -> f64 {
 fn default_dt_floor() -> f64 {
     1e-12
 }
+fn default_removed_max() -> f64 {
+    0.05
+}
 
 impl Default for HealthConfig {
     fn default() -> Self {
@@ -96,6 +119,8 @@ impl Default for HealthConfig {
             density_ratio_min: default_ratio_min(),
             density_ratio_max: default_ratio_max(),
             dt_floor_s: default_dt_floor(),
+            leaving_domain: LeavingDomain::Stop,
+            removed_mass_fraction_max: default_removed_max(),
         }
     }
 }

@@ -108,13 +108,10 @@ const SUM_CHUNK: usize = 4096;
 pub fn bulk<const D: usize>(sim: &Simulation<D>) -> Bulk {
     let f = &sim.setup.fluid;
     let g = sim.setup.gravity;
-    // Storage index of each id.
-    let mut by_id = vec![0u32; f.len()];
-    for (k, &id) in f.id.iter().enumerate() {
-        if let Some(slot) = by_id.get_mut(id as usize) {
-            *slot = k as u32;
-        }
-    }
+    // Storage index of each id, in the order of the ids (which are 0..n, or a subset of them
+    // once particles have left the run: `health.leaving_domain = "remove"`).
+    let mut by_id: Vec<u32> = (0..f.len() as u32).collect();
+    by_id.sort_unstable_by_key(|&k| f.id[k as usize]);
     // Per chunk: kinetic energy, max v^2, mass, potential, momentum.
     type Acc<const D: usize> = (f64, f64, f64, f64, Vector<D>);
     let chunks: Vec<Acc<D>> = by_id

@@ -100,6 +100,21 @@ pub struct RunSummary {
     /// (e.g. `final_spread_m`), written at the top level of `summary.json`.
     #[serde(flatten)]
     pub study_finals: std::collections::BTreeMap<String, Option<f64>>,
+    /// The fluid taken out of the run when it left the domain (`health.leaving_domain =
+    /// "remove"` only; absent otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub removed: Option<RemovedFluid>,
+}
+
+/// The fluid a run took out when it left the domain (`summary.json`'s `removed`).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct RemovedFluid {
+    /// Particles removed.
+    pub particles: usize,
+    /// Their mass (kg).
+    pub mass_kg: f64,
+    /// Their share of the fluid's initial mass.
+    pub mass_fraction: f64,
 }
 
 /// What a run is given: the case the engine runs and what a study adds to it.
@@ -645,6 +660,15 @@ fn run_dim<const D: usize>(
         end_time_s: end,
         case: input.as_given.clone(),
         study_finals: study_finals(input, rec.rows.last()),
+        removed: sim.bounds.remove_leaving.then(|| {
+            let (particles, mass_kg) = sim.removed();
+            let m0: f64 = mass_kg + sim.setup.fluid.mass.iter().sum::<f64>();
+            RemovedFluid {
+                particles,
+                mass_kg,
+                mass_fraction: mass_kg / m0.max(f64::MIN_POSITIVE),
+            }
+        }),
     };
     let json =
         serde_json::to_string_pretty(&summary).map_err(|e| RunError::Other(e.to_string()))?;

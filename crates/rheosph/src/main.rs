@@ -475,9 +475,26 @@ fn main() -> ExitCode {
             match with_overrides(&sets, || {
                 rheosph_studies::flow_table::report::run_flowtable(&opts)
             }) {
-                Ok(_) => {
+                Ok(runs) => {
                     println!("report: {}", out.join("report.md").display());
-                    ExitCode::SUCCESS
+                    let diverged: Vec<&str> = runs
+                        .iter()
+                        .filter(|r| r.failure.is_some())
+                        .map(|r| r.name.as_str())
+                        .collect();
+                    if diverged.is_empty() {
+                        ExitCode::SUCCESS
+                    } else {
+                        // The report holds them (their last good outputs); exit 3 as a
+                        // diverged `rheosph run`.
+                        eprintln!(
+                            "error: {} of {} runs diverged ({}): see the report",
+                            diverged.len(),
+                            runs.len(),
+                            diverged.join(", ")
+                        );
+                        ExitCode::from(3)
+                    }
                 }
                 Err(e) => {
                     eprintln!("error: {e}");

@@ -6,7 +6,7 @@
 //! cargo run --release -p rheosph-studies --example reading_study -- \
 //!     one NAME COMBO DX_M OUT_DIR             # one case, for timing
 //! cargo run --release -p rheosph-studies --example reading_study -- \
-//!     pressure COMBO DX_M LFLOW_END_S         # the pressure criterion
+//!     pressure COMBO DX_M LFLOW_END_S [dam|lflow] [KEY=VALUE...]  # the pressure criterion
 //! ```
 //! COMBO reads as in `Combo::parse`, e.g. `delta,plug,T2,over,0.1,0.9`; `@FILE` reads one
 //! combination per line. Each run has one thread; run it under `nice -n 19`.
@@ -86,6 +86,23 @@ fn main() {
             let c = Combo::parse(&a[1]).expect("combo");
             let dx: f64 = a[2].parse().expect("dx");
             let t_end: f64 = a[3].parse().expect("end time");
+            // Optional: `dam` or `lflow` (one of the two), then KEY=VALUE overrides applied to
+            // every case built (as `rheosph run --set`).
+            let only = a.get(4).map(String::as_str).filter(|o| !o.contains('='));
+            let sets: Vec<String> = a.iter().skip(4).filter(|o| o.contains('=')).cloned().collect();
+            let sets = rheosph_studies::case_file::Override::parse_all(&sets).expect("--set");
+            rheosph_studies::case_file::with_overrides(&sets, || pressure(&c, dx, t_end, only));
+        }
+        _ => {
+            eprintln!("usage: reading_study study|one|pressure ... (see the file's docs)");
+            std::process::exit(2);
+        }
+    }
+}
+
+fn pressure(c: &Combo, dx: f64, t_end: f64, only: Option<&str>) {
+    {
+        {
             println!("| case | density diffusion | t (s) | particles | in tension | below -1 % | interior in tension | lowest p (Pa) | rms(p - <p>) (Pa) | rho0 g H (Pa) | ratio |");
             println!("|---|---|---|---|---|---|---|---|---|---|---|");
             let row =
@@ -106,6 +123,9 @@ fn main() {
                     );
                 };
             for dd in [0.0, 0.1] {
+                if only == Some("lflow") {
+                    break;
+                }
                 let mut sim = build_dam_break(dd).expect("dam break");
                 let v = pressure_noise_at(&mut sim, &[0.0025, 0.05, 0.1, 0.19]);
                 match v {
@@ -114,6 +134,9 @@ fn main() {
                 }
             }
             for name in ["series1_vgm", "series2_vgm", "series3_vgm"] {
+                if only == Some("dam") {
+                    break;
+                }
                 for dd in [0.0, 0.1] {
                     let mut cc = c.clone();
                     cc.density_diffusion = dd;
@@ -125,10 +148,6 @@ fn main() {
                     }
                 }
             }
-        }
-        _ => {
-            eprintln!("usage: reading_study study|one|pressure ... (see the file's docs)");
-            std::process::exit(2);
         }
     }
 }

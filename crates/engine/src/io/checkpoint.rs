@@ -314,6 +314,14 @@ pub fn apply<const D: usize>(ck: &Checkpoint, sim: &mut Simulation<D>) -> Result
             ck.dimension
         ));
     }
+    // With `health.leaving_domain = "remove"` the run may have taken particles out: the
+    // checkpoint then holds fewer than the case makes, each id once.
+    let n_case = n;
+    let n = if sim.bounds.remove_leaving && st.id.len() <= n_case {
+        st.id.len()
+    } else {
+        n_case
+    };
     let scalars = [
         ("id", st.id.len()),
         ("rho", st.rho.len()),
@@ -345,8 +353,12 @@ pub fn apply<const D: usize>(ck: &Checkpoint, sim: &mut Simulation<D>) -> Result
     let wv = unflat::<D>(&st.walls_v, "walls_v", nw)?;
     let mut ids = st.id.clone();
     ids.sort_unstable();
-    if ids.iter().enumerate().any(|(k, &id)| id as usize != k) {
+    if n == n_case && ids.iter().enumerate().any(|(k, &id)| id as usize != k) {
         return Err("id: not a permutation of the particle indices".into());
+    }
+    if ids.windows(2).any(|w| w[0] == w[1]) || ids.last().is_some_and(|&l| l as usize >= n_case)
+    {
+        return Err("id: not distinct indices of the case's particles".into());
     }
     {
         let f = &mut sim.setup.fluid;
@@ -365,6 +377,12 @@ pub fn apply<const D: usize>(ck: &Checkpoint, sim: &mut Simulation<D>) -> Result
         let w = &mut sim.setup.walls;
         w.x = wx;
         w.v = wv;
+    }
+    if n != n_case {
+        // The kept particles' masses are the checkpoint's; the per-step arrays are resized
+        // here and recomputed by the next evaluation.
+        sim.acc.resize(n, Vector::<D>::zeros());
+        sim.resize_step_arrays(n);
     }
     sim.sigma_n.clone_from(&st.sigma_n);
     sim.derived = st

@@ -75,6 +75,13 @@ pub fn health(h: &HealthConfig) -> Vec<Problem> {
             format!("= {f}: must be a finite number > 0 s"),
         ));
     }
+    let m = h.removed_mass_fraction_max;
+    if !(m.is_finite() && m > 0.0 && m <= 1.0) {
+        out.push((
+            "health.removed_mass_fraction_max".into(),
+            format!("= {m}: must be in (0, 1]"),
+        ));
+    }
     out
 }
 

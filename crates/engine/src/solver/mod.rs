@@ -103,6 +103,8 @@ pub struct Simulation<const D: usize> {
     pub rebuilds: u64,
     /// Health bounds.
     pub bounds: HealthBounds,
+    /// Fluid particles and their mass (kg) at the start ([`Self::removed`]).
+    initial_fluid: (usize, f64),
     /// The implicit scheme's solver state (`scheme = "implicit"` only).
     pub(crate) implicit: Option<Box<ImplicitSolver<D>>>,
 }
@@ -148,6 +150,7 @@ impl<const D: usize> Simulation<D> {
             force_evals: 0,
             rebuilds: 0,
             bounds: setup.params.health,
+            initial_fluid: (n, setup.fluid.mass.iter().sum()),
             implicit: None,
             setup,
         };
@@ -259,6 +262,7 @@ impl<const D: usize> Simulation<D> {
             list_radius: _,
             skin: _,
             bounds: _,
+            initial_fluid: _,
         } = self;
         (x_ref, wx_ref)
     }
@@ -632,6 +636,9 @@ impl<const D: usize> Simulation<D> {
             self.move_walls(t0);
             return Err(e);
         }
+        if self.bounds.remove_leaving {
+            self.remove_leaving();
+        }
         Ok(())
     }
 
@@ -712,7 +719,9 @@ impl<const D: usize> Simulation<D> {
             .into_par_iter()
             .with_max_len(crate::base::parallel::STREAM_CHUNK)
             .find_first(|&i| {
-                !finite(i) || !(lo..=hi).contains(&(f.rho[i] / rho0)) || !dom.contains(&f.x[i])
+                !finite(i)
+                    || !(lo..=hi).contains(&(f.rho[i] / rho0))
+                    || (!self.bounds.remove_leaving && !dom.contains(&f.x[i]))
             });
         if let Some(i) = bad {
             let r = f.rho[i] / rho0;
@@ -725,7 +734,67 @@ impl<const D: usize> Simulation<D> {
             };
             return Err(self.divergence(what, Some(i)));
         }
+        if self.bounds.remove_leaving {
+            let (n0, m0) = self.initial_fluid;
+            let out: f64 = (0..f.len())
+                .filter(|&i| !dom.contains(&f.x[i]))
+                .map(|i| f.mass[i])
+                .sum();
+            let (_, removed_kg) = self.removed();
+            let share = (removed_kg + out) / m0.max(f64::MIN_POSITIVE);
+            if share > self.bounds.removed_mass_fraction_max {
+                return Err(self.divergence(
+                    format!(
+                        "{:.2} % of the fluid's mass has left the domain ({} of {n0} particles so far), over health.removed_mass_fraction_max = {}",
+                        100.0 * share,
+                        n0 - f.len() + (0..f.len()).filter(|&i| !dom.contains(&f.x[i])).count(),
+                        self.bounds.removed_mass_fraction_max
+                    ),
+                    None,
+                ));
+            }
+        }
         Ok(())
+    }
+
+    /// Resizes the per-particle arrays a step recomputes before reading (resuming a run that
+    /// has removed particles).
+    pub(crate) fn resize_step_arrays(&mut self, n: usize) {
+        self.xsph.resize(n, Vector::<D>::zeros());
+        self.shift.resize(n, Vector::<D>::zeros());
+    }
+
+    /// The fluid particles taken out of the run so far (`health.leaving_domain = "remove"`):
+    /// their count and mass (kg).
+    pub fn removed(&self) -> (usize, f64) {
+        let (n0, m0) = self.initial_fluid;
+        let m: f64 = self.setup.fluid.mass.iter().sum();
+        (n0 - self.setup.fluid.len(), (m0 - m).max(0.0))
+    }
+
+    /// Takes the fluid particles outside the domain out of the run (`health.leaving_domain =
+    /// "remove"`), keeping the order of the others, and rebuilds the lists. True if any was.
+    fn remove_leaving(&mut self) -> bool {
+        let dom = &self.setup.domain;
+        let f = &self.setup.fluid;
+        if f.x.iter().all(|x| dom.contains(x)) {
+            return false;
+        }
+        let keep: Vec<u32> = (0..f.len() as u32)
+            .filter(|&i| dom.contains(&f.x[i as usize]))
+            .collect();
+        self.setup.fluid.permute(&keep);
+        fn pick<T: Clone>(v: &mut Vec<T>, keep: &[u32]) {
+            let new: Vec<T> = keep.iter().map(|&o| v[o as usize].clone()).collect();
+            *v = new;
+        }
+        pick(&mut self.sigma_n, &keep);
+        pick(&mut self.derived, &keep);
+        pick(&mut self.acc, &keep);
+        pick(&mut self.xsph, &keep);
+        pick(&mut self.shift, &keep);
+        self.rebuild(true);
+        true
     }
 }
 

@@ -12,6 +12,10 @@ pub struct HealthBounds {
     pub density_ratio: (f64, f64),
     /// Smallest acceptable time step (s).
     pub dt_floor_s: f64,
+    /// Take particles that leave the domain out of the run instead of stopping it.
+    pub remove_leaving: bool,
+    /// With `remove_leaving`: the largest share of the initial mass that may leave.
+    pub removed_mass_fraction_max: f64,
 }
 
 impl Default for HealthBounds {
@@ -19,6 +23,8 @@ impl Default for HealthBounds {
         Self {
             density_ratio: (0.5, 1.5),
             dt_floor_s: 1e-12,
+            remove_leaving: false,
+            removed_mass_fraction_max: 0.05,
         }
     }
 }
@@ -86,6 +92,8 @@ impl SolverParams {
             health: HealthBounds {
                 density_ratio: (case.health.density_ratio_min, case.health.density_ratio_max),
                 dt_floor_s: case.health.dt_floor_s,
+                remove_leaving: case.health.leaving_domain == crate::case::LeavingDomain::Remove,
+                removed_mass_fraction_max: case.health.removed_mass_fraction_max,
             },
         }
     }

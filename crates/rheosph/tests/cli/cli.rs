@@ -411,3 +411,40 @@ fn flowtable_writes_six_runs_and_the_report() {
     assert!(out_dir.join("top_series1_vgm.png").exists());
     let _ = std::fs::remove_dir_all(&out_dir);
 }
+
+/// A run of `flowtable` that diverges does not stop the others: with a density band the
+/// hydrostatic start already leaves (`health.density_ratio_max = 1.00001`), both runs diverge
+/// at their first step, both are in the report as diverged (with the engine's message naming
+/// the band), and the command exits 3 (diverged) after writing it.
+#[test]
+fn flowtable_reports_a_diverged_run_and_goes_on() {
+    let out_dir =
+        std::env::temp_dir().join(format!("rheosph-cli-flowtable-div-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out_dir);
+    let (code, out, err) = cmd(&[
+        "flowtable".as_ref(),
+        "--quiet".as_ref(),
+        "--threads".as_ref(),
+        "1".as_ref(),
+        "--jobs".as_ref(),
+        "1".as_ref(),
+        "--dx".as_ref(),
+        "0.01".as_ref(),
+        "--end-time".as_ref(),
+        "0.05".as_ref(),
+        "--only".as_ref(),
+        "series1_vgm".as_ref(),
+        "--only".as_ref(),
+        "series2_bingham".as_ref(),
+        "--set".as_ref(),
+        "health.density_ratio_max=1.00001".as_ref(),
+        "--out".as_ref(),
+        out_dir.as_os_str(),
+    ]);
+    assert_eq!(code, 3, "{out}\n{err}");
+    assert!(err.contains("2 of 2 runs diverged"), "{err}");
+    let md = std::fs::read_to_string(out_dir.join("report.md")).expect("report");
+    assert_eq!(md.matches("diverged after its output").count(), 2, "{md}");
+    assert!(md.contains("1.00001"), "{md}");
+    let _ = std::fs::remove_dir_all(&out_dir);
+}

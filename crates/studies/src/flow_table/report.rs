@@ -11,7 +11,7 @@ use crate::format::num;
 use crate::plot::{FieldPlot, LinePlot, Series, Style, PALETTE};
 use crate::runs::{ending, run_case_file};
 use rheosph_engine::io::atomic::write_atomic;
-use rheosph_engine::run::{Control, OnOutput, RunOptions, RunSummary, Snapshot};
+use rheosph_engine::run::{Control, OnOutput, RunError, RunOptions, RunSummary, Snapshot};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -68,13 +68,19 @@ pub struct FlowTableOptions {
     pub only: Vec<String>,
 }
 
-/// One finished run.
+/// One finished run, or one that diverged (its outputs up to the last good state).
 #[derive(Clone, Debug)]
 pub struct FlowTableRun {
     /// Case name.
     pub name: String,
-    /// Its summary.
-    pub summary: RunSummary,
+    /// Its summary; None when the run diverged ([`Self::failure`]).
+    pub summary: Option<RunSummary>,
+    /// Why the run diverged (the engine's message); None when it finished.
+    pub failure: Option<String>,
+    /// Particle spacing of the run (m).
+    pub dx_m: f64,
+    /// Simulated time of the last output (s).
+    pub last_time_s: f64,
     /// (t, spread_m, spread_area_m, centre_height_m) at every output.
     pub series: Vec<[f64; 4]>,
     /// The final particles.
@@ -130,7 +136,9 @@ pub fn cases(opts: &FlowTableOptions) -> Result<Vec<(String, CaseFile)>, String>
     Ok(out)
 }
 
-/// Runs one case into `dir`, recording its spread and its final particles.
+/// Runs one case into `dir`, recording its spread and its final particles. A run that diverges
+/// is kept (its outputs up to the last good state, [`FlowTableRun::failure`] saying why); a bad
+/// case or output folder is an error.
 pub fn run_one(
     name: &str,
     cf: &CaseFile,
@@ -147,7 +155,7 @@ pub fn run_one(
     };
     let mut series = Vec::new();
     let mut last: Option<(Snapshot, f64)> = None;
-    let summary = run_case_file(
+    let result = run_case_file(
         cf,
         Path::new(&format!("cases/flow_table/{name}.toml")),
         &ro,
@@ -158,12 +166,20 @@ pub fn run_one(
             last = Some((o.snapshot(), e(5)));
             Control::Continue
         }),
-    )
-    .map_err(|e| format!("{name}: {e}"))?;
+    );
+    let (summary, failure) = match result {
+        Ok(s) => (Some(s), None),
+        Err(RunError::Diverged(d)) => (None, Some(d.to_string())),
+        Err(e) => return Err(format!("{name}: {e}")),
+    };
+    let last_time_s = series.last().map_or(0.0, |s| s[0]);
     let (last, table_z_m) = last.unwrap_or_default();
     Ok(FlowTableRun {
         name: name.to_string(),
         summary,
+        failure,
+        dx_m: cf.case.dx_m,
+        last_time_s,
         series,
         last,
         table_z_m,
@@ -202,7 +218,7 @@ pub fn run_flowtable(opts: &FlowTableOptions) -> Result<Vec<FlowTableRun>, Strin
                         "flowtable: {name} done in {:.1} s: spread {} mm; {}",
                         started.elapsed().as_secs_f64(),
                         num(1e3 * final_spread(run), 3),
-                        ending(&run.summary)
+                        run_ending(run)
                     );
                 }
                 if let Ok(mut slot) = slots[k].lock() {
@@ -224,23 +240,43 @@ pub fn run_flowtable(opts: &FlowTableOptions) -> Result<Vec<FlowTableRun>, Strin
     Ok(runs)
 }
 
-/// `final_spread_m` of a run (NaN if none).
+/// `final_spread_m` of a run; NaN for a run that diverged (its last spread is in
+/// [`FlowTableRun::series`]) or has none.
 pub fn final_spread(r: &FlowTableRun) -> f64 {
-    r.summary
-        .study_finals
-        .get("final_spread_m")
-        .copied()
-        .flatten()
-        .unwrap_or(f64::NAN)
+    final_of(r, "final_spread_m")
 }
 
 fn final_of(r: &FlowTableRun, key: &str) -> f64 {
     r.summary
-        .study_finals
-        .get(key)
-        .copied()
-        .flatten()
+        .as_ref()
+        .and_then(|s| s.study_finals.get(key).copied().flatten())
         .unwrap_or(f64::NAN)
+}
+
+/// How a run ended: its stop rule or end time; for a diverged run, when and why, with the
+/// spread of its last good output.
+pub fn run_ending(r: &FlowTableRun) -> String {
+    match (&r.summary, &r.failure) {
+        (Some(s), _) => {
+            let mut e = ending(s);
+            if let Some(rm) = &s.removed {
+                if rm.particles > 0 {
+                    e.push_str(&format!(
+                        "; {} particles ({} % of the mass) fell off the table and left the run",
+                        rm.particles,
+                        num(100.0 * rm.mass_fraction, 2)
+                    ));
+                }
+            }
+            e
+        }
+        (None, failure) => format!(
+            "diverged after its output at {} s (spread then {} mm): {}",
+            num(r.last_time_s, 3),
+            num(1e3 * r.series.last().map_or(f64::NAN, |s| s[1]), 3),
+            failure.as_deref().unwrap_or("unknown")
+        ),
+    }
 }
 
 /// Writes `report.md` and its figures.
@@ -251,11 +287,7 @@ pub fn write_report(
 ) -> Result<(), String> {
     let dir = &opts.out_dir;
     let mut md = String::new();
-    let dx = runs
-        .first()
-        .and_then(|r| r.summary.case.get("dx_m"))
-        .and_then(|v| v.as_f64())
-        .unwrap_or(f64::NAN);
+    let dx = runs.first().map_or(f64::NAN, |r| r.dx_m);
     let _ = writeln!(
         md,
         "# Flow-table test: predicted spreads of the three mortars\n"
@@ -321,7 +353,7 @@ pub fn write_report(
             num(1e3 * hi, 3),
             num(1e3 * (s - mean), 3),
             num(100.0 * (s - mean) / mean, 3),
-            ending(&r.summary)
+            run_ending(r).replace('|', "/")
         );
     }
     let _ = writeln!(md);
@@ -380,7 +412,7 @@ pub fn write_report(
             md,
             "![No.{k} {model}]({file})\n\nNo.{k} {model} at {} s: spread {} mm (the view is the \
              300 mm table).\n",
-            num(r.summary.final_time_s, 3),
+            num(r.last_time_s, 3),
             num(1e3 * final_spread(r), 3)
         );
     }
@@ -390,7 +422,10 @@ pub fn write_report(
         "| run | particles | steps | wall time (s) | particle-steps/s | threads |\n|---|---|---|---|---|---|"
     );
     for r in runs {
-        let s = &r.summary;
+        let Some(s) = &r.summary else {
+            let _ = writeln!(md, "| runs/{} | diverged | - | - | - | - |", r.name);
+            continue;
+        };
         let _ = writeln!(
             md,
             "| runs/{} | {} | {} | {} | {} | {} |",
@@ -426,7 +461,9 @@ pub fn bench(opts: &FlowTableOptions) -> Result<Vec<String>, String> {
     let t0 = std::time::Instant::now();
     let r = run_one(name, cf, &dir, opts.threads_per_job)?;
     let wall = t0.elapsed().as_secs_f64();
-    let s = &r.summary;
+    let Some(s) = &r.summary else {
+        return Err(format!("{name}: {}", run_ending(&r)));
+    };
     Ok(vec![
         format!(
             "flowtable bench: {name}, dx {} m, {} fluid + {} wall particles, {} threads",
@@ -439,7 +476,7 @@ pub fn bench(opts: &FlowTableOptions) -> Result<Vec<String>, String> {
             "{} steps to {} s simulated ({}); spread {} mm",
             s.steps,
             num(s.final_time_s, 4),
-            ending(s),
+            run_ending(&r),
             num(1e3 * final_spread(&r), 3)
         ),
         format!(
