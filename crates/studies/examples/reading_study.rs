@@ -89,7 +89,12 @@ fn main() {
             // Optional: `dam` or `lflow` (one of the two), then KEY=VALUE overrides applied to
             // every case built (as `rheosph run --set`).
             let only = a.get(4).map(String::as_str).filter(|o| !o.contains('='));
-            let sets: Vec<String> = a.iter().skip(4).filter(|o| o.contains('=')).cloned().collect();
+            let sets: Vec<String> = a
+                .iter()
+                .skip(4)
+                .filter(|o| o.contains('='))
+                .cloned()
+                .collect();
             let sets = rheosph_studies::case_file::Override::parse_all(&sets).expect("--set");
             rheosph_studies::case_file::with_overrides(&sets, || pressure(&c, dx, t_end, only));
         }

@@ -356,8 +356,7 @@ pub fn apply<const D: usize>(ck: &Checkpoint, sim: &mut Simulation<D>) -> Result
     if n == n_case && ids.iter().enumerate().any(|(k, &id)| id as usize != k) {
         return Err("id: not a permutation of the particle indices".into());
     }
-    if ids.windows(2).any(|w| w[0] == w[1]) || ids.last().is_some_and(|&l| l as usize >= n_case)
-    {
+    if ids.windows(2).any(|w| w[0] == w[1]) || ids.last().is_some_and(|&l| l as usize >= n_case) {
         return Err("id: not distinct indices of the case's particles".into());
     }
     {

@@ -3,50 +3,28 @@
 //! step, the mass that stays plus the mass removed is the initial mass, and the share removed
 //! is bounded by `removed_mass_fraction_max`.
 
-use rheosph_engine::case::Case;
+use rheosph_engine::case::{Case, HealthConfig, LeavingDomain};
 use rheosph_engine::run::{run_case, RunError, RunOptions};
 use std::path::{Path, PathBuf};
 
-/// A 0.1 m x 0.05 m block of water (dx = 10 mm, 50 particles) on a shelf 0.1 m long (a panel)
-/// in a domain that ends 0.1 m below it: the block collapses both ways (`sqrt(2 g H)` = 1 m/s),
-/// runs off both ends and falls; a particle falling from the shelf leaves the domain after
-/// about 0.15 s of fall. `HEALTH` is replaced by the `[health]` table.
-const SHELF: &str = r#"
-dimension = 2
-dx_m = 0.01
-h_over_dx = 1.3
-gravity_m_s2 = [0.0, -9.81]
-end_time_s = 0.6
-output_interval_s = 0.1
-[domain]
-min_m = [-0.2, -0.1]
-max_m = [0.3, 0.2]
-[material]
-model = "newtonian"
-mu_pa_s = 1.0e-3
-density_kg_m3 = 1000.0
-[sph]
-alpha = 0.1
-[[fluid]]
-min_m = [0.0, 0.0]
-max_m = [0.1, 0.05]
-[[walls]]
-kind = "panel"
-origin_m = [0.0, 0.0]
-edges_m = [[0.1, 0.0]]
-condition = "no-slip"
-HEALTH
-[output]
-vtk = false
-"#;
+/// `cases/outflow_shelf_2d.toml`: a 0.1 m x 0.05 m block of water (dx = 10 mm, 50 particles)
+/// on a shelf 0.1 m long in a domain that ends 0.1 m below it; it runs off both ends and falls
+/// out of the domain from about 0.25 s on. As shipped it removes them (`leaving_domain =
+/// "remove"`, any share of the mass).
+const SHELF: &str = include_str!("../../../../cases/outflow_shelf_2d.toml");
 
 fn out_dir(name: &str) -> PathBuf {
     std::env::temp_dir().join(format!("rheosph-outflow-{name}-{}", std::process::id()))
 }
 
-fn run(name: &str, health: &str) -> Result<rheosph_engine::run::RunSummary, RunError> {
-    let text = SHELF.replace("HEALTH", health);
-    let case = Case::from_toml(&text, Path::new("shelf.toml")).unwrap_or_else(|e| panic!("{e}"));
+fn shelf(health: impl FnOnce(&mut HealthConfig)) -> Case {
+    let mut case =
+        Case::from_toml(SHELF, Path::new("shelf.toml")).unwrap_or_else(|e| panic!("{e}"));
+    health(&mut case.health);
+    case
+}
+
+fn run(name: &str, case: &Case) -> Result<rheosph_engine::run::RunSummary, RunError> {
     let dir = out_dir(name);
     let opts = RunOptions {
         out_dir: dir.clone(),
@@ -55,7 +33,7 @@ fn run(name: &str, health: &str) -> Result<rheosph_engine::run::RunSummary, RunE
         overwrite: true,
         checkpoint_every_s: None,
     };
-    let r = run_case(&case, Path::new("shelf.toml"), &opts);
+    let r = run_case(case, Path::new("shelf.toml"), &opts);
     let _ = std::fs::remove_dir_all(&dir);
     r
 }
@@ -63,7 +41,8 @@ fn run(name: &str, health: &str) -> Result<rheosph_engine::run::RunSummary, RunE
 /// Default: the first particle below the domain stops the run as diverged, naming it.
 #[test]
 fn leaving_the_domain_stops_the_run_by_default() {
-    match run("stop", "") {
+    let case = shelf(|h| *h = HealthConfig::default());
+    match run("stop", &case) {
         Err(RunError::Diverged(d)) => {
             assert!(d.what.contains("left the domain"), "{}", d.what);
             assert!(d.time_s > 0.1, "left at {} s", d.time_s);
@@ -78,12 +57,12 @@ fn leaving_the_domain_stops_the_run_by_default() {
 /// count is the drop in particles.
 #[test]
 fn removed_particles_leave_the_run_and_their_mass_is_counted() {
-    let s = run(
-        "remove",
-        "[health]\nleaving_domain = \"remove\"\nremoved_mass_fraction_max = 1.0",
-    )
-    .unwrap_or_else(|e| panic!("{e}"));
-    let rm = s.removed.expect("summary.removed with leaving_domain = remove");
+    let case = shelf(|_| ());
+    assert_eq!(case.health.leaving_domain, LeavingDomain::Remove);
+    let s = run("remove", &case).unwrap_or_else(|e| panic!("{e}"));
+    let rm = s
+        .removed
+        .expect("summary.removed with leaving_domain = remove");
     assert!(
         (s.final_time_s - 0.6).abs() < 1e-9,
         "ended at {}",
@@ -91,8 +70,6 @@ fn removed_particles_leave_the_run_and_their_mass_is_counted() {
     );
     assert!(rm.particles > 0, "nothing fell off the shelf");
     assert_eq!(s.fluid_particles + rm.particles, 50);
-    let text = SHELF.replace("HEALTH", "");
-    let case = Case::from_toml(&text, Path::new("shelf.toml")).unwrap_or_else(|e| panic!("{e}"));
     let setup = rheosph_engine::run::build::<2>(&case, Path::new("shelf.toml"))
         .unwrap_or_else(|e| panic!("{e}"));
     let m0: f64 = setup.setup.fluid.mass.iter().sum();
@@ -111,7 +88,9 @@ fn removed_particles_leave_the_run_and_their_mass_is_counted() {
 /// the run stops as diverged with a message naming the key.
 #[test]
 fn removing_more_than_the_bound_diverges() {
-    match run("bound", "[health]\nleaving_domain = \"remove\"") {
+    let case =
+        shelf(|h| h.removed_mass_fraction_max = HealthConfig::default().removed_mass_fraction_max);
+    match run("bound", &case) {
         Err(RunError::Diverged(d)) => {
             assert!(
                 d.what.contains("health.removed_mass_fraction_max"),

@@ -390,44 +390,22 @@ fn resume_is_bit_for_bit_implicit() {
     let _ = check_resume("resume-implicit", &text, 0.05, 0.2, 0.4, 9);
 }
 
-/// The same for a run that takes particles out (`health.leaving_domain = "remove"`): water
-/// running off both ends of a shelf 0.1 m long falls out of the domain from about 0.25 s on;
+/// The same for a run that takes particles out (`cases/outflow_shelf_2d.toml`: water running
+/// off both ends of a shelf 0.1 m long falls out of the domain from about 0.25 s on);
 /// the checkpoint at 0.4 s holds fewer particles than the case makes, and the resumed run
 /// ends as the run in one go.
 #[test]
 fn resume_is_bit_for_bit_after_particles_left_the_run() {
-    let text = r#"
-dimension = 2
-dx_m = 0.01
-h_over_dx = 1.3
-gravity_m_s2 = [0.0, -9.81]
-end_time_s = 0.6
-output_interval_s = 0.1
-[domain]
-min_m = [-0.2, -0.1]
-max_m = [0.3, 0.2]
-[material]
-model = "newtonian"
-mu_pa_s = 1.0e-3
-density_kg_m3 = 1000.0
-[sph]
-alpha = 0.1
-[[fluid]]
-min_m = [0.0, 0.0]
-max_m = [0.1, 0.05]
-[[walls]]
-kind = "panel"
-origin_m = [0.0, 0.0]
-edges_m = [[0.1, 0.0]]
-[health]
-leaving_domain = "remove"
-removed_mass_fraction_max = 1.0
-[output]
-vtk = false
-"#;
-    let (mid, end) = check_resume("resume-outflow", text, 0.1, 0.4, 0.6, 7);
-    assert!(mid < 50, "no particle had left at the checkpoint: {mid} of 50");
-    assert!(end < mid, "no particle left after the checkpoint: {end} of {mid}");
+    let text = shipped("outflow_shelf_2d.toml");
+    let (mid, end) = check_resume("resume-outflow", &text, 0.1, 0.4, 0.6, 7);
+    assert!(
+        mid < 50,
+        "no particle had left at the checkpoint: {mid} of 50"
+    );
+    assert!(
+        end < mid,
+        "no particle left after the checkpoint: {end} of {mid}"
+    );
 }
 
 /// Returns the fluid particles in the checkpoint the resume starts from and in the last one.
