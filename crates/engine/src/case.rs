@@ -282,6 +282,23 @@ pub struct ImplicitConfig {
     /// aggregates of edge 2h (`implicit/coarse.rs`; default true).
     #[serde(default = "default_true")]
     pub coarse_level: bool,
+    /// How the viscous solve treats the transposed-gradient term of `laplacian-transpose`:
+    /// `"coupled"` (default: in the operator; a step whose coupled system is not positive
+    /// definite falls back to `"lagged"`) or `"lagged"` (always from the last Picard iterate,
+    /// on the right-hand side; docs/equations.md section 12).
+    #[serde(default)]
+    pub transpose_term: TransposeSolve,
+}
+
+/// `[sph.implicit] transpose_term`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Deserialize, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TransposeSolve {
+    /// In the operator (falls back to `Lagged` for a step where CG breaks down).
+    #[default]
+    Coupled,
+    /// From the last Picard iterate, on the right-hand side.
+    Lagged,
 }
 
 fn default_theta() -> f64 {
@@ -333,6 +350,7 @@ impl Default for ImplicitConfig {
             acoustic_courant: default_acoustic_courant(),
             pressure_theta: default_theta(),
             coarse_level: true,
+            transpose_term: TransposeSolve::Coupled,
         }
     }
 }

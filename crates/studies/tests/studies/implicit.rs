@@ -339,6 +339,48 @@ fn viscous_collapse_implicit_matches_explicit() {
     assert!(si.last().expect("row").1 * 2.0 < se.last().expect("row").1);
 }
 
+/// The fallback of the viscous solve (`sph.implicit.transpose_term = "lagged"`: the
+/// transposed-gradient term from the last Picard iterate on the right-hand side, the
+/// Laplacian alone in the operator, which is positive definite) converges with the Picard
+/// passes to the coupled solution: on the viscous collapse above the fronts of the two agree
+/// within 0.5 % at every output once the front has moved more than dx (source: the coupled
+/// run; the Picard tolerance is 1e-3 of the velocity per step), and the lagged run reports
+/// `transpose_lagged` in its solve statistics. Measured: 0.004 %.
+#[test]
+fn lagged_transpose_term_matches_the_coupled_solve() {
+    let case = implicit(case_from(common::COLLAPSE));
+    let mut lagged = case.clone();
+    lagged.sph.implicit.transpose_term = rheosph_engine::case::TransposeSolve::Lagged;
+    let dir_c = out_dir("collapse-coupled");
+    run(&case, &dir_c, None);
+    let dir_l = out_dir("collapse-lagged");
+    run(&lagged, &dir_l, None);
+    let fc = read_timeseries(&dir_c.join("timeseries.csv"), "front_m").expect("front");
+    let fl = read_timeseries(&dir_l.join("timeseries.csv"), "front_m").expect("front");
+    assert_eq!(fc.len(), fl.len());
+    let x0 = fc[0].1;
+    let mut compared = 0;
+    let mut worst = 0.0f64;
+    for (c, l) in fc.iter().zip(&fl) {
+        if c.1 - x0 > case.dx_m {
+            worst = worst.max(((l.1 - c.1) / c.1).abs());
+            compared += 1;
+        }
+    }
+    assert!(compared >= 15, "{compared}");
+    assert!(
+        worst < 0.005,
+        "largest front difference {:.3} %",
+        100.0 * worst
+    );
+    let mut sim = sim2(&lagged);
+    advance(&mut sim, 0.01);
+    assert!(sim.solve_stats().transpose_lagged);
+    let mut sim = sim2(&case);
+    advance(&mut sim, 0.01);
+    assert!(!sim.solve_stats().transpose_lagged);
+}
+
 /// The implicit scheme gives bit-identical results with 1 and 2 threads (fixed-chunk dot
 /// products, gather loops): the time series of a short collapse match exactly.
 #[test]

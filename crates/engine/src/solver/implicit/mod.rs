@@ -142,6 +142,10 @@ pub struct SolveStats {
     pub pressure_iterations: u64,
     /// RMS residual of the implicit pressure's density equation over rho0.
     pub pressure_residual: f64,
+    /// Whether the step fell back to the transposed-gradient term lagged by one Picard pass
+    /// (`laplacian-transpose` only: the coupled system was not positive definite; see
+    /// `viscosity_solve`).
+    pub transpose_lagged: bool,
 }
 
 /// Scratch of the implicit viscosity solve, owned by the [`Simulation`] (sized once, reused).
@@ -173,6 +177,9 @@ pub struct ImplicitSolver<const D: usize> {
     drho_fix: Vec<f64>,
     /// The transposed-gradient stresses of the CG argument (`laplacian-transpose`).
     t_hat: Vec<Tensor<D>>,
+    /// The right-hand side with the transposed term of the last iterate taken over (the
+    /// fallback of `viscosity_solve`).
+    rhs_lagged: Vec<Vector<D>>,
     /// Anderson acceleration: the last residual `f = g - x`, the last solve output `g`, and
     /// scratch.
     f_prev: Vec<Vector<D>>,
@@ -300,6 +307,15 @@ impl<const D: usize> Simulation<D> {
         }
         let transpose =
             s.params.viscous_operator == crate::forces::ViscousOperator::LaplacianTranspose;
+        // The Laplacian and the transposed-gradient term together are positive definite for
+        // smooth fields (viscosity.rs, TransposeTerm), not always: where a particle's
+        // neighbourhood is thin (one lifted by the L-flow's gate at dx 1.6 mm) the pairwise
+        // Laplacian no longer bounds the transposed term's negative part, CG meets p.Ap <= 0
+        // and stops. Then the step's remaining passes take the transposed term of the last
+        // Picard iterate to the right-hand side (the Laplacian part stays implicit and is
+        // positive definite); the Picard iteration converges it with the viscosity, to the same
+        // fixed point (docs/equations.md section 12, "Fallback").
+        let mut lagged = cfg.transpose_term == crate::case::TransposeSolve::Lagged;
         let mut pass = 0usize;
         let mut have_prev = false;
         loop {
@@ -331,7 +347,8 @@ impl<const D: usize> Simulation<D> {
             } else {
                 cfg.viscosity_tolerance.max(0.1 * cfg.picard_tolerance)
             };
-            if pass >= cfg.picard_iterations || (newtonian && pass == 1) {
+            // (Lagged, the transposed term needs the passes even then.)
+            if pass >= cfg.picard_iterations || (newtonian && pass == 1 && !lagged) {
                 break;
             }
             let stored = StoredGradients {
@@ -366,28 +383,73 @@ impl<const D: usize> Simulation<D> {
                 let diag = &sv.sys.diag;
                 sv.coarse.factor(|i| diag[i].trace() / D as f64, &sv.sys.k);
             }
-            let mut op = ViscousMatrix {
-                nl: &self.fluid_fluid,
-                sys: &sv.sys,
-                transpose: if transpose {
-                    Some((transpose_term(&inputs, &stored, &sv.sys), &mut sv.t_hat))
-                } else {
-                    None
-                },
+            let mut out = if lagged {
+                None
+            } else {
+                let mut op = ViscousMatrix {
+                    nl: &self.fluid_fluid,
+                    sys: &sv.sys,
+                    transpose: if transpose {
+                        Some((transpose_term(&inputs, &stored, &sv.sys), &mut sv.t_hat))
+                    } else {
+                        None
+                    },
+                };
+                Some(pcg(
+                    &mut op,
+                    &sv.sys.rhs,
+                    &mut sv.v_new,
+                    cg_tolerance,
+                    cfg.max_iterations,
+                    &mut sv.cg,
+                    if use_coarse {
+                        Some(&mut sv.coarse)
+                    } else {
+                        None
+                    },
+                ))
             };
-            let out = pcg(
-                &mut op,
-                &sv.sys.rhs,
-                &mut sv.v_new,
-                cg_tolerance,
-                cfg.max_iterations,
-                &mut sv.cg,
-                if use_coarse {
-                    Some(&mut sv.coarse)
-                } else {
-                    None
-                },
-            );
+            if transpose && out.is_none_or(|o| !o.converged) {
+                // The fallback: rhs - T(v_iter), the Laplacian operator alone.
+                if let Some(o) = out {
+                    stats.viscosity_iterations += o.iterations as u64;
+                }
+                lagged = true;
+                stats.transpose_lagged = true;
+                let tt = transpose_term(&inputs, &stored, &sv.sys);
+                let v_iter = &sv.v_iter;
+                tt.stresses(|i| tt.gradient(i, v_iter), &mut sv.t_hat);
+                let t_hat = &sv.t_hat;
+                sv.rhs_lagged.resize(sv.sys.rhs.len(), Vector::<D>::zeros());
+                sv.rhs_lagged
+                    .par_iter_mut()
+                    .with_min_len(MIN_CHUNK)
+                    .with_max_len(MAX_CHUNK)
+                    .enumerate()
+                    .for_each(|(i, b)| *b = sv.sys.rhs[i] - tt.row(i, t_hat));
+                sv.v_new.copy_from_slice(&sv.v_iter);
+                let mut op = ViscousMatrix {
+                    nl: &self.fluid_fluid,
+                    sys: &sv.sys,
+                    transpose: None,
+                };
+                out = Some(pcg(
+                    &mut op,
+                    &sv.rhs_lagged,
+                    &mut sv.v_new,
+                    cg_tolerance,
+                    cfg.max_iterations,
+                    &mut sv.cg,
+                    if use_coarse {
+                        Some(&mut sv.coarse)
+                    } else {
+                        None
+                    },
+                ));
+            }
+            let Some(out) = out else {
+                unreachable!("a solve ran")
+            };
             stats.viscosity_iterations += out.iterations as u64;
             stats.viscosity_residual = out.residual;
             stats.picard_passes += 1;
