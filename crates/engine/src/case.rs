@@ -220,6 +220,10 @@ pub struct SphConfig {
     /// `forces::WallPressure`).
     #[serde(default)]
     pub wall_pressure: crate::forces::WallPressure,
+    /// Negative pressures: "allow" (default, Eq. 11 as it is) or "clip" (`p >= 0`: the
+    /// material carries no isotropic tension; docs/equations.md section 6).
+    #[serde(default)]
+    pub tension: Tension,
 
     /// Time integration scheme: "explicit-wcsph" (default) or "implicit".
     #[serde(default)]
@@ -288,6 +292,17 @@ pub struct ImplicitConfig {
     /// on the right-hand side; docs/equations.md section 12).
     #[serde(default)]
     pub transpose_term: TransposeSolve,
+}
+
+/// `[sph] tension`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Deserialize, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Tension {
+    /// Eq. 11 as it is: negative pressures below rho0.
+    #[default]
+    Allow,
+    /// `p = max(p_Tait, 0)`, in the explicit scheme and in the implicit pressure.
+    Clip,
 }
 
 /// `[sph.implicit] transpose_term`.
@@ -394,6 +409,7 @@ impl Default for SphConfig {
             sigma_n: Default::default(),
             wall_pressure_projection: false,
             wall_pressure: Default::default(),
+            tension: Default::default(),
             scheme: Scheme::default(),
             implicit: ImplicitConfig::default(),
         }

@@ -11,6 +11,9 @@ pub struct Tait {
     /// Exponent a (7 for water-like liquids).
     pub gamma: f64,
     b_pa: f64,
+    /// Smallest pressure Eq. 11 returns (Pa): minus infinity (no floor), or 0 with
+    /// `sph.tension = "clip"` ([`Tait::without_tension`]).
+    floor_pa: f64,
 }
 
 impl Tait {
@@ -22,7 +25,20 @@ impl Tait {
             c0_m_s,
             gamma,
             b_pa: c0_m_s * c0_m_s * rho0_kg_m3 / gamma,
+            floor_pa: f64::NEG_INFINITY,
         }
+    }
+
+    /// The same with no tension: `p = max(B [(rho/rho0)^a - 1], 0)` (`sph.tension = "clip"`,
+    /// docs/equations.md section 6). The sound speed and the inverse are those of Eq. 11.
+    pub fn without_tension(mut self) -> Self {
+        self.floor_pa = 0.0;
+        self
+    }
+
+    /// Whether negative pressures are clipped to 0.
+    pub fn clips_tension(&self) -> bool {
+        self.floor_pa == 0.0
     }
 
     /// The stiffness B (Pa).
@@ -33,7 +49,10 @@ impl Tait {
     /// Pressure (Pa) at density `rho` (kg/m^3), Eq. 11.
     #[inline]
     pub fn pressure(&self, rho: f64) -> f64 {
-        self.b_pa * (powi7(rho / self.rho0_kg_m3) - 1.0)
+        let p = self.b_pa * (powi7(rho / self.rho0_kg_m3) - 1.0);
+        // `max` with minus infinity returns p itself (NaN aside: the health check stops a
+        // run at a non-finite density before its pressure is read).
+        p.max(self.floor_pa)
     }
 
     /// Local sound speed `c = sqrt(dp/drho) = c0 (rho/rho0)^((a-1)/2)` (m/s).
@@ -77,5 +96,23 @@ mod tests {
         let e = 1e-4;
         let dpdrho = (eos.pressure(rho + e) - eos.pressure(rho - e)) / (2.0 * e);
         assert!((eos.sound_speed(rho).powi(2) - dpdrho).abs() < 1e-6 * dpdrho);
+    }
+
+    /// `without_tension`: Eq. 11 above rho0, 0 below it, bit for bit.
+    #[test]
+    fn without_tension_clips_below_rho0() {
+        let eos = Tait::new(1000.0, 20.0);
+        let clip = eos.without_tension();
+        assert!(clip.clips_tension() && !eos.clips_tension());
+        for r in [0.9f64, 0.99, 0.999999] {
+            assert!(eos.pressure(1000.0 * r) < 0.0);
+            assert_eq!(clip.pressure(1000.0 * r), 0.0);
+        }
+        for r in [1.0f64, 1.001, 1.05] {
+            assert_eq!(
+                clip.pressure(1000.0 * r).to_bits(),
+                eos.pressure(1000.0 * r).to_bits()
+            );
+        }
     }
 }

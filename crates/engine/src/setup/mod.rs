@@ -206,6 +206,11 @@ impl<const D: usize> Setup<D> {
         );
         // Fluid particles on the lattice.
         let eos = Tait::new(rho0, c0.max(1e-12));
+        let eos = if case.sph.tension == crate::case::Tension::Clip {
+            eos.without_tension()
+        } else {
+            eos
+        };
         let lattice = LatticeFill {
             origin: lattice_origin,
             dx,

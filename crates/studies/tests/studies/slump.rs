@@ -19,6 +19,12 @@ fn run(name: &str, dx: Option<f64>, end: Option<f64>, verbose: bool) -> Deposit 
         if let Some(v) = env_f64("BETA") {
             case.material.beta_s = Some(v);
         }
+        if let Some(v) = env_f64("DD") {
+            case.sph.density_diffusion = v;
+        }
+        if std::env::var("TENSION").is_ok_and(|v| v == "clip") {
+            case.sph.tension = rheosph_engine::case::Tension::Clip;
+        }
     }
     if let Some(dx) = dx {
         case.dx_m = dx;
@@ -69,7 +75,7 @@ fn env_f64(key: &str) -> Option<f64> {
 }
 
 /// Exploration, not a check: runs `CASE` (default `slump_spread_3d.toml`) at `DX` to `END` and
-/// prints the history (`ETA_B`, `BETA`: the material's). `CASE=slump_pashias_3d.toml DX=5e-3 RAYON_NUM_THREADS=1 cargo test
+/// prints the history (`ETA_B`, `BETA`: the material's; `TENSION=clip`: `sph.tension`; `DD`: `sph.density_diffusion`). `CASE=slump_pashias_3d.toml DX=5e-3 RAYON_NUM_THREADS=1 cargo test
 /// --release -p rheosph-studies --test studies slump::explore_slump -- --ignored --nocapture`
 #[test]
 #[ignore]

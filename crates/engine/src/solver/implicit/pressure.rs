@@ -119,6 +119,8 @@ pub struct PressureSolver<const D: usize> {
     pub p: Vec<f64>,
     /// The equation at the solution (its true residual).
     check: Vec<f64>,
+    /// Scratch residual of the clipped pressure's evaluation (`sph.tension = "clip"`).
+    t_scratch: Vec<f64>,
     r: Vec<f64>,
     r0: Vec<f64>,
     dir: Vec<f64>,
@@ -610,6 +612,16 @@ impl<const D: usize> PressureSolver<D> {
         // Final state: the acceleration and velocity of the solution, and its true residual.
         self.eval(inp, &x, true, &mut check);
         let true_res = dot(&check, &check, &mut self.partials).sqrt() * scale;
+        if inp.ctx.eos.clips_tension() && x.iter().any(|&p| p < 0.0) {
+            // `sph.tension = "clip"`: the pressure that acts over the step is `max(p, 0)` (as
+            // IISPH clamps its pressures, Ihmsen et al. 2014): the velocity and the density
+            // change of the clipped pressure; the residual is the solve's.
+            x.par_iter_mut().for_each(|p| *p = p.max(0.0));
+            let mut scratch = std::mem::take(&mut self.t_scratch);
+            scratch.resize(check.len(), 0.0);
+            self.eval(inp, &x, true, &mut scratch);
+            self.t_scratch = scratch;
+        }
         self.check = check;
         self.r = r;
         self.p = x;
