@@ -402,11 +402,7 @@ impl<const D: usize> Simulation<D> {
                     cg_tolerance,
                     cfg.max_iterations,
                     &mut sv.cg,
-                    if use_coarse {
-                        Some(&mut sv.coarse)
-                    } else {
-                        None
-                    },
+                    use_coarse.then_some(&mut sv.coarse),
                 ))
             };
             if transpose && out.is_none_or(|o| !o.converged) {
@@ -440,11 +436,7 @@ impl<const D: usize> Simulation<D> {
                     cg_tolerance,
                     cfg.max_iterations,
                     &mut sv.cg,
-                    if use_coarse {
-                        Some(&mut sv.coarse)
-                    } else {
-                        None
-                    },
+                    use_coarse.then_some(&mut sv.coarse),
                 ));
             }
             let Some(out) = out else {
