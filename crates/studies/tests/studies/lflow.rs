@@ -324,7 +324,7 @@ fn lflow_report_end_to_end_coarse() {
         "2.50 l, the paper's 2.5 l",
         "dx = 20.0 mm, 6.2 times coarser than the paper's 3.2 mm",
         "No.2 outruns No.3",
-        "10-30 %",
+        "do not converge with the spacing",
     ] {
         assert!(md.contains(text), "report lacks {text:?}");
     }

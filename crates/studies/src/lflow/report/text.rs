@@ -360,11 +360,15 @@ fn resolution(md: &mut String, study: &Study, runs: &[LflowRun]) {
          This report: particle spacing dx = {dx_mm:.1} mm, {n} particles per mortar. The \
          paper: 2376 particles, a spacing of about 3.2 mm. What the spacing does, as measured \
          with rheosph:\n\n\
-         - **At the paper's 3.2 mm against half of it** (1.6 mm, four times the particles, the \
-         first 3 s): No.1 creeps 27 % further by its flow stop, No.2 runs 4-12 % behind. The \
-         flow distances are therefore known to no better than about 10-30 %: the sheared layers \
-         of the L-flow are only a few particles thick at 3.2 mm. The conclusions do not change \
-         with the spacing (No.1 hardly moves, No.2 flows on and has not stopped).\n\
+         - **At the paper's 3.2 mm against half of it** (1.6 mm, four times the particles, \
+         series 2 VGM): with Eq. 20's slip layer read as the wall distance of the particle next \
+         to the wall (the reading used here), halving the spacing halves the slip layer and \
+         doubles the floor's slip resistance. At 1.6 mm the front had not left the gate by \
+         1.65 s, where at 3.2 mm it was 4 mm past it at 1.5 s and 15 mm at 2 s: the distances of \
+         this reading do not converge with the spacing, and those of this report hold for the \
+         paper's 3.2 mm only. A slip layer of fixed thickness (`material.slip_layer_m`) does not \
+         depend on the spacing; with 1.6 mm the 3.2 mm run of series 2 VGM goes 26 % less far \
+         by 3 s.\n\
          - **At coarse spacings** the distances are not even ordered reliably: at dx = 10 mm \
          (about 250 particles per mortar) series No.2 outruns No.3, the reverse of the paper and \
          of the 3.2 mm runs. Coarse runs check that the study works, not the distances.\n\
