@@ -445,6 +445,7 @@ fn flowtable_reports_a_diverged_run_and_goes_on() {
     assert!(err.contains("2 of 2 runs diverged"), "{err}");
     let md = std::fs::read_to_string(out_dir.join("report.md")).expect("report");
     assert_eq!(md.matches("diverged after its output").count(), 2, "{md}");
+    assert!(!md.contains("NaN"), "{md}");
     assert!(md.contains("1.00001"), "{md}");
     let _ = std::fs::remove_dir_all(&out_dir);
 }

@@ -253,6 +253,16 @@ fn final_of(r: &FlowTableRun, key: &str) -> f64 {
         .unwrap_or(f64::NAN)
 }
 
+/// `x` to 3 significant digits, "-" when it is not finite (a run that diverged has no final
+/// spread).
+fn shown(x: f64) -> String {
+    if x.is_finite() {
+        num(x, 3)
+    } else {
+        "-".to_string()
+    }
+}
+
 /// How a run ended: its stop rule or end time; for a diverged run, when and why, with the
 /// spread of its last good output.
 pub fn run_ending(r: &FlowTableRun) -> String {
@@ -345,14 +355,14 @@ pub fn write_report(
         let _ = writeln!(
             md,
             "| No.{k} | {model} | {} | {} | {} | {} ({}-{}) | {} | {} | {within} | {} |",
-            num(1e3 * s, 3),
-            num(1e3 * final_of(r, "final_spread_area_m"), 3),
-            num(1e3 * final_of(r, "final_centre_height_m"), 3),
+            shown(1e3 * s),
+            shown(1e3 * final_of(r, "final_spread_area_m")),
+            shown(1e3 * final_of(r, "final_centre_height_m")),
             num(1e3 * mean, 3),
             num(1e3 * lo, 3),
             num(1e3 * hi, 3),
-            num(1e3 * (s - mean), 3),
-            num(100.0 * (s - mean) / mean, 3),
+            shown(1e3 * (s - mean)),
+            shown(100.0 * (s - mean) / mean),
             run_ending(r).replace('|', "/")
         );
     }
@@ -413,7 +423,7 @@ pub fn write_report(
             "![No.{k} {model}]({file})\n\nNo.{k} {model} at {} s: spread {} mm (the view is the \
              300 mm table).\n",
             num(r.last_time_s, 3),
-            num(1e3 * final_spread(r), 3)
+            shown(1e3 * final_spread(r))
         );
     }
     let _ = writeln!(md, "## Runs\n");
