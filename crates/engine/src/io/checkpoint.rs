@@ -380,7 +380,6 @@ pub fn apply<const D: usize>(ck: &Checkpoint, sim: &mut Simulation<D>) -> Result
     if n != n_case {
         // The kept particles' masses are the checkpoint's; the per-step arrays are resized
         // here and recomputed by the next evaluation.
-        sim.acc.resize(n, Vector::<D>::zeros());
         sim.resize_step_arrays(n);
     }
     sim.sigma_n.clone_from(&st.sigma_n);

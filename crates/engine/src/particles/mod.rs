@@ -34,19 +34,23 @@ impl<const D: usize> Fluid<D> {
         self.x.is_empty()
     }
 
-    /// Reorders every field by `order` (new position k holds old particle `order[k]`).
+    /// Reorders every field by `order` (new position k holds old particle `order[k]`; an
+    /// `order` shorter than the fluid drops the particles it leaves out).
     pub fn permute(&mut self, order: &[u32]) {
-        fn apply<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
-            let new: Vec<T> = order.iter().map(|&o| v[o as usize]).collect();
-            *v = new;
-        }
-        apply(&mut self.id, order);
-        apply(&mut self.x, order);
-        apply(&mut self.v, order);
-        apply(&mut self.rho, order);
-        apply(&mut self.mass, order);
-        apply(&mut self.state, order);
+        reorder(&mut self.id, order);
+        reorder(&mut self.x, order);
+        reorder(&mut self.v, order);
+        reorder(&mut self.rho, order);
+        reorder(&mut self.mass, order);
+        reorder(&mut self.state, order);
     }
+}
+
+/// `v` reordered by `order`: new position k holds old element `order[k]` (the per-particle
+/// arrays kept beside [`Fluid`] follow its [`Fluid::permute`] with this).
+pub fn reorder<T: Clone>(v: &mut Vec<T>, order: &[u32]) {
+    let new: Vec<T> = order.iter().map(|&o| v[o as usize].clone()).collect();
+    *v = new;
 }
 
 /// Boundary (wall) particles: fixed or moving with a prescribed motion.

@@ -12,7 +12,7 @@ use crate::forces::{
     ForceScratch,
 };
 use crate::particles::neighbours::{CellGrid, NeighbourList};
-use crate::particles::Derived;
+use crate::particles::{reorder, Derived};
 use crate::setup::Setup;
 use crate::solver::explicit::{correct, predict, StepStart};
 use crate::solver::implicit::{ImplicitSolver, SolveStats};
@@ -191,11 +191,7 @@ impl<const D: usize> Simulation<D> {
             self.grid_f.bin(&s.fluid.x);
             let order: Vec<u32> = self.grid_f.sorted().to_vec();
             s.fluid.permute(&order);
-            let perm = |v: &mut Vec<f64>| {
-                let new: Vec<f64> = order.iter().map(|&o| v[o as usize]).collect();
-                *v = new;
-            };
-            perm(&mut self.sigma_n);
+            crate::particles::reorder(&mut self.sigma_n, &order);
         }
         self.grid_f.bin(&s.fluid.x);
         self.fluid_fluid
@@ -735,23 +731,26 @@ impl<const D: usize> Simulation<D> {
             return Err(self.divergence(what, Some(i)));
         }
         if self.bounds.remove_leaving {
-            let (n0, m0) = self.initial_fluid;
-            let out: f64 = (0..f.len())
+            // The particles outside now (removed at the end of this step) and those removed
+            // before; only a step that takes particles out can cross the bound.
+            let (out_n, out_kg) = (0..f.len())
                 .filter(|&i| !dom.contains(&f.x[i]))
-                .map(|i| f.mass[i])
-                .sum();
-            let (_, removed_kg) = self.removed();
-            let share = (removed_kg + out) / m0.max(f64::MIN_POSITIVE);
-            if share > self.bounds.removed_mass_fraction_max {
-                return Err(self.divergence(
-                    format!(
-                        "{:.2} % of the fluid's mass has left the domain ({} of {n0} particles so far), over health.removed_mass_fraction_max = {}",
-                        100.0 * share,
-                        n0 - f.len() + (0..f.len()).filter(|&i| !dom.contains(&f.x[i])).count(),
-                        self.bounds.removed_mass_fraction_max
-                    ),
-                    None,
-                ));
+                .fold((0usize, 0.0), |(n, m), i| (n + 1, m + f.mass[i]));
+            if out_n > 0 {
+                let (n0, m0) = self.initial_fluid;
+                let (removed_n, removed_kg) = self.removed();
+                let share = (removed_kg + out_kg) / m0.max(f64::MIN_POSITIVE);
+                if share > self.bounds.removed_mass_fraction_max {
+                    return Err(self.divergence(
+                        format!(
+                            "{:.2} % of the fluid's mass has left the domain ({} of {n0} particles so far), over health.removed_mass_fraction_max = {}",
+                            100.0 * share,
+                            removed_n + out_n,
+                            self.bounds.removed_mass_fraction_max
+                        ),
+                        None,
+                    ));
+                }
             }
         }
         Ok(())
@@ -760,6 +759,7 @@ impl<const D: usize> Simulation<D> {
     /// Resizes the per-particle arrays a step recomputes before reading (resuming a run that
     /// has removed particles).
     pub(crate) fn resize_step_arrays(&mut self, n: usize) {
+        self.acc.resize(n, Vector::<D>::zeros());
         self.xsph.resize(n, Vector::<D>::zeros());
         self.shift.resize(n, Vector::<D>::zeros());
     }
@@ -784,15 +784,11 @@ impl<const D: usize> Simulation<D> {
             .filter(|&i| dom.contains(&f.x[i as usize]))
             .collect();
         self.setup.fluid.permute(&keep);
-        fn pick<T: Clone>(v: &mut Vec<T>, keep: &[u32]) {
-            let new: Vec<T> = keep.iter().map(|&o| v[o as usize].clone()).collect();
-            *v = new;
-        }
-        pick(&mut self.sigma_n, &keep);
-        pick(&mut self.derived, &keep);
-        pick(&mut self.acc, &keep);
-        pick(&mut self.xsph, &keep);
-        pick(&mut self.shift, &keep);
+        reorder(&mut self.sigma_n, &keep);
+        reorder(&mut self.derived, &keep);
+        reorder(&mut self.acc, &keep);
+        reorder(&mut self.xsph, &keep);
+        reorder(&mut self.shift, &keep);
         self.rebuild(true);
         true
     }

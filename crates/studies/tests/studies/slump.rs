@@ -161,14 +161,17 @@ fn slump_quarter_matches_full() {
     case.dx_m = dx;
     case.material.eta_b_pa_s = Some(2.0);
     case.output.vtk = false;
-    let q = release(
-        &case,
-        &case_path("slump_pashias_3d.toml"),
-        ARREST_SPEED_M_S,
-        0.5,
-        |_| {},
-    )
-    .unwrap_or_else(|e| panic!("{e}"));
+    let settle = |case: &rheosph_engine::case::Case| {
+        release(
+            case,
+            &case_path("slump_pashias_3d.toml"),
+            ARREST_SPEED_M_S,
+            0.5,
+            |_| {},
+        )
+        .unwrap_or_else(|e| panic!("{e}"))
+    };
+    let q = settle(&case);
     case.fluid_shapes = vec![FluidShapeConfig {
         shape: FluidShapeKind::Cylinder,
         origin_m: Some(vec![0.0, 0.0, 0.0]),
@@ -183,14 +186,7 @@ fn slump_quarter_matches_full() {
     case.walls.truncate(1);
     case.walls[0].origin_m = Some(vec![-0.09, -0.09, 0.0]);
     case.walls[0].edges_m = Some(vec![vec![0.18, 0.0, 0.0], vec![0.0, 0.18, 0.0]]);
-    let f = release(
-        &case,
-        &case_path("slump_pashias_3d.toml"),
-        ARREST_SPEED_M_S,
-        0.5,
-        |_| {},
-    )
-    .unwrap_or_else(|e| panic!("{e}"));
+    let f = settle(&case);
     eprintln!(
         "quarter: {} particles, slump {:.4} (top {:.4}), r99 {:.4} m, stop {} s; full: {} particles, slump {:.4} (top {:.4}), r99 {:.4} m, stop {} s",
         q.particles, q.slump(), q.slump_from_top(), q.r99_m, q.arrest_time_s, f.particles, f.slump(), f.slump_from_top(), f.r99_m, f.arrest_time_s

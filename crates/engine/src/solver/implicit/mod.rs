@@ -383,9 +383,7 @@ impl<const D: usize> Simulation<D> {
                 let diag = &sv.sys.diag;
                 sv.coarse.factor(|i| diag[i].trace() / D as f64, &sv.sys.k);
             }
-            let mut out = if lagged {
-                None
-            } else {
+            let coupled = (!lagged).then(|| {
                 let mut op = ViscousMatrix {
                     nl: &self.fluid_fluid,
                     sys: &sv.sys,
@@ -395,7 +393,7 @@ impl<const D: usize> Simulation<D> {
                         None
                     },
                 };
-                Some(pcg(
+                pcg(
                     &mut op,
                     &sv.sys.rhs,
                     &mut sv.v_new,
@@ -403,44 +401,45 @@ impl<const D: usize> Simulation<D> {
                     cfg.max_iterations,
                     &mut sv.cg,
                     use_coarse.then_some(&mut sv.coarse),
-                ))
-            };
-            if transpose && out.is_none_or(|o| !o.converged) {
-                // The fallback: rhs - T(v_iter), the Laplacian operator alone.
-                if let Some(o) = out {
-                    stats.viscosity_iterations += o.iterations as u64;
+                )
+            });
+            let out = match coupled {
+                Some(o) if o.converged || !transpose => o,
+                // (`lagged` is only ever set with the transposed term: here it is on.)
+                failed => {
+                    // The fallback: rhs - T(v_iter), the Laplacian operator alone.
+                    if let Some(o) = failed {
+                        stats.viscosity_iterations += o.iterations as u64;
+                    }
+                    lagged = true;
+                    stats.transpose_lagged = true;
+                    let tt = transpose_term(&inputs, &stored, &sv.sys);
+                    let v_iter = &sv.v_iter;
+                    tt.stresses(|i| tt.gradient(i, v_iter), &mut sv.t_hat);
+                    let t_hat = &sv.t_hat;
+                    sv.rhs_lagged.resize(sv.sys.rhs.len(), Vector::<D>::zeros());
+                    sv.rhs_lagged
+                        .par_iter_mut()
+                        .with_min_len(MIN_CHUNK)
+                        .with_max_len(MAX_CHUNK)
+                        .enumerate()
+                        .for_each(|(i, b)| *b = sv.sys.rhs[i] - tt.row(i, t_hat));
+                    sv.v_new.copy_from_slice(&sv.v_iter);
+                    let mut op = ViscousMatrix {
+                        nl: &self.fluid_fluid,
+                        sys: &sv.sys,
+                        transpose: None,
+                    };
+                    pcg(
+                        &mut op,
+                        &sv.rhs_lagged,
+                        &mut sv.v_new,
+                        cg_tolerance,
+                        cfg.max_iterations,
+                        &mut sv.cg,
+                        use_coarse.then_some(&mut sv.coarse),
+                    )
                 }
-                lagged = true;
-                stats.transpose_lagged = true;
-                let tt = transpose_term(&inputs, &stored, &sv.sys);
-                let v_iter = &sv.v_iter;
-                tt.stresses(|i| tt.gradient(i, v_iter), &mut sv.t_hat);
-                let t_hat = &sv.t_hat;
-                sv.rhs_lagged.resize(sv.sys.rhs.len(), Vector::<D>::zeros());
-                sv.rhs_lagged
-                    .par_iter_mut()
-                    .with_min_len(MIN_CHUNK)
-                    .with_max_len(MAX_CHUNK)
-                    .enumerate()
-                    .for_each(|(i, b)| *b = sv.sys.rhs[i] - tt.row(i, t_hat));
-                sv.v_new.copy_from_slice(&sv.v_iter);
-                let mut op = ViscousMatrix {
-                    nl: &self.fluid_fluid,
-                    sys: &sv.sys,
-                    transpose: None,
-                };
-                out = Some(pcg(
-                    &mut op,
-                    &sv.rhs_lagged,
-                    &mut sv.v_new,
-                    cg_tolerance,
-                    cfg.max_iterations,
-                    &mut sv.cg,
-                    use_coarse.then_some(&mut sv.coarse),
-                ));
-            }
-            let Some(out) = out else {
-                unreachable!("a solve ran")
             };
             stats.viscosity_iterations += out.iterations as u64;
             stats.viscosity_residual = out.residual;
