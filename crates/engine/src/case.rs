@@ -220,8 +220,9 @@ pub struct SphConfig {
     /// `forces::WallPressure`).
     #[serde(default)]
     pub wall_pressure: crate::forces::WallPressure,
-    /// Negative pressures: "allow" (default, Eq. 11 as it is) or "clip" (`p >= 0`: the
-    /// material carries no isotropic tension; docs/equations.md section 6).
+    /// Negative pressures: "allow" (default, Eq. 11 as it is), "clip" (`p >= 0`: the
+    /// material carries no isotropic tension) or "clip-surface" (`p >= 0` at the free-surface
+    /// particles only); docs/equations.md section 6.
     #[serde(default)]
     pub tension: Tension,
 
@@ -303,6 +304,9 @@ pub enum Tension {
     Allow,
     /// `p = max(p_Tait, 0)`, in the explicit scheme and in the implicit pressure.
     Clip,
+    /// `p = max(p_Tait, 0)` at the free-surface particles only (`forces::free_surface`):
+    /// the atmosphere's `p = 0` at a free surface, Eq. 11 inside.
+    ClipSurface,
 }
 
 /// `[sph.implicit] transpose_term`.

@@ -298,6 +298,12 @@ pub struct Snapshot {
     pub eta_t_pa_s: Vec<f64>,
     /// Failed (VGM, on the Eq. 17 branch).
     pub failed: Vec<bool>,
+    /// Pressure (Pa), Eq. 11 (as the outputs write it).
+    pub pressure_pa: Vec<f64>,
+    /// Volume `m / rho` (m^D).
+    pub volume: Vec<f64>,
+    /// The reference density rho0 of Eq. 11 (kg/m^3).
+    pub rho0_kg_m3: f64,
 }
 
 impl Snapshot {
@@ -307,6 +313,7 @@ impl Snapshot {
         let f = &s.fluid;
         let mut out = Snapshot {
             time_s: sim.time_s,
+            rho0_kg_m3: s.eos.rho0_kg_m3,
             ..Default::default()
         };
         for i in 0..f.len() {
@@ -318,6 +325,8 @@ impl Snapshot {
             out.tau_f_star_pa.push(r.yield_stress_pa);
             out.eta_t_pa_s.push(r.eta_t_pa_s);
             out.failed.push(f.state[i].failed);
+            out.pressure_pa.push(sim.derived[i].p);
+            out.volume.push(f.mass[i] / f.rho[i]);
         }
         out
     }

@@ -59,12 +59,14 @@ fn main() {
             let md = tables_markdown(&r);
             std::fs::write(out.join("tables.md"), &md).expect("write tables");
             let mut csv = String::from(
-                "combo,case,distance_m,stop_s,flowed,reached_end,final_time_s,wall_s,vmax_m_s,tau_low_pa,tau_high_pa,error\n",
+                "combo,case,distance_m,stop_s,flowed,reached_end,final_time_s,wall_s,vmax_m_s,tau_low_pa,tau_high_pa,tension_share,below_1pc_share,interior_tension_share,min_p_pa,rms_over_rho0gh,error\n",
             );
             for (k, (_, runs, _)) in r.combos.iter().enumerate() {
                 for (n, x) in runs {
+                    let pn = x.pressure;
+                    let f = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:.4}"));
                     csv.push_str(&format!(
-                        "{},{n},{:.4},{},{},{},{:.2},{:.1},{:.4},{:.1},{:.1},{}\n",
+                        "{},{n},{:.4},{},{},{},{:.2},{:.1},{:.4},{:.1},{:.1},{},{},{},{},{},{}\n",
                         k + 1,
                         x.distance_m,
                         x.stop_s.map_or(String::new(), |t| format!("{t:.2}")),
@@ -75,6 +77,11 @@ fn main() {
                         x.vmax_m_s,
                         x.tau_low_high_pa.0,
                         x.tau_low_high_pa.1,
+                        f(pn.map(|p| p.tension_share)),
+                        f(pn.map(|p| p.tension_beyond_1pc_share)),
+                        f(pn.map(|p| p.interior_tension_share)),
+                        f(pn.map(|p| p.min_p_pa)),
+                        f(pn.map(|p| p.relative)),
                         x.error.as_deref().unwrap_or("").replace(',', ";")
                     ));
                 }

@@ -190,6 +190,7 @@ pub fn gather_strain_neighbours<const D: usize>(fluid: &Fluid<D>, out: &mut [Str
 
 pub mod artificial_pressure;
 pub mod continuity;
+pub mod free_surface;
 pub mod momentum;
 pub mod shifting;
 pub mod sigma_n;

@@ -46,7 +46,7 @@ pub fn shifts<const D: usize>(
     let rc2 = kernel.support_radius().powi(2);
     let h = kernel.smoothing_length();
     let wall_volume = dx.powi(D as i32);
-    let surface = D as f64 - 0.5;
+    let surface = crate::forces::free_surface::div_r_threshold::<D>();
     let cap = MAX_SHIFT_OVER_DX * dx;
     out.par_iter_mut()
         .with_min_len(64)

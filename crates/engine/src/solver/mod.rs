@@ -7,6 +7,7 @@
 use crate::base::dim::Vector;
 use crate::base::kernel::Kernel;
 use crate::case::{PressureScheme, Scheme};
+use crate::forces::free_surface::free_surface;
 use crate::forces::{
     gather_strain_neighbours, momentum, strain_and_stress, wall_pressure, ForceContext,
     ForceScratch,
@@ -107,6 +108,9 @@ pub struct Simulation<const D: usize> {
     initial_fluid: (usize, f64),
     /// The implicit scheme's solver state (`scheme = "implicit"` only).
     pub(crate) implicit: Option<Box<ImplicitSolver<D>>>,
+    /// Which fluid particles are at a free surface, at the last force evaluation
+    /// (`sph.tension = "clip-surface"` only; empty otherwise).
+    pub(crate) surface: Vec<bool>,
 }
 
 impl<const D: usize> Simulation<D> {
@@ -152,6 +156,7 @@ impl<const D: usize> Simulation<D> {
             bounds: setup.params.health,
             initial_fluid: (n, setup.fluid.mass.iter().sum()),
             implicit: None,
+            surface: Vec::new(),
             setup,
         };
         if sim.setup.params.scheme == Scheme::Implicit {
@@ -170,6 +175,12 @@ impl<const D: usize> Simulation<D> {
     /// Number of fluid particles.
     pub fn n_fluid(&self) -> usize {
         self.setup.fluid.len()
+    }
+
+    /// Which fluid particles were at a free surface at the last pressure evaluation
+    /// (`forces::free_surface`), with `sph.tension = "clip-surface"`; empty otherwise.
+    pub fn free_surface_flags(&self) -> &[bool] {
+        &self.surface
     }
 
     /// The fluid-fluid neighbour lists (radius support + skin).
@@ -254,6 +265,7 @@ impl<const D: usize> Simulation<D> {
             wall_p: _,
             start: _,
             implicit: _,
+            surface: _,
             // From the case.
             list_radius: _,
             skin: _,
@@ -378,6 +390,32 @@ impl<const D: usize> Simulation<D> {
             &mut sc.momentum,
             &mut sc.pair,
         );
+        if s.params.surface_clip {
+            // `sph.tension = "clip-surface"`: the atmosphere's p = 0 bounds the pressure of the
+            // free-surface particles from below, before the wall pressure and Eq. 10 read it.
+            free_surface(
+                &s.kernel,
+                &s.domain,
+                s.dx,
+                &s.fluid,
+                &s.walls,
+                &self.fluid_fluid,
+                &self.fluid_wall,
+                &mut self.surface,
+            );
+            let surface = &self.surface;
+            self.derived
+                .par_iter_mut()
+                .zip(sc.momentum.par_iter_mut())
+                .enumerate()
+                .for_each(|(i, (d, m))| {
+                    if surface[i] && d.p < 0.0 {
+                        d.p = 0.0;
+                        d.p_over_rho2 = 0.0;
+                        m.p_over_rho2 = 0.0;
+                    }
+                });
+        }
         wall_pressure(
             &ctx,
             &s.fluid,
@@ -400,6 +438,32 @@ impl<const D: usize> Simulation<D> {
             &mut self.xsph,
         );
         self.force_evals += 1;
+    }
+
+    /// `sph.tension = "clip-surface"`: flags the free-surface particles at the current
+    /// positions and bounds their `derived` pressure by 0 (the implicit scheme's end-of-step
+    /// pressure, which no force evaluation follows).
+    pub(crate) fn clip_surface_pressure_of_derived(&mut self) {
+        let s = &self.setup;
+        free_surface(
+            &s.kernel,
+            &s.domain,
+            s.dx,
+            &s.fluid,
+            &s.walls,
+            &self.fluid_fluid,
+            &self.fluid_wall,
+            &mut self.surface,
+        );
+        let surface = &self.surface;
+        self.derived
+            .par_iter_mut()
+            .zip(surface.par_iter())
+            .for_each(|(d, &s)| {
+                if s && d.p < 0.0 {
+                    d.p = 0.0;
+                }
+            });
     }
 
     /// The time step of Eqs. 24-25 (and the viscous limit of the explicit scheme) at the

@@ -66,6 +66,8 @@ pub struct SolverParams {
     pub wall_pressure: crate::forces::WallPressure,
     /// When a run counts as diverged (`[health]`).
     pub health: HealthBounds,
+    /// `sph.tension = "clip-surface"`: `p >= 0` at the free-surface particles.
+    pub surface_clip: bool,
 }
 
 impl SolverParams {
@@ -95,6 +97,7 @@ impl SolverParams {
                 remove_leaving: case.health.leaving_domain == crate::case::LeavingDomain::Remove,
                 removed_mass_fraction_max: case.health.removed_mass_fraction_max,
             },
+            surface_clip: s.tension == crate::case::Tension::ClipSurface,
         }
     }
 }

@@ -4,5 +4,6 @@ mod case_fuzz;
 mod outflow;
 mod sigma_n;
 mod sph_corrections;
+mod surface_tension;
 mod vtk_reader;
 mod wall_motion;

@@ -13,6 +13,7 @@ use crate::case_file::CaseFile;
 use crate::lflow::report::CASES;
 use crate::runs::run_case_file;
 use rheosph_engine::base::kernel::Kernel;
+use rheosph_engine::case::Tension;
 use rheosph_engine::forces::WallPressure;
 use rheosph_engine::model::rheology::vgm::{FailureSigmaN, FailureSwitch, Unloading};
 use rheosph_engine::model::rheology::{ModelKind, SigmaNMode};
@@ -63,6 +64,8 @@ pub struct Combo {
     pub channel_length_m: f64,
     /// `sph.wall_pressure` (the seventh field; Adami's Shepard pressure when left out).
     pub wall_pressure: WallPressure,
+    /// `sph.tension` (the eighth field; the case's own when left out).
+    pub tension: Option<Tension>,
 }
 
 fn sigma_label(s: SigmaNMode) -> String {
@@ -87,6 +90,7 @@ impl Combo {
             density_diffusion: 0.1,
             channel_length_m: 0.9,
             wall_pressure: WallPressure::Shepard,
+            tension: None,
         }
     }
 
@@ -95,8 +99,8 @@ impl Combo {
     /// `stress`; failure sigma_n `local` or `T2`; sigma_n `over`, `press`, `const`, `sur`.
     pub fn parse(s: &str) -> Result<Combo, String> {
         let p: Vec<&str> = s.split(',').map(str::trim).collect();
-        if p.len() != 6 && p.len() != 7 {
-            return Err(format!("{s}: want 6 or 7 comma-separated fields"));
+        if !(6..=8).contains(&p.len()) {
+            return Err(format!("{s}: want 6 to 8 comma-separated fields"));
         }
         Ok(Combo {
             slip_law: match p[0] {
@@ -130,13 +134,20 @@ impl Combo {
                 Some("mirror") => WallPressure::Mirror,
                 Some(o) => return Err(format!("wall pressure {o}")),
             },
+            tension: match p.get(7).copied() {
+                None => None,
+                Some("allow") => Some(Tension::Allow),
+                Some("clip") => Some(Tension::Clip),
+                Some("clip-surface") => Some(Tension::ClipSurface),
+                Some(o) => return Err(format!("tension {o}")),
+            },
         })
     }
 
     /// A short label: slip / unloading / failure sigma_n / tau_f* sigma_n / dd / channel.
     pub fn label(&self) -> String {
         format!(
-            "{} {} fail:{} tf*:{} dd{} L{}{}",
+            "{} {} fail:{} tf*:{} dd{} L{}{}{}",
             match self.slip_law {
                 SlipLaw::PaSPerM => "Pa.s/m",
                 SlipLaw::PaSOverDelta => "Pa.s/delta",
@@ -152,6 +163,12 @@ impl Combo {
             match self.wall_pressure {
                 WallPressure::Shepard => String::new(),
                 w => format!(" wp:{}", w.name()),
+            },
+            match self.tension {
+                None => String::new(),
+                Some(Tension::Allow) => " tension:allow".into(),
+                Some(Tension::Clip) => " tension:clip".into(),
+                Some(Tension::ClipSurface) => " tension:clip-surface".into(),
             }
         )
     }
@@ -164,6 +181,9 @@ impl Combo {
         c.output.vtk = false;
         c.sph.density_diffusion = self.density_diffusion;
         c.sph.wall_pressure = self.wall_pressure;
+        if let Some(t) = self.tension {
+            c.sph.tension = t;
+        }
         c.material.slip_law = Some(self.slip_law);
         if c.material.model == Some(ModelKind::Vgm) {
             c.sph.sigma_n = self.sigma_n;
@@ -201,10 +221,11 @@ impl Combo {
             )
         };
         format!(
-            "{name}|{slip}|{vgm}|dd{}|L{}|{}",
+            "{name}|{slip}|{vgm}|dd{}|L{}|{}{}",
             self.density_diffusion,
             self.channel_length_m,
-            self.wall_pressure.name()
+            self.wall_pressure.name(),
+            self.tension.map_or(String::new(), |t| format!("|{t:?}"))
         )
     }
 }
@@ -235,6 +256,8 @@ pub struct RunResult {
     pub vmax_m_s: f64,
     /// The error, if the run failed.
     pub error: Option<String>,
+    /// The pressure criterion at the last output ([`pressure_noise_of`]).
+    pub pressure: Option<PressureNoise>,
 }
 
 /// Lower-half and upper-half means of tau_f* of the failed particles faster than `v_min`.
@@ -272,6 +295,14 @@ pub fn run_one(name: &str, cf: &CaseFile, dir: &Path) -> RunResult {
     let mut vmax: f64 = 0.0;
     let mut tlh = (f64::NAN, f64::NAN);
     let mut have_snap = false;
+    let mut last_noise = None;
+    let h_m = cf.case.dx_m * cf.case.h_over_dx;
+    let g = cf.case.gravity_m_s2.clone();
+    let g3 = [
+        g.first().copied().unwrap_or(0.0),
+        g.get(1).copied().unwrap_or(0.0),
+        g.get(2).copied().unwrap_or(0.0),
+    ];
     let stop = cf
         .studies
         .lflow
@@ -286,14 +317,17 @@ pub fn run_one(name: &str, cf: &CaseFile, dir: &Path) -> RunResult {
             let r = o.row;
             means.push([r.time_s, r.mean_tau_f_star_pa, r.mean_eta_t_pa_s]);
             vmax = vmax.max(r.flow_velocity_m_s);
+            let snap = o.snapshot();
             if !have_snap && r.time_s >= 1.0 - 1e-9 {
-                tlh = tau_low_high(&o.snapshot(), stop);
+                tlh = tau_low_high(&snap, stop);
                 have_snap = true;
             }
+            last_noise = Some((snap, r.time_s));
             Control::Continue
         }),
     );
     let wall_s = started.elapsed().as_secs_f64();
+    let pressure = last_noise.map(|(snap, _)| pressure_noise_of(&snap, h_m, &g3));
     match res {
         Ok(s) => {
             let reached_end = cf.studies.lflow.as_ref().is_some_and(|l| {
@@ -311,6 +345,7 @@ pub fn run_one(name: &str, cf: &CaseFile, dir: &Path) -> RunResult {
                 tau_low_high_pa: tlh,
                 vmax_m_s: vmax,
                 error: None,
+                pressure,
             }
         }
         Err(e) => RunResult {
@@ -683,65 +718,76 @@ pub struct PressureNoise {
     pub min_p_pa: f64,
 }
 
-/// Measures [`PressureNoise`] from `sim.derived[i].p` and the fluid neighbour lists.
+/// Measures [`PressureNoise`] on a simulation's current state ([`pressure_noise_of`] on its
+/// [`Snapshot`]).
 pub fn pressure_noise<const D: usize>(sim: &Simulation<D>) -> PressureNoise {
     let s = &sim.setup;
-    let f = &s.fluid;
-    let n = f.len();
-    let nl = sim.fluid_neighbours();
-    let support = s.kernel.support_radius();
-    let w0 = s.kernel.w(0.0);
-    let mut tension = 0usize;
+    pressure_noise_of(
+        &Snapshot::of(sim),
+        s.kernel.smoothing_length(),
+        &rheosph_engine::base::dim::to_3d(&s.gravity),
+    )
+}
+
+/// Measures [`PressureNoise`] on a snapshot of `D`-dimensional particles (the dimension of
+/// the cubic spline of smoothing length `h_m` is read from the padded positions: 2 when every
+/// third coordinate is 0), `gravity` padded to 3 components. The neighbours are found by
+/// brute force (all pairs closer than the support radius; no periodic images), so it suits
+/// the few thousand particles of the L-flow and the dam break.
+pub fn pressure_noise_of(s: &Snapshot, h_m: f64, gravity: &[f64; 3]) -> PressureNoise {
+    let n = s.x.len();
+    let rho0 = s.rho0_kg_m3;
+    let planar = s.x.iter().all(|x| x[2] == 0.0) && gravity[2] == 0.0;
+    let (support, w): (f64, Box<dyn Fn(f64) -> f64>) = if planar {
+        let k = rheosph_engine::base::kernel::CubicSpline::<2>::new(h_m);
+        (k.support_radius(), Box::new(move |r| k.w(r)))
+    } else {
+        let k = rheosph_engine::base::kernel::CubicSpline::<3>::new(h_m);
+        (k.support_radius(), Box::new(move |r| k.w(r)))
+    };
+    let dist = |i: usize, j: usize| {
+        let (a, b) = (s.x[i], s.x[j]);
+        ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+    };
+    let gn = (gravity[0].powi(2) + gravity[1].powi(2) + gravity[2].powi(2)).sqrt();
+    let up = [
+        -gravity[0] / gn.max(1e-300),
+        -gravity[1] / gn.max(1e-300),
+        -gravity[2] / gn.max(1e-300),
+    ];
+    let p = |i: usize| s.pressure_pa[i];
     let mut sq = 0.0;
-    let up = -s.gravity / s.gravity.norm().max(1e-300);
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut counts = vec![0usize; n];
     for i in 0..n {
-        let p_i = sim.derived[i].p;
-        if p_i < 0.0 {
-            tension += 1;
-        }
-        let vi = f.mass[i] / f.rho[i];
-        let (mut num, mut den) = (vi * p_i * w0, vi * w0);
-        for &j in nl.of(i) {
-            let j = j as usize;
+        let (mut num, mut den) = (s.volume[i] * p(i) * w(0.0), s.volume[i] * w(0.0));
+        for j in 0..n {
             if j == i {
                 continue;
             }
-            let r = s.domain.displacement(&f.x[i], &f.x[j]).norm();
+            let r = dist(i, j);
             if r >= support {
                 continue;
             }
-            let w = s.kernel.w(r) * f.mass[j] / f.rho[j];
-            num += w * sim.derived[j].p;
-            den += w;
+            counts[i] += 1;
+            let wj = w(r) * s.volume[j];
+            num += wj * p(j);
+            den += wj;
         }
         let avg = num / den;
-        sq += (p_i - avg) * (p_i - avg);
-        let hgt = f.x[i].dot(&up);
+        sq += (p(i) - avg) * (p(i) - avg);
+        let hgt = s.x[i][0] * up[0] + s.x[i][1] * up[1] + s.x[i][2] * up[2];
         lo = lo.min(hgt);
         hi = hi.max(hgt);
     }
     let rms = if n > 0 { (sq / n as f64).sqrt() } else { 0.0 };
-    let hydro = s.eos.rho0_kg_m3 * s.gravity.norm() * (hi - lo).max(0.0);
+    let hydro = rho0 * gn * (hi - lo).max(0.0);
     let share = |k: usize, of: usize| if of > 0 { k as f64 / of as f64 } else { 0.0 };
-    let counts: Vec<usize> = (0..n)
-        .map(|i| {
-            nl.of(i)
-                .iter()
-                .filter(|&&j| s.domain.displacement(&f.x[i], &f.x[j as usize]).norm() < support)
-                .count()
-        })
-        .collect();
     let full = (0.9 * counts.iter().copied().max().unwrap_or(0) as f64).ceil() as usize;
     let interior: Vec<usize> = (0..n).filter(|&i| counts[i] >= full).collect();
-    let p = |i: usize| sim.derived[i].p;
     PressureNoise {
         n,
-        tension_share: if n > 0 {
-            tension as f64 / n as f64
-        } else {
-            0.0
-        },
+        tension_share: share((0..n).filter(|&i| p(i) < 0.0).count(), n),
         rms_deviation_pa: rms,
         hydrostatic_pa: hydro,
         relative: if hydro > 0.0 { rms / hydro } else { f64::NAN },

@@ -22,8 +22,10 @@ fn run(name: &str, dx: Option<f64>, end: Option<f64>, verbose: bool) -> Deposit 
         if let Some(v) = env_f64("DD") {
             case.sph.density_diffusion = v;
         }
-        if std::env::var("TENSION").is_ok_and(|v| v == "clip") {
-            case.sph.tension = rheosph_engine::case::Tension::Clip;
+        match std::env::var("TENSION").as_deref() {
+            Ok("clip") => case.sph.tension = rheosph_engine::case::Tension::Clip,
+            Ok("clip-surface") => case.sph.tension = rheosph_engine::case::Tension::ClipSurface,
+            _ => {}
         }
     }
     if let Some(dx) = dx {

@@ -152,6 +152,9 @@ pub struct PressureInputs<'a, const D: usize> {
     /// (aligned with `fluid_fluid`): the gradients are `r_ij grad_factor`, no kernel evaluated again.
     pub pair: &'a [crate::forces::PairTerms],
     pub dt: f64,
+    /// The free-surface particles whose pressure is bounded by 0 (`sph.tension =
+    /// "clip-surface"`); empty: none.
+    pub surface: &'a [bool],
 }
 
 /// The continuity rate of Eq. 9 of fluid particle `i` for the velocity field `u` with the
@@ -612,11 +615,20 @@ impl<const D: usize> PressureSolver<D> {
         // Final state: the acceleration and velocity of the solution, and its true residual.
         self.eval(inp, &x, true, &mut check);
         let true_res = dot(&check, &check, &mut self.partials).sqrt() * scale;
-        if inp.ctx.eos.clips_tension() && x.iter().any(|&p| p < 0.0) {
+        let clip_all = inp.ctx.eos.clips_tension();
+        let clipped = |i: usize| clip_all || inp.surface.get(i).copied().unwrap_or(false);
+        if (clip_all || !inp.surface.is_empty())
+            && x.iter().enumerate().any(|(i, &p)| p < 0.0 && clipped(i))
+        {
             // `sph.tension = "clip"`: the pressure that acts over the step is `max(p, 0)` (as
             // IISPH clamps its pressures, Ihmsen et al. 2014): the velocity and the density
-            // change of the clipped pressure; the residual is the solve's.
-            x.par_iter_mut().for_each(|p| *p = p.max(0.0));
+            // change of the clipped pressure; the residual is the solve's. `"clip-surface"`:
+            // the same at the free-surface particles only.
+            x.par_iter_mut().enumerate().for_each(|(i, p)| {
+                if clipped(i) {
+                    *p = p.max(0.0)
+                }
+            });
             let mut scratch = std::mem::take(&mut self.t_scratch);
             scratch.resize(check.len(), 0.0);
             self.eval(inp, &x, true, &mut scratch);
@@ -700,6 +712,7 @@ impl<const D: usize> Simulation<D> {
                 theta: cfg.pressure_theta,
                 pair: self.force_pairs(),
                 dt,
+                surface: &self.surface,
             };
             sv.pressure
                 .solve(&inp, cfg.pressure_tolerance, cfg.max_iterations)
@@ -749,6 +762,9 @@ impl<const D: usize> Simulation<D> {
             .par_iter_mut()
             .enumerate()
             .for_each(|(i, d)| d.p = eos.pressure(rho[i]));
+        if self.setup.params.surface_clip {
+            self.clip_surface_pressure_of_derived();
+        }
         Ok(())
     }
 }
