@@ -2,7 +2,7 @@
 //!
 //! ```text
 //! cargo run --release -p rheosph-studies --example reading_study -- \
-//!     study DX_M OUT_DIR JOBS COMBO...        # COMBO: slip,unloading,fail,sigma_n,dd,channel
+//!     study DX_M OUT_DIR JOBS COMBO... [KEY=VALUE...]  # COMBO: slip,unloading,fail,sigma_n,dd,channel[,wall_pressure[,tension]]
 //! cargo run --release -p rheosph-studies --example reading_study -- \
 //!     one NAME COMBO DX_M OUT_DIR             # one case, for timing
 //! cargo run --release -p rheosph-studies --example reading_study -- \
@@ -53,9 +53,21 @@ fn main() {
             let dx: f64 = a[1].parse().expect("dx");
             let out = PathBuf::from(&a[2]);
             let jobs: usize = a[3].parse().expect("jobs");
-            let list = combos(&a[4..]);
+            // COMBO arguments, then optional KEY=VALUE overrides applied to the nine cases (as
+            // `rheosph lflow --set`).
+            let list = combos(
+                &a[4..]
+                    .iter()
+                    .filter(|o| !o.contains('='))
+                    .cloned()
+                    .collect::<Vec<_>>(),
+            );
+            let sets: Vec<String> = a[4..].iter().filter(|o| o.contains('=')).cloned().collect();
+            let sets = rheosph_studies::case_file::Override::parse_all(&sets).expect("--set");
             std::fs::create_dir_all(&out).expect("out dir");
-            let r = run_study(&list, dx, jobs, &out);
+            let r = rheosph_studies::case_file::with_overrides(&sets, || {
+                run_study(&list, dx, jobs, &out)
+            });
             let md = tables_markdown(&r);
             std::fs::write(out.join("tables.md"), &md).expect("write tables");
             let mut csv = String::from(

@@ -124,17 +124,17 @@ mod tests {
         fw.build(&gw, &w.x, &f.x, r, false);
         let mut s = Vec::new();
         free_surface(&kernel, &domain, dx, &f, &w, &ff, &fw, &mut s);
-        for k in 0..n * n {
+        for (k, &flag) in s.iter().enumerate() {
             let (c, row) = (k % n, k / n);
             // The two lowest particles of a side face have the floor's wall particles below
             // and beside them (the floor runs on past the block): left out.
             let open = row == n - 1 || ((c == 0 || c == n - 1) && row >= 2);
             let inside = (2..n - 2).contains(&c) && row < n - 2;
             if open {
-                assert!(s[k], "particle at column {c}, row {row} not flagged");
+                assert!(flag, "particle at column {c}, row {row} not flagged");
             }
             if inside {
-                assert!(!s[k], "particle at column {c}, row {row} flagged");
+                assert!(!flag, "particle at column {c}, row {row} flagged");
             }
         }
     }

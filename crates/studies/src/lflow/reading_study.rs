@@ -759,7 +759,7 @@ pub fn pressure_noise_of(s: &Snapshot, h_m: f64, gravity: &[f64; 3]) -> Pressure
     let mut sq = 0.0;
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     let mut counts = vec![0usize; n];
-    for i in 0..n {
+    for (i, count) in counts.iter_mut().enumerate() {
         let (mut num, mut den) = (s.volume[i] * p(i) * w(0.0), s.volume[i] * w(0.0));
         for j in 0..n {
             if j == i {
@@ -769,7 +769,7 @@ pub fn pressure_noise_of(s: &Snapshot, h_m: f64, gravity: &[f64; 3]) -> Pressure
             if r >= support {
                 continue;
             }
-            counts[i] += 1;
+            *count += 1;
             let wj = w(r) * s.volume[j];
             num += wj * p(j);
             den += wj;

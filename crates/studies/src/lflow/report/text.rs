@@ -212,10 +212,25 @@ fn methods(md: &mut String, study: &Study, runs: &[LflowRun]) {
     let law = material_key(runs, "series1_vgm", "slip_law")
         .and_then(|v| v.as_str())
         .unwrap_or("pa-s-per-m");
+    let layer_mm = material_key(runs, "series1_vgm", "slip_layer_m")
+        .and_then(|v| v.as_f64())
+        .map(|d| 1e3 * d);
     let slip_reading = if law == "pa-s-over-delta" {
-        "ηs is read as printed, in Pa s, over a slip-layer thickness δ of the order of the \
-         particle spacing (τs = τsy + ηs v/δ)"
-            .to_string()
+        match layer_mm {
+            Some(d) => format!(
+                "ηs is read as printed, in Pa s, over a slip layer δ = {d:.1} mm thick (τs = τsy + \
+                 ηs v/δ): a lubricating layer of paste between the wall and the mortar; the paper \
+                 gives no thickness, and {d:.1} mm is the wall distance of the first particle row \
+                 at the paper's own spacing and within the 1-2.5 mm of lubricating mortar that \
+                 Neville gives for pumped concrete"
+            ),
+            None => {
+                "ηs is read as printed, in Pa s, over a slip-layer thickness δ of the order of \
+                     the particle spacing (τs = τsy + ηs v/δ, δ the wall distance of the \
+                     particle)"
+                    .to_string()
+            }
+        }
     } else {
         format!(
             "ηs is read in Pa s/m, a stress per slip velocity (τs = τsy + ηs v), which makes the \
@@ -354,6 +369,29 @@ fn resolution(md: &mut String, study: &Study, runs: &[LflowRun]) {
             .to_string()
     };
     let n = runs.first().map_or(0, |r| r.summary.fluid_particles);
+    let layer_mm = material_key(runs, "series1_vgm", "slip_layer_m")
+        .and_then(|v| v.as_f64())
+        .map(|d| 1e3 * d);
+    let convergence = match layer_mm {
+        Some(d) => format!(
+            "the slip layer of Eq. 20 has a fixed thickness here (δ = {d:.1} mm, \
+             `material.slip_layer_m`), so the floor's slip resistance does not depend on the \
+             spacing: with a 1.6 mm layer the flow distance at 3 s was 42.6 mm at 3.2 mm and \
+             44.7 mm at 1.6 mm (5 % apart; the front 0.152 and 0.159 m). With the slip layer read \
+             as the wall distance of the particle next to the wall instead, halving the spacing \
+             doubles the slip resistance and the distances do not converge with the spacing (at \
+             1.6 mm the front had not left the gate by 1.65 s)."
+        ),
+        None => "with Eq. 20's slip layer read as the wall distance of the particle next to the \
+                 wall (the reading used here), halving the spacing halves the slip layer and \
+                 doubles the floor's slip resistance. At 1.6 mm the front had not left the gate \
+                 by 1.65 s, where at 3.2 mm it was 4 mm past it at 1.5 s and 15 mm at 2 s: the \
+                 distances of this reading do not converge with the spacing, and those of this \
+                 report hold for the paper's 3.2 mm only. A slip layer of fixed thickness \
+                 (`material.slip_layer_m`) does not depend on the spacing; with 1.6 mm the 3.2 mm \
+                 run of series 2 VGM goes 26 % less far by 3 s."
+            .to_string(),
+    };
     let _ = write!(
         md,
         "## Resolution and its known effect\n\n\
@@ -361,14 +399,7 @@ fn resolution(md: &mut String, study: &Study, runs: &[LflowRun]) {
          paper: 2376 particles, a spacing of about 3.2 mm. What the spacing does, as measured \
          with rheosph:\n\n\
          - **At the paper's 3.2 mm against half of it** (1.6 mm, four times the particles, \
-         series 2 VGM): with Eq. 20's slip layer read as the wall distance of the particle next \
-         to the wall (the reading used here), halving the spacing halves the slip layer and \
-         doubles the floor's slip resistance. At 1.6 mm the front had not left the gate by \
-         1.65 s, where at 3.2 mm it was 4 mm past it at 1.5 s and 15 mm at 2 s: the distances of \
-         this reading do not converge with the spacing, and those of this report hold for the \
-         paper's 3.2 mm only. A slip layer of fixed thickness (`material.slip_layer_m`) does not \
-         depend on the spacing; with 1.6 mm the 3.2 mm run of series 2 VGM goes 26 % less far \
-         by 3 s.\n\
+         series 2 VGM): {convergence}\n\
          - **At coarse spacings** the distances are not even ordered reliably: at dx = 10 mm \
          (about 250 particles per mortar) series No.2 outruns No.3, the reverse of the paper and \
          of the 3.2 mm runs. Coarse runs check that the study works, not the distances.\n\
