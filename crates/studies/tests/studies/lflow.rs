@@ -65,9 +65,9 @@ fn check_run(name: &str, end_s: f64) -> Vec<(f64, f64)> {
     dist
 }
 
-/// The coarse runs to 6 s: with the default viscous operator (`laplacian-transpose`) series 1
-/// hardly fails and creeps out under the gate on its pre-failure viscosity (Eq. 19), reaching
-/// the channel at about 3.5 s and 0.034 m by 6 s (docs/validation.md, "L-flow").
+/// The coarse runs to 6 s, the shipped reading (a 1.6 mm slip layer, a smooth gate, no tension
+/// at the free surface): 0.023, 0.154 and 0.321 m past the gate at 6 s for No.1-3 (session 13;
+/// docs/lflow-reading-study.md).
 #[test]
 fn lflow_coarse_series_ordering() {
     let t = 6.0;

@@ -4,6 +4,7 @@
 use super::figures::{label, Figure};
 use super::{parts, reached_end, vmax, Finding, LflowRun, Study, Verdict, PAPER_DX_M, PRESETS};
 use std::fmt::Write as _;
+use rheosph_engine::model::walls::WallCondition;
 
 /// The flow-table spread diameters of Table 1 (mm), which the presets do not carry.
 const SPREAD_MM: [f64; 3] = [168.0, 205.0, 208.0];
@@ -248,6 +249,14 @@ fn methods(md: &mut String, study: &Study, runs: &[LflowRun]) {
         "The project's reading study of the paper's vague points found the as-printed reading \
          (Pa s over a slip layer) better."
     };
+    let gate_text = match study.geometry.gate_condition {
+        Some(WallCondition::FreeSlip) => {
+            " (the rising gate is smooth: with Eq. 20 on it, a gate rising at 0.1 m/s drags \
+             with a stress several times what the column's weight and yield stress hold, and \
+             hauls mortar up out of the box, which the test does not show)"
+        }
+        _ => " and the gate",
+    };
     let sigma = sph_key(runs, "sigma_n").unwrap_or_else(|| "overburden".into());
     let sigma_text = match sigma.as_str() {
         "overburden" => "the weight of the mortar above the particle, ρ g times its depth below \
@@ -288,9 +297,9 @@ fn methods(md: &mut String, study: &Study, runs: &[LflowRun]) {
          viscosity ηt = η/cos θ. Both fall as shearing breaks the particle interlocking: the \
          mean contact angle θ starts at θf and decays with the shear strain the particle has \
          undergone since failure, θ = θf exp(-κ x strain) (Eq. 26, per particle).\n\n\
-         **Slip at the walls (Murata, Eq. 20).** The mortar slides along the floor, the walls \
-         and the gate against a resistance τs = τsy + ηs x slip velocity, with Table 2's τsy \
-         and ηs; {slip_reading}. The runs \"without slip resistance\" (the paper's \"nss\" \
+         **Slip at the walls (Murata, Eq. 20).** The mortar slides along the floor and the \
+         walls{gate_text} against a resistance τs = τsy + ηs x slip velocity, with Table 2's \
+         τsy and ηs; {slip_reading}. The runs \"without slip resistance\" (the paper's \"nss\" \
          runs) have frictionless walls. {reading_text}\n\n\
          **Time stepping.** The paper advances the particles with an explicit \
          predictor-corrector (Eqs. 21-25). With the viscosity before failure (up to 7690 Pa s \
