@@ -230,12 +230,14 @@ impl Combo {
     }
 }
 
-/// What one run gave.
-#[derive(Clone, Debug, Default)]
+/// What one run gave (kept as `result.json` in the run's folder, so that a study run again
+/// into the same folder reuses it: [`run_study`]).
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct RunResult {
     /// Case name.
     pub name: String,
     /// Final flow distance (m).
+    #[serde(with = "nan_as_null")]
     pub distance_m: f64,
     /// Flow stop time (s), if it stopped.
     pub stop_s: Option<f64>,
@@ -248,9 +250,11 @@ pub struct RunResult {
     /// Wall-clock time of the run (s).
     pub wall_s: f64,
     /// (t, mean tau_f*, mean eta_t) at each output.
+    #[serde(with = "nan_as_null::rows")]
     pub means: Vec<[f64; 3]>,
     /// Mean tau_f* of the moving failed particles in the lower and upper half (split at
     /// their median height) at the first output at or after 1 s; NaN when fewer than 4.
+    #[serde(with = "nan_as_null::pair")]
     pub tau_low_high_pa: (f64, f64),
     /// Peak flow velocity (m/s).
     pub vmax_m_s: f64,
@@ -356,6 +360,88 @@ pub fn run_one(name: &str, cf: &CaseFile, dir: &Path) -> RunResult {
             ..Default::default()
         },
     }
+}
+
+/// Floats that may be NaN in `result.json`: JSON has no NaN, so it is written as `null` and
+/// read back as NaN.
+mod nan_as_null {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    fn out(v: f64) -> Option<f64> {
+        v.is_finite().then_some(v)
+    }
+
+    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+        serde::Serialize::serialize(&out(*v), s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+    }
+
+    pub mod pair {
+        use super::*;
+
+        pub fn serialize<S: Serializer>(v: &(f64, f64), s: S) -> Result<S::Ok, S::Error> {
+            serde::Serialize::serialize(&(out(v.0), out(v.1)), s)
+        }
+
+        pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<(f64, f64), D::Error> {
+            let (a, b) = <(Option<f64>, Option<f64>)>::deserialize(d)?;
+            Ok((a.unwrap_or(f64::NAN), b.unwrap_or(f64::NAN)))
+        }
+    }
+
+    pub mod rows {
+        use super::*;
+
+        pub fn serialize<S: Serializer>(v: &[[f64; 3]], s: S) -> Result<S::Ok, S::Error> {
+            let rows: Vec<[Option<f64>; 3]> = v.iter().map(|r| r.map(out)).collect();
+            serde::Serialize::serialize(&rows, s)
+        }
+
+        pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<[f64; 3]>, D::Error> {
+            let rows = Vec::<[Option<f64>; 3]>::deserialize(d)?;
+            Ok(rows
+                .into_iter()
+                .map(|r| r.map(|x| x.unwrap_or(f64::NAN)))
+                .collect())
+        }
+    }
+}
+
+/// What `result.json` holds: the run's key (the combination's reading of the case, the case
+/// itself as JSON) and its result.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct CachedRun {
+    key: String,
+    case: serde_json::Value,
+    result: RunResult,
+}
+
+/// [`run_one`], or the result kept in `dir/result.json` when it is of the same key and case
+/// (a study restarted into its folder does not redo its finished runs).
+fn cached_run(key: &str, name: &str, cf: &CaseFile, dir: &Path) -> RunResult {
+    let case = serde_json::to_value(&cf.case).unwrap_or_default();
+    let file = dir.join("result.json");
+    if let Some(c) = std::fs::read_to_string(&file)
+        .ok()
+        .and_then(|t| serde_json::from_str::<CachedRun>(&t).ok())
+    {
+        if c.key == key && c.case == case && c.result.error.is_none() {
+            return c.result;
+        }
+    }
+    let result = run_one(name, cf, dir);
+    let c = CachedRun {
+        key: key.to_string(),
+        case,
+        result,
+    };
+    if let Ok(t) = serde_json::to_string_pretty(&c) {
+        let _ = rheosph_engine::io::atomic::write_atomic(&file, t.as_bytes());
+    }
+    c.result
 }
 
 /// The nine cases as shipped, parsed.
@@ -574,7 +660,7 @@ pub fn run_study(combos: &[Combo], dx_m: f64, jobs: usize, out_dir: &Path) -> St
                 }
                 let (key, name, cf) = &jobs_list[k];
                 let dir: PathBuf = out_dir.join("runs").join(format!("run{k:03}_{name}"));
-                let r = run_one(name, cf, &dir);
+                let r = cached_run(key, name, cf, &dir);
                 let mut dn = done.lock().expect("count");
                 *dn += 1;
                 eprintln!(
@@ -694,7 +780,7 @@ pub fn tables_markdown(r: &StudyResult) -> String {
 }
 
 /// The pressure-noise criterion of issue 18 on a simulation's current state.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PressureNoise {
     /// Fluid particles.
     pub n: usize,
@@ -707,6 +793,7 @@ pub struct PressureNoise {
     /// above the lowest) (Pa).
     pub hydrostatic_pa: f64,
     /// `rms_deviation_pa / hydrostatic_pa`.
+    #[serde(with = "nan_as_null")]
     pub relative: f64,
     /// Share of fluid particles with p < -0.01 rho0 |g| H (tension beyond 1 % of the
     /// hydrostatic scale).
@@ -908,6 +995,35 @@ mod tests {
             "{c:?}"
         );
         assert!(c.relative > 0.25, "{c:?}");
+    }
+
+    /// A kept run reads back as it was written, NaN (a Bingham run's tau_f* split) included.
+    #[test]
+    fn kept_results_round_trip_nan_included() {
+        let r = RunResult {
+            name: "series1_bingham".into(),
+            distance_m: 0.125,
+            stop_s: Some(4.4),
+            flowed: true,
+            final_time_s: 4.4,
+            means: vec![[0.0, f64::NAN, 833.0], [0.05, 1254.0, f64::NAN]],
+            tau_low_high_pa: (f64::NAN, 12.5),
+            vmax_m_s: 0.02,
+            ..Default::default()
+        };
+        let c = CachedRun {
+            key: "k".into(),
+            case: serde_json::json!({"dx_m": 0.0032}),
+            result: r.clone(),
+        };
+        let text = serde_json::to_string(&c).expect("write");
+        let back: CachedRun = serde_json::from_str(&text).expect("read");
+        assert_eq!(back.key, "k");
+        let b = back.result;
+        assert_eq!((b.distance_m, b.stop_s, b.flowed), (0.125, Some(4.4), true));
+        assert!(b.tau_low_high_pa.0.is_nan() && b.tau_low_high_pa.1 == 12.5);
+        assert!(b.means[0][1].is_nan() && b.means[1][2].is_nan());
+        assert_eq!((b.means[0][2], b.means[1][1]), (833.0, 1254.0));
     }
 
     #[test]

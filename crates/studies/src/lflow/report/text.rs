@@ -3,8 +3,8 @@
 
 use super::figures::{label, Figure};
 use super::{parts, reached_end, vmax, Finding, LflowRun, Study, Verdict, PAPER_DX_M, PRESETS};
-use std::fmt::Write as _;
 use rheosph_engine::model::walls::WallCondition;
+use std::fmt::Write as _;
 
 /// The flow-table spread diameters of Table 1 (mm), which the presets do not carry.
 const SPREAD_MM: [f64; 3] = [168.0, 205.0, 208.0];
