@@ -9,13 +9,14 @@ use rheosph_studies::case_file::{CaseFile, Override};
 use std::path::Path;
 
 /// Checks `name` with `sets`, runs it, compares.
-fn compare(tag: &str, name: &str, sets: &[&str]) {
+fn compare(tag: &str, name: &str, sets: &[&str], edit: impl FnOnce(&mut CaseFile)) {
     let sets: Vec<Override> = sets
         .iter()
         .map(|s| Override::parse(s).unwrap_or_else(|e| panic!("{e}")))
         .collect();
     let path = case_path(name);
-    let cf = CaseFile::load_with_overrides(&path, &sets).unwrap_or_else(|e| panic!("{e}"));
+    let mut cf = CaseFile::load_with_overrides(&path, &sets).unwrap_or_else(|e| panic!("{e}"));
+    edit(&mut cf);
     let input = cf
         .run_input(Path::new("t.toml"))
         .unwrap_or_else(|e| panic!("{e}"));
@@ -46,7 +47,8 @@ fn compare(tag: &str, name: &str, sets: &[&str]) {
 /// the estimate 1395 (1320-1470). With the shipped reading since session 11 (Eq. 20 as
 /// printed, density diffusion 0.1) the slip resistance slows the flow and the run takes 1313
 /// steps, 6.2 % under the estimate, just outside its range (the estimate is an upper guide
-/// there; not changed).
+/// there; not changed). Since session 13 the case also gives a slip layer (`slip_layer_m`),
+/// which the Pa s/m law does not take: it is taken out here.
 #[test]
 fn estimate_follows_the_implicit_step_rule_on_the_lflow() {
     compare(
@@ -58,6 +60,7 @@ fn estimate_follows_the_implicit_step_rule_on_the_lflow() {
             "material.slip_law=\"pa-s-per-m\"",
             "sph.density_diffusion=0",
         ],
+        |cf| cf.case.material.slip_layer_m = None,
     );
 }
 
@@ -68,5 +71,6 @@ fn estimate_follows_the_explicit_step_rule_on_the_dam_break() {
         "est-dam",
         "dam_break_2d.toml",
         &["dx_m=0.01", "end_time_s=0.1"],
+        |_| (),
     );
 }
