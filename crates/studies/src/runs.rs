@@ -44,14 +44,28 @@ pub fn ending(s: &RunSummary) -> String {
                 num(t, 3),
                 num(stop, 3)
             )),
-            (None, false) => out.push_str(&format!(
-                "; the flow never reached the stop speed {} m/s: it did not flow",
-                num(stop, 3)
-            )),
+            (None, false) => out.push_str(&never_flowed(s.final_flow_distance_m, stop)),
             (None, true) => out.push_str("; the flow has not stopped"),
         }
     }
     out
+}
+
+/// The ending of an L-flow that never flowed as fast as the stop speed `stop` (m/s): it did
+/// not flow, or, past the gate (`distance_m` > 0), it crept slower than that.
+fn never_flowed(distance_m: f64, stop: f64) -> String {
+    if distance_m > 0.0 {
+        format!(
+            "; the flow never reached the stop speed {} m/s: it crept past the gate slower than \
+             that",
+            num(stop, 3)
+        )
+    } else {
+        format!(
+            "; the flow never reached the stop speed {} m/s: it did not flow",
+            num(stop, 3)
+        )
+    }
 }
 
 /// What came out: the flow distance (L-flow: from the gate) or the front, at the final time.
@@ -264,7 +278,15 @@ pub fn check_file_with(
 
 #[cfg(test)]
 mod tests {
-    use super::num;
+    use super::{never_flowed, num};
+
+    /// Series 1 VGM at the paper's resolution creeps 0.091 m past the gate in 10 s without
+    /// ever reaching 0.015 m/s: a creep, not "it did not flow".
+    #[test]
+    fn a_creep_past_the_gate_is_not_called_no_flow() {
+        assert!(never_flowed(0.0914, 0.015).contains("crept past the gate"));
+        assert!(never_flowed(0.0, 0.015).ends_with("0.015 m/s: it did not flow"));
+    }
 
     #[test]
     fn numbers_are_rounded_for_people() {
