@@ -242,9 +242,10 @@ fn methods(md: &mut String, study: &Study, runs: &[LflowRun]) {
     };
     let reading_text = if law == "pa-s-over-delta" {
         "This is the reading of Eq. 20 that the project's reading study of the paper's vague \
-         points found best: with density diffusion it reproduces 8 of the paper's 12 statements at dx \
-         = 10 mm against 5 for ηs in Pa s/m, and it is the only reading in which the slip \
-         resistance matters for No.1 and No.2 as Section 4.2 says."
+         points found best: it is the only reading in which the slip resistance matters for No.1 \
+         and No.2 as Section 4.2 says; with a 1.6 mm layer, a smooth gate, density diffusion and \
+         no tension at the free surface it reproduces 6 of the paper's 12 statements at the \
+         paper's 3.2 mm (7 at dx = 10 mm; 5 for ηs in Pa s/m at 10 mm)."
     } else {
         "The project's reading study of the paper's vague points found the as-printed reading \
          (Pa s over a slip layer) better."
@@ -362,6 +363,14 @@ fn resolution(md: &mut String, study: &Study, runs: &[LflowRun]) {
     let diffusion = sph_key(runs, "density_diffusion")
         .and_then(|v| v.parse::<f64>().ok())
         .unwrap_or(0.0);
+    let clip_text = match sph_key(runs, "tension").as_deref() {
+        Some("clip-surface") => {
+            " The free-surface particles' pressure is bounded by 0, the atmosphere's (`tension = \
+             \"clip-surface\"`): at the end of the paper's-resolution runs 1.7-4.4 % of the VGM \
+             runs' particles are in tension (8-9 % with Eq. 11 as it is)."
+        }
+        _ => "",
+    };
     let pressure_text = if diffusion > 0.0 {
         format!(
             "the weakly compressible pressure is noisy from particle to particle (odd-even \
@@ -369,7 +378,7 @@ fn resolution(md: &mut String, study: &Study, runs: &[LflowRun]) {
              {diffusion}): at rest the pressure then differs from its neighbourhood's average by \
              0.5-1 % of rho g H (36-78 % without). It changes the flow distances by up to 30 %; \
              the project's reading study keeps it because it does not lower the number of the \
-             paper's statements reproduced."
+             paper's statements reproduced.{clip_text}"
         )
     } else {
         "the weakly compressible pressure is noisy from particle to particle. Smoothing it \
