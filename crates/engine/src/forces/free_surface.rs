@@ -15,7 +15,9 @@
 //! (`"clip"`) removes it but leaves nothing to resist an expansion inside a slowly slumping
 //! column, which then cavitates; clipping at the surface only keeps Eq. 11 inside.
 
+use crate::base::dim::Vector;
 use crate::base::kernel::{CubicSpline, Kernel};
+use crate::model::eos::Tait;
 use crate::particles::neighbours::{Domain, NeighbourList};
 use crate::particles::{Fluid, Walls};
 use rayon::prelude::*;
@@ -23,6 +25,54 @@ use rayon::prelude::*;
 /// The free-surface threshold of `div r` in `D` dimensions: `D - 0.5`.
 pub fn div_r_threshold<const D: usize>() -> f64 {
     D as f64 - 0.5
+}
+
+/// The particle concentration's gradient `grad C_i = sum_j V_j grad_i W_ij` and the position
+/// divergence `div r_i = -sum_j V_j r_ij . grad_i W_ij` of a fluid particle, over its fluid
+/// neighbours (`V_j = m_j / rho_j`) and the wall particles (`V = dx^D`): the free-surface test
+/// here and the particle shifting ([`crate::forces::shifting`]) read both from one sum.
+pub(crate) struct Moments<'a, const D: usize> {
+    pub kernel: &'a CubicSpline<D>,
+    pub domain: &'a Domain<D>,
+    pub dx: f64,
+    pub fluid: &'a Fluid<D>,
+    pub walls: &'a Walls<D>,
+    pub fluid_fluid: &'a NeighbourList,
+    pub fluid_wall: &'a NeighbourList,
+}
+
+impl<const D: usize> Moments<'_, D> {
+    /// `(grad C_i, div r_i)`.
+    pub fn of(&self, i: usize) -> (Vector<D>, f64) {
+        let rc2 = self.kernel.support_radius().powi(2);
+        let (fluid, walls) = (self.fluid, self.walls);
+        let xi = fluid.x[i];
+        let mut grad_c = Vector::<D>::zeros();
+        let mut div_r = 0.0;
+        let mut add = |r: Vector<D>, vol: f64| {
+            let r2 = r.norm_squared();
+            if r2 < rc2 {
+                let gw = r * self.kernel.grad_factor(r2.sqrt());
+                grad_c += gw * vol;
+                div_r -= vol * r.dot(&gw);
+            }
+        };
+        for &j in self.fluid_fluid.of(i) {
+            let j = j as usize;
+            add(
+                self.domain.displacement(&xi, &fluid.x[j]),
+                fluid.mass[j] / fluid.rho[j],
+            );
+        }
+        let wall_volume = self.dx.powi(D as i32);
+        for &w in self.fluid_wall.of(i) {
+            add(
+                self.domain.displacement(&xi, &walls.x[w as usize]),
+                wall_volume,
+            );
+        }
+        (grad_c, div_r)
+    }
 }
 
 /// Whether each fluid particle is at a free surface (`div r_i < D - 0.5`), written to `out`.
@@ -38,40 +88,38 @@ pub fn free_surface<const D: usize>(
     fluid_wall: &NeighbourList,
     out: &mut Vec<bool>,
 ) {
-    let rc2 = kernel.support_radius().powi(2);
-    let wall_volume = dx.powi(D as i32);
+    let moments = Moments {
+        kernel,
+        domain,
+        dx,
+        fluid,
+        walls,
+        fluid_fluid,
+        fluid_wall,
+    };
     let threshold = div_r_threshold::<D>();
     out.resize(fluid.len(), false);
     out.par_iter_mut()
         .with_min_len(64)
         .enumerate()
-        .for_each(|(i, o)| {
-            let xi = fluid.x[i];
-            let mut div_r = 0.0;
-            let mut add = |r: crate::base::dim::Vector<D>, vol: f64| {
-                let r2 = r.norm_squared();
-                if r2 < rc2 {
-                    div_r -= vol * r2 * kernel.grad_factor(r2.sqrt());
-                }
-            };
-            for &j in fluid_fluid.of(i) {
-                let j = j as usize;
-                add(
-                    domain.displacement(&xi, &fluid.x[j]),
-                    fluid.mass[j] / fluid.rho[j],
-                );
-            }
-            for &w in fluid_wall.of(i) {
-                add(domain.displacement(&xi, &walls.x[w as usize]), wall_volume);
-            }
-            *o = div_r < threshold;
-        });
+        .for_each(|(i, o)| *o = moments.of(i).1 < threshold);
+}
+
+/// Eq. 11 at fluid particle `i` of density `rho` (kg/m^3), bounded by 0 where `surface` flags
+/// it (an empty `surface` flags none) (Pa).
+#[inline]
+pub fn pressure(eos: &Tait, rho: f64, surface: &[bool], i: usize) -> f64 {
+    let p = eos.pressure(rho);
+    if surface.get(i).copied().unwrap_or(false) {
+        p.max(0.0)
+    } else {
+        p
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::base::dim::Vector;
     use crate::particles::neighbours::CellGrid;
 
     /// A square block of `n x n` particles at spacing `dx` on a floor of three wall rows.

@@ -75,6 +75,9 @@ pub struct ForceContext<'a, const D: usize> {
     /// Artificial pressure against the compressive lattice instability
     /// (`sph.artificial_pressure`), with the explicit pressure only.
     pub artificial_pressure: crate::forces::artificial_pressure::ArtificialPressure,
+    /// The free-surface particles whose pressure Eq. 11 bounds by 0 (`sph.tension =
+    /// "clip-surface"`, [`free_surface::pressure`]); empty: none.
+    pub surface: &'a [bool],
 }
 
 /// What pass 1 reads at a fluid neighbour `j`, gathered into one record per particle before

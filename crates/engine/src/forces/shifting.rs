@@ -20,6 +20,7 @@
 
 use crate::base::dim::Vector;
 use crate::base::kernel::{CubicSpline, Kernel};
+use crate::forces::free_surface::Moments;
 use crate::particles::neighbours::{Domain, NeighbourList};
 use crate::particles::{Fluid, Walls};
 use rayon::prelude::*;
@@ -43,36 +44,23 @@ pub fn shifts<const D: usize>(
     dt: f64,
     out: &mut [Vector<D>],
 ) {
-    let rc2 = kernel.support_radius().powi(2);
     let h = kernel.smoothing_length();
-    let wall_volume = dx.powi(D as i32);
     let surface = crate::forces::free_surface::div_r_threshold::<D>();
     let cap = MAX_SHIFT_OVER_DX * dx;
+    let moments = Moments {
+        kernel,
+        domain,
+        dx,
+        fluid,
+        walls,
+        fluid_fluid,
+        fluid_wall,
+    };
     out.par_iter_mut()
         .with_min_len(64)
         .enumerate()
         .for_each(|(i, o)| {
-            let xi = fluid.x[i];
-            let mut grad_c = Vector::<D>::zeros();
-            let mut div_r = 0.0;
-            let mut add = |r: Vector<D>, vol: f64| {
-                let r2 = r.norm_squared();
-                if r2 < rc2 {
-                    let gw = r * kernel.grad_factor(r2.sqrt());
-                    grad_c += gw * vol;
-                    div_r -= vol * r.dot(&gw);
-                }
-            };
-            for &j in fluid_fluid.of(i) {
-                let j = j as usize;
-                add(
-                    domain.displacement(&xi, &fluid.x[j]),
-                    fluid.mass[j] / fluid.rho[j],
-                );
-            }
-            for &w in fluid_wall.of(i) {
-                add(domain.displacement(&xi, &walls.x[w as usize]), wall_volume);
-            }
+            let (grad_c, div_r) = moments.of(i);
             if div_r < surface {
                 *o = Vector::<D>::zeros();
                 return;

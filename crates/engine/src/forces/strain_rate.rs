@@ -153,7 +153,7 @@ pub(crate) fn strain_and_stress_as<const D: usize, const PERIODIC: bool>(
             let state = &fluid.state[i];
             let resp = ctx.rheology.response(gamma_dot, sigma_n[i], state);
             let rho = rho_i;
-            let p = ctx.eos.pressure(rho);
+            let p = crate::forces::free_surface::pressure(ctx.eos, rho, ctx.surface, i);
             let inv_rho = 1.0 / rho;
             *o = Derived {
                 p,

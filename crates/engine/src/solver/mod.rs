@@ -362,19 +362,23 @@ impl<const D: usize> Simulation<D> {
     /// rheology, continuity rate and accelerations in `derived` and the accelerations. Public
     /// for tests and diagnostics that set a state and read the rates.
     pub fn evaluate(&mut self) {
+        self.flag_free_surface();
         let s = &self.setup;
         let dt_s = if self.dt_s > 0.0 {
             self.dt_s
         } else {
             f64::INFINITY
         };
-        let ctx = force_context(
-            s,
-            s.params.viscous_operator,
-            dt_s,
-            self.implicit.is_none(),
-            !self.pressure_implicit(),
-        );
+        let ctx = ForceContext {
+            surface: &self.surface,
+            ..force_context(
+                s,
+                s.params.viscous_operator,
+                dt_s,
+                self.implicit.is_none(),
+                !self.pressure_implicit(),
+            )
+        };
         let sc = &mut self.scratch;
         sc.resize(s.fluid.len(), self.fluid_fluid.pairs());
         gather_strain_neighbours(&s.fluid, &mut sc.strain);
@@ -390,32 +394,6 @@ impl<const D: usize> Simulation<D> {
             &mut sc.momentum,
             &mut sc.pair,
         );
-        if s.params.surface_clip {
-            // `sph.tension = "clip-surface"`: the atmosphere's p = 0 bounds the pressure of the
-            // free-surface particles from below, before the wall pressure and Eq. 10 read it.
-            free_surface(
-                &s.kernel,
-                &s.domain,
-                s.dx,
-                &s.fluid,
-                &s.walls,
-                &self.fluid_fluid,
-                &self.fluid_wall,
-                &mut self.surface,
-            );
-            let surface = &self.surface;
-            self.derived
-                .par_iter_mut()
-                .zip(sc.momentum.par_iter_mut())
-                .enumerate()
-                .for_each(|(i, (d, m))| {
-                    if surface[i] && d.p < 0.0 {
-                        d.p = 0.0;
-                        d.p_over_rho2 = 0.0;
-                        m.p_over_rho2 = 0.0;
-                    }
-                });
-        }
         wall_pressure(
             &ctx,
             &s.fluid,
@@ -441,10 +419,12 @@ impl<const D: usize> Simulation<D> {
     }
 
     /// `sph.tension = "clip-surface"`: flags the free-surface particles at the current
-    /// positions and bounds their `derived` pressure by 0 (the implicit scheme's end-of-step
-    /// pressure, which no force evaluation follows).
-    pub(crate) fn clip_surface_pressure_of_derived(&mut self) {
+    /// positions (`forces::free_surface`) for the pressures taken next; nothing otherwise.
+    pub(crate) fn flag_free_surface(&mut self) {
         let s = &self.setup;
+        if !s.params.surface_clip {
+            return;
+        }
         free_surface(
             &s.kernel,
             &s.domain,
@@ -455,15 +435,6 @@ impl<const D: usize> Simulation<D> {
             &self.fluid_wall,
             &mut self.surface,
         );
-        let surface = &self.surface;
-        self.derived
-            .par_iter_mut()
-            .zip(surface.par_iter())
-            .for_each(|(d, &s)| {
-                if s && d.p < 0.0 {
-                    d.p = 0.0;
-                }
-            });
     }
 
     /// The time step of Eqs. 24-25 (and the viscous limit of the explicit scheme) at the
@@ -893,5 +864,6 @@ pub(crate) fn force_context<const D: usize>(
         density_diffusion: s.params.density_diffusion,
         viscosity_mean: s.params.viscosity_mean,
         artificial_pressure: s.artificial_pressure,
+        surface: &[],
     }
 }

@@ -152,9 +152,6 @@ pub struct PressureInputs<'a, const D: usize> {
     /// (aligned with `fluid_fluid`): the gradients are `r_ij grad_factor`, no kernel evaluated again.
     pub pair: &'a [crate::forces::PairTerms],
     pub dt: f64,
-    /// The free-surface particles whose pressure is bounded by 0 (`sph.tension =
-    /// "clip-surface"`); empty: none.
-    pub surface: &'a [bool],
 }
 
 /// The continuity rate of Eq. 9 of fluid particle `i` for the velocity field `u` with the
@@ -616,8 +613,9 @@ impl<const D: usize> PressureSolver<D> {
         self.eval(inp, &x, true, &mut check);
         let true_res = dot(&check, &check, &mut self.partials).sqrt() * scale;
         let clip_all = inp.ctx.eos.clips_tension();
-        let clipped = |i: usize| clip_all || inp.surface.get(i).copied().unwrap_or(false);
-        if (clip_all || !inp.surface.is_empty())
+        let surface = inp.ctx.surface;
+        let clipped = |i: usize| clip_all || surface.get(i).copied().unwrap_or(false);
+        if (clip_all || !surface.is_empty())
             && x.iter().enumerate().any(|(i, &p)| p < 0.0 && clipped(i))
         {
             // `sph.tension = "clip"`: the pressure that acts over the step is `max(p, 0)` (as
@@ -698,7 +696,10 @@ impl<const D: usize> Simulation<D> {
         let cfg = self.setup.params.implicit.clone();
         let outcome = {
             let s = &self.setup;
-            let ctx = force_context(s, dt);
+            let ctx = ForceContext {
+                surface: &self.surface,
+                ..force_context(s, dt)
+            };
             let inp = PressureInputs {
                 ctx: &ctx,
                 fluid: &s.fluid,
@@ -712,7 +713,6 @@ impl<const D: usize> Simulation<D> {
                 theta: cfg.pressure_theta,
                 pair: self.force_pairs(),
                 dt,
-                surface: &self.surface,
             };
             sv.pressure
                 .solve(&inp, cfg.pressure_tolerance, cfg.max_iterations)
@@ -755,16 +755,14 @@ impl<const D: usize> Simulation<D> {
             self.rebuild(false);
         }
         self.implicit_viscosity_with(sv, dt, cfg.pressure_theta, true)?;
-        // Pressure of the end state (Eq. 11) for the outputs and sigma_n.
+        // Pressure of the end state (Eq. 11) for the outputs and sigma_n, the free surface
+        // flagged at x^{n+1}.
+        self.flag_free_surface();
         let eos = self.setup.eos;
-        let rho = &self.setup.fluid.rho;
-        self.derived
-            .par_iter_mut()
-            .enumerate()
-            .for_each(|(i, d)| d.p = eos.pressure(rho[i]));
-        if self.setup.params.surface_clip {
-            self.clip_surface_pressure_of_derived();
-        }
+        let (rho, surface) = (&self.setup.fluid.rho, &self.surface);
+        self.derived.par_iter_mut().enumerate().for_each(|(i, d)| {
+            d.p = crate::forces::free_surface::pressure(&eos, rho[i], surface, i)
+        });
         Ok(())
     }
 }
