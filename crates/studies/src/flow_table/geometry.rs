@@ -418,6 +418,13 @@ impl FlowTableConfig {
             clip_min_m: (self.symmetry == Symmetry::Quarter).then(|| vec![0.0, 0.0, -1.0]),
             clip_max_m: None,
         };
+        // The quarter: the symmetry planes reach `margin` across each other, and the table and
+        // the mould are cut `margin` beyond the planes (more than a kernel support, so that
+        // every fluid particle sees the same wall as in the whole table: the rest of the disc,
+        // three quarters of the wall particles, never has a fluid neighbour).
+        let quarter = self.symmetry == Symmetry::Quarter;
+        let margin = 4.0 * case.dx_m;
+        let cut = quarter.then(|| vec![-margin, -margin, -1.0]);
         let table = WallConfig {
             name: Some("flow table".into()),
             kind: WallShape::Disc(ShapeKeys {
@@ -434,6 +441,8 @@ impl FlowTableConfig {
             condition: self.table_condition.unwrap_or(self.wall_condition),
             motion: self.table_motion(g),
             surface_velocity_m_s: None,
+            clip_min_m: cut.clone(),
+            clip_max_m: None,
         };
         let gap = self.mould_clearance_m.unwrap_or(0.5 * case.dx_m);
         let mould = WallConfig {
@@ -455,13 +464,12 @@ impl FlowTableConfig {
             ..table.clone()
         };
         out.fluid_shapes.insert(0, fill);
-        if self.symmetry == Symmetry::Quarter {
+        if quarter {
             // Two free-slip planes through the axis, from the table's top up past the mould's
             // brim and out past the table's rim, each reaching `margin` across the other plane
             // (the corner at the axis stays covered); they move with the table, so that no
             // particle of theirs ever overlaps the table's. Free slip couples only the velocity
             // normal to the plane, and the planes move along themselves.
-            let margin = 4.0 * case.dx_m;
             let reach = self.table_radius_m + margin;
             let height = self.mould_height_m + 0.02;
             let plane = |name: &str, origin: Vec<f64>, edges: Vec<Vec<f64>>| WallConfig {
@@ -470,6 +478,7 @@ impl FlowTableConfig {
                 origin_m: Some(origin),
                 edges_m: Some(edges),
                 condition: WallCondition::FreeSlip,
+                clip_min_m: None,
                 ..table.clone()
             };
             // Normals edge0 x edge1: +x and +y, into the quarter.

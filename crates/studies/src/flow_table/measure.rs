@@ -8,10 +8,15 @@
 //! cells counts, so a particle splashed off the deposit or one fallen off the table's edge does
 //! not widen it.
 //!
-//! - `spread_x_m`, `spread_y_m`: the footprint's extent along x and along y, in cells times dx
-//!   (so a disc of particles of diameter D gives D within dx). The standard measures the
-//!   spread's largest diameter and the one perpendicular to it; the deposit of an
-//!   axisymmetric test is round, so its extents along two fixed perpendicular axes are taken.
+//! - `spread_x_m`, `spread_y_m`: the footprint's extent along x and along y: from the outer
+//!   edge of the outermost particle of the patch on one side to that on the other, a particle
+//!   standing for a cell of side dx centred on it (so a disc of particles of diameter D gives
+//!   D within dx). The standard measures the spread's largest diameter and the one
+//!   perpendicular to it; the deposit of an axisymmetric test is round, so its extents along
+//!   two fixed perpendicular axes are taken. The extent is read from the particles' positions,
+//!   not counted in cells: counted in cells it moved in steps of dx (of 2 dx in a quarter run,
+//!   whose extent is twice the quarter's), 4.8 % of the spread at dx 3.75 mm, too coarse to
+//!   tell a change under 3 % between two resolutions.
 //! - `spread_m`: their mean, the quantity JIS R 5201 reports.
 //! - `spread_area_m`: the diameter of the circle of the footprint's area, `sqrt(4 A / pi)` with
 //!   A the occupied cells times dx^2 (below `spread_m` when the edge is ragged or thin).
@@ -124,7 +129,9 @@ pub fn deposit_quarter(x: &[[f64; 3]], table_z_m: f64, dx_m: f64) -> Deposit {
 }
 
 fn deposit_of(x: &[[f64; 3]], table_z_m: f64, dx_m: f64, quarter: bool) -> Deposit {
+    let cell = |p: &[f64; 3]| ((p[0] / dx_m).floor() as i64, (p[1] / dx_m).floor() as i64);
     let mut cells = BTreeSet::new();
+    let mut footprint: Vec<&[f64; 3]> = Vec::new();
     let mut top: Option<f64> = None;
     for p in x {
         if !(p.iter().all(|c| c.is_finite())) {
@@ -132,7 +139,8 @@ fn deposit_of(x: &[[f64; 3]], table_z_m: f64, dx_m: f64, quarter: bool) -> Depos
         }
         let above = p[2] - table_z_m;
         if above > -dx_m && above < FOOTPRINT_DX * dx_m {
-            cells.insert(((p[0] / dx_m).floor() as i64, (p[1] / dx_m).floor() as i64));
+            cells.insert(cell(p));
+            footprint.push(p);
         }
         if p[0].hypot(p[1]) < dx_m && above > -dx_m {
             top = Some(top.map_or(above, |t: f64| t.max(above)));
@@ -146,21 +154,24 @@ fn deposit_of(x: &[[f64; 3]], table_z_m: f64, dx_m: f64, quarter: bool) -> Depos
     if patch.is_empty() {
         return Deposit::default();
     }
-    let (mut i0, mut i1, mut j0, mut j1) = (patch[0].0, patch[0].0, patch[0].1, patch[0].1);
-    for &(i, j) in &patch {
-        i0 = i0.min(i);
-        i1 = i1.max(i);
-        j0 = j0.min(j);
-        j1 = j1.max(j);
+    // The outermost particles of the patch (a cell the closing filled holds none; every
+    // patch holds at least one occupied cell).
+    let in_patch: BTreeSet<(i64, i64)> = patch.iter().copied().collect();
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for p in footprint.iter().filter(|p| in_patch.contains(&cell(p))) {
+        for k in 0..2 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
     }
-    // A quarter's patch and its mirror images (cell i to -1 - i) span -1 - i1 ..= i1.
-    let (i0, j0, copies) = if quarter {
-        (-1 - i1, -1 - j1, 4.0)
+    // A quarter's patch and its mirror images (x to -x, y to -y) span -hi ..= hi.
+    let (lo, copies) = if quarter {
+        ([-hi[0], -hi[1]], 4.0)
     } else {
-        (i0, j0, 1.0)
+        (lo, 1.0)
     };
-    let sx = (i1 - i0 + 1) as f64 * dx_m;
-    let sy = (j1 - j0 + 1) as f64 * dx_m;
+    let sx = hi[0] - lo[0] + dx_m;
+    let sy = hi[1] - lo[1] + dx_m;
     let area = copies * patch.len() as f64 * dx_m * dx_m;
     Deposit {
         spread_m: 0.5 * (sx + sy),
@@ -409,11 +420,11 @@ mod tests {
                 p.push([x, y, 0.5 * dx]);
             }
         }
-        // The cells reach from the first particle's cell to the last's: the span (n - 1) s.
+        // The particles' edges reach over (n - 1) s + dx: the span (n - 1) s, within dx.
         let span = (n - 1) as f64 * s;
         let r = deposit(&p, 0.0, dx);
-        assert!((r.spread_x_m - span).abs() <= dx, "{r:?}");
-        assert!((r.spread_y_m - span).abs() <= dx, "{r:?}");
+        assert!((r.spread_x_m - span - dx).abs() < 1e-12, "{r:?}");
+        assert!((r.spread_y_m - span - dx).abs() < 1e-12, "{r:?}");
         let square = (4.0 * span * span / std::f64::consts::PI).sqrt();
         assert!((r.spread_area_m - square).abs() <= dx, "{r:?} vs {square}");
         let q: Vec<[f64; 3]> = p
@@ -422,7 +433,7 @@ mod tests {
             .copied()
             .collect();
         let rq = deposit_quarter(&q, 0.0, dx);
-        assert!((rq.spread_m - span).abs() <= dx, "{rq:?}");
+        assert!((rq.spread_m - span - dx).abs() < 1e-12, "{rq:?}");
         assert!(
             (rq.spread_area_m - square).abs() <= dx,
             "{rq:?} vs {square}"
@@ -433,6 +444,42 @@ mod tests {
                 .collect(),
         );
         assert!(open.len() * 4 < (n * n) / 2, "{} cells", open.len());
+    }
+
+    /// The extent follows the particles, not the cells: a deposit stretched by 1 % about its
+    /// axis (its outer particles 0.5 mm farther out, every one still in its cell) reads its
+    /// extent (outermost centres apart, plus dx) grown by exactly 1 % of the centres' span, in
+    /// a quarter run as in a whole one; counted in cells it would not change.
+    #[test]
+    fn the_extent_moves_with_the_outermost_particles() {
+        let dx = 0.005;
+        let p = disc(0.2, dx, 1, 0.0, 0.0);
+        let q: Vec<[f64; 3]> = p
+            .iter()
+            .filter(|x| x[0] > 0.0 && x[1] > 0.0)
+            .copied()
+            .collect();
+        let stretch = |v: &[[f64; 3]]| -> Vec<[f64; 3]> {
+            v.iter().map(|x| [1.01 * x[0], 1.01 * x[1], x[2]]).collect()
+        };
+        let span = p.iter().map(|x| x[0]).fold(f64::NEG_INFINITY, f64::max)
+            - p.iter().map(|x| x[0]).fold(f64::INFINITY, f64::min);
+        let (r0, r1) = (deposit(&p, 0.0, dx), deposit(&stretch(&p), 0.0, dx));
+        let (q0, q1) = (
+            deposit_quarter(&q, 0.0, dx),
+            deposit_quarter(&stretch(&q), 0.0, dx),
+        );
+        for (a, b) in [(r0, r1), (q0, q1)] {
+            assert!((a.spread_x_m - span - dx).abs() < 1e-12, "{a:?}");
+            assert!(
+                (b.spread_x_m - a.spread_x_m - 0.01 * span).abs() < 1e-12,
+                "{a:?} {b:?}"
+            );
+            assert!(
+                (b.spread_m - a.spread_m - 0.01 * span).abs() < 1e-12,
+                "{a:?} {b:?}"
+            );
+        }
     }
 
     /// An elongated deposit: the mean of the two extents.

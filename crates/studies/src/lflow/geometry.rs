@@ -224,6 +224,8 @@ impl LflowConfig {
             condition: self.wall_condition,
             motion: None,
             surface_velocity_m_s: None,
+            clip_min_m: None,
+            clip_max_m: None,
         };
         let mut gate = WallConfig {
             name: Some("lflow gate".into()),

@@ -63,6 +63,21 @@ fn flow_table_section_expands_into_mould_fill_table_and_motions() {
     let quarter = Setup::<3>::new(c, Path::new("t.toml")).expect("sets up");
     assert_eq!(4 * quarter.fluid.len(), whole.fluid.len());
     assert!(quarter.fluid.x.iter().all(|x| x[0] > 0.0 && x[1] > 0.0));
+    // The quarter's table and mould (walls 0, 1) are the whole's cut 4 dx beyond the planes,
+    // the same particles in the same order: more than the kernel support 2 h = 2.6 dx from
+    // every fluid particle (x, y > 0), so the fluid sees the same wall.
+    let margin = 4.0 * c.dx_m;
+    let table_and_mould = |w: &rheosph_engine::particles::Walls<3>, cut: bool| {
+        (0..w.x.len())
+            .filter(|&i| w.wall[i] < 2)
+            .map(|i| w.x[i])
+            .filter(|x| !cut || (x[0] >= -margin && x[1] >= -margin))
+            .collect::<Vec<_>>()
+    };
+    let kept = table_and_mould(&quarter.walls, false);
+    assert_eq!(kept, table_and_mould(&whole.walls, true));
+    assert!(2 * kept.len() < table_and_mould(&whole.walls, false).len());
+    assert!(2.0 * c.h_over_dx * c.dx_m < margin);
     match &c.walls[0].kind {
         WallShape::Disc(k) => assert_eq!(k.radius_m, Some(0.15)),
         k => panic!("table: {k:?}"),
@@ -221,8 +236,10 @@ fn coarse_flow_table_run_writes_the_spread() {
 /// spread (equivalent-area diameter) and the height at the axis agree within one particle
 /// spacing. A free-slip wall is a mirror only approximately (its particles carry the
 /// extrapolated pressure, not the mirrored fluid, and the mould's particles overlap the planes'
-/// where it crosses them), so the two are not identical. Measured: spread 113.5 mm (quarter)
-/// against 110.0 mm, height 43.8 against 46.0 mm; the quarter ran 3.3 times faster.
+/// where it crosses them), so the two are not identical. Measured (session 16, the table and
+/// mould cut to the quarter, gaps closed in the footprint): spread 117.3 mm in both, height
+/// 44.4 against 46.0 mm (session 15, before both: 113.5 against 110.0 mm, 43.8 against 46.0
+/// mm); the quarter ran 3.3 times faster.
 #[test]
 fn flow_table_quarter_matches_the_whole_cone() {
     let dx = 0.0075;

@@ -135,6 +135,14 @@ pub struct WallConfig {
     /// wall terms; the particles stay in place. Tangential to the wall; not with `motion`.
     #[serde(default)]
     pub surface_velocity_m_s: Option<Vec<f64>>,
+    /// Only the wall particles with every coordinate at or above this corner (m), e.g. a table
+    /// cut to the quarter of a run between symmetry planes (a corner a kernel support beyond
+    /// the planes, so that the fluid sees the same wall). Missing: unbounded.
+    #[serde(default)]
+    pub clip_min_m: Option<Vec<f64>>,
+    /// Only the wall particles with every coordinate at or below this corner (m).
+    #[serde(default)]
+    pub clip_max_m: Option<Vec<f64>>,
 }
 
 /// A `[[walls]]` entry as written: [`WallConfig`]'s keys with the shape keys beside `kind`
@@ -181,6 +189,10 @@ pub struct WallConfigToml {
     fluid_side: Option<FluidSide>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     stl: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    clip_min_m: Option<Vec<f64>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    clip_max_m: Option<Vec<f64>>,
 }
 
 impl TryFrom<WallConfigToml> for WallConfig {
@@ -235,6 +247,8 @@ impl TryFrom<WallConfigToml> for WallConfig {
             condition: t.condition,
             motion: t.motion,
             surface_velocity_m_s: t.surface_velocity_m_s,
+            clip_min_m: t.clip_min_m,
+            clip_max_m: t.clip_max_m,
         })
     }
 }
@@ -270,6 +284,8 @@ impl From<WallConfig> for WallConfigToml {
             condition: w.condition,
             motion: w.motion,
             surface_velocity_m_s: w.surface_velocity_m_s,
+            clip_min_m: w.clip_min_m,
+            clip_max_m: w.clip_max_m,
         }
     }
 }
@@ -532,6 +548,23 @@ fn panel_normal<const D: usize>(edges: &[Vector<D>]) -> Vector<D> {
     n / n.norm()
 }
 
+/// The clip box of wall `index` (`clip_min_m`, `clip_max_m`; a missing corner: unbounded); a
+/// corner that is not `D` finite numbers is pushed as a problem naming its key.
+fn clip_box<const D: usize>(
+    w: &WallConfig,
+    index: usize,
+    errs: &mut Vec<GeometryError>,
+) -> (Vector<D>, Vector<D>) {
+    let mut corner = |v: &Option<Vec<f64>>, key: &str, fill: f64| match v {
+        None => Vector::<D>::from_element(fill),
+        Some(_) => vec_key::<D>(v, &format!("walls[{index}].{key}"), errs)
+            .unwrap_or_else(|| Vector::<D>::from_element(fill)),
+    };
+    let lo = corner(&w.clip_min_m, "clip_min_m", f64::NEG_INFINITY);
+    let hi = corner(&w.clip_max_m, "clip_max_m", f64::INFINITY);
+    (lo, hi)
+}
+
 /// Builds all wall particles. Particles of later walls that coincide (within dx/4) with an
 /// earlier one are dropped, so walls may overlap at corners. A mesh's `stl` path is taken
 /// relative to the working folder ([`build_walls_in`] takes it relative to a case file's).
@@ -557,6 +590,7 @@ pub fn build_walls_in<const D: usize>(
     let mut out = Walls::<D>::default();
     let mut seen: HashSet<[i64; D]> = HashSet::new();
     for (wi, w) in walls.iter().enumerate() {
+        let (lo, hi) = clip_box::<D>(w, wi, &mut errs);
         for (x, n, depth) in wall_candidates(
             w,
             wi,
@@ -566,6 +600,9 @@ pub fn build_walls_in<const D: usize>(
             base_dir,
             &mut errs,
         ) {
+            if (0..D).any(|k| x[k] < lo[k] || x[k] > hi[k]) {
+                continue;
+            }
             let key: [i64; D] =
                 std::array::from_fn(|k| ((x[k] - lattice_origin[k]) / (0.25 * dx)).round() as i64);
             if !seen.insert(key) {
@@ -603,6 +640,8 @@ mod tests {
             condition: WallCondition::NoSlip,
             motion: None,
             surface_velocity_m_s: None,
+            clip_min_m: None,
+            clip_max_m: None,
         }
     }
 
@@ -643,6 +682,33 @@ mod tests {
             .normal
             .iter()
             .all(|n| (n - Vector::<2>::new(0.0, 1.0)).norm() < 1e-12));
+    }
+
+    /// A clip box keeps exactly the particles of the uncut wall that lie in it (same positions,
+    /// same order); a corner that is not `D` finite numbers is refused naming its key.
+    #[test]
+    fn a_clipped_wall_is_the_whole_wall_cut_to_the_box() {
+        let whole = build_walls::<2>(&[tank(&["+y"])], 0.1, &Vector::<2>::zeros(), 3).expect("w");
+        let cut = WallConfig {
+            clip_min_m: Some(vec![0.3, -1.0]),
+            clip_max_m: Some(vec![2.0, 0.2]),
+            ..tank(&["+y"])
+        };
+        let w = build_walls::<2>(&[cut], 0.1, &Vector::<2>::zeros(), 3).expect("walls");
+        let inside: Vec<Vector<2>> = whole
+            .x
+            .iter()
+            .filter(|x| x[0] >= 0.3 && x[1] <= 0.2)
+            .copied()
+            .collect();
+        assert!(!inside.is_empty() && inside.len() < whole.len());
+        assert_eq!(w.x, inside);
+        let bad = WallConfig {
+            clip_min_m: Some(vec![0.0, f64::NAN]),
+            ..tank(&[])
+        };
+        let e = build_walls::<2>(&[tank(&[]), bad], 0.1, &Vector::<2>::zeros(), 3).unwrap_err();
+        assert!(e.iter().any(|(k, _)| k == "walls[1].clip_min_m"), "{e:?}");
     }
 
     #[test]
