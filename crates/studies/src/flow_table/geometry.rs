@@ -87,6 +87,14 @@ pub struct FlowTableConfig {
     /// `drops = 0`), default true.
     #[serde(default = "d_true")]
     pub stop_when_at_rest: bool,
+    /// With drops: end the run, and measure the spread, when the drop cycles are over
+    /// ([`FlowTableConfig::end_of_drops_s`]: `drops_start_s + drops * drop_period_s`, 17 s by
+    /// default, the 15 drops in 15 s after the 2 s lift), default true. JIS R 5201 and EN
+    /// 1015-3 measure the spread right after the drops, not once the mortar is at rest; with
+    /// Table 2's slip yield stresses (1-2 Pa) a deposit keeps sliding on the table after the
+    /// drops and may never count as at rest. No effect without drops.
+    #[serde(default = "d_true")]
+    pub measure_after_drops: bool,
     /// `"full"` (default) or `"quarter"`: only the quarter x >= 0, y >= 0 of the mortar, between
     /// two free-slip symmetry planes at x = 0 and y = 0 that move with the table (the test is
     /// axisymmetric and the drops vertical); a quarter of the particles. The measures read the
@@ -172,6 +180,9 @@ pub struct FlowTableMeasure {
     pub rest_speed_m_s: f64,
     /// Whether the run ends at rest.
     pub stop_when_at_rest: bool,
+    /// When the run ends to measure after the drops (s); None: no drops, or
+    /// `measure_after_drops = false`.
+    pub measure_at_s: Option<f64>,
     /// Whether the run holds only the quarter x >= 0, y >= 0 ([`Symmetry::Quarter`]).
     pub quarter: bool,
 }
@@ -369,6 +380,12 @@ impl FlowTableConfig {
         })
     }
 
+    /// Time the drop cycles are over (s): `drops_start + drops * drop_period_s`; the lift's end
+    /// with no drops.
+    pub fn end_of_drops_s(&self) -> f64 {
+        self.drops_start() + self.drops as f64 * self.drop_period_s
+    }
+
     /// Magnitude of the case's gravity (m/s^2).
     pub fn gravity(case: &Case) -> f64 {
         case.gravity_m_s2.get(2).map_or(9.81, |z| z.abs())
@@ -383,6 +400,8 @@ impl FlowTableConfig {
             settle_from_s: self.last_landing_s(g),
             rest_speed_m_s: self.rest_speed_m_s,
             stop_when_at_rest: self.stop_when_at_rest,
+            measure_at_s: (self.drops > 0 && self.measure_after_drops)
+                .then(|| self.end_of_drops_s()),
             quarter: self.symmetry == Symmetry::Quarter,
         }
     }

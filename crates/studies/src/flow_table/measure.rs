@@ -1,5 +1,6 @@
 //! What a flow-table run measures at every output ([`FlowTableColumns`], the columns it adds to
-//! `timeseries.csv`) and its stop rule ([`FlowTableStop`]).
+//! `timeseries.csv`) and its stop rule ([`FlowTableStop`]: at the end of the drop cycles, when
+//! the standard measures the spread, or, without drops, when the deposit is at rest).
 //!
 //! The deposit's footprint: the fluid particles within [`FOOTPRINT_DX`] dx above the table's
 //! top (the table moves: its height at the output time comes from its motion law), projected
@@ -243,10 +244,12 @@ impl StudyColumns for FlowTableColumns {
     }
 }
 
-/// The stop rule (`flow_table.stop_when_at_rest`): from the last drop's landing (the lift's
-/// end with no drops) on, the run ends at the first output at which `spread_m` and
-/// `centre_height_m` have both changed by less than `rest_speed_m_s` times [`REST_WINDOW_S`]
-/// over the last [`REST_WINDOW_S`].
+/// The stop rule. With drops (`flow_table.measure_after_drops`), the run ends at the first
+/// output at or after the end of the drop cycles, when the standard measures the spread. And
+/// (`flow_table.stop_when_at_rest`) from the last drop's landing (the lift's end with no
+/// drops) on, it ends at the first output at which `spread_m` and `centre_height_m` have both
+/// changed by less than `rest_speed_m_s` times [`REST_WINDOW_S`] over the last
+/// [`REST_WINDOW_S`].
 #[derive(Clone, Debug)]
 pub struct FlowTableStop {
     /// The measurement.
@@ -265,18 +268,23 @@ impl FlowTableStop {
     }
 }
 
-impl RunObserver for FlowTableStop {
-    fn output(&mut self, obs: &Observation<'_>) -> Control {
+impl FlowTableStop {
+    /// The verdict at an output at `t` (s) with spread `s` and centre height `h` (m): the drops
+    /// are over ([`FlowTableMeasure::measure_at_s`]), or the deposit is at rest.
+    pub fn verdict(&mut self, t: f64, s: f64, h: f64) -> Control {
         let m = &self.measure;
-        let r = obs.row;
-        if !m.stop_when_at_rest || r.time_s < m.settle_from_s - 1e-9 {
+        if let Some(end) = m.measure_at_s {
+            if t >= end - 1e-9 {
+                return Control::Stop(format!(
+                    "the drops are over at {} s: the spread is measured (JIS R 5201, EN 1015-3)",
+                    crate::format::num(t, 3)
+                ));
+            }
+        }
+        if !m.stop_when_at_rest || t < m.settle_from_s - 1e-9 {
             return Control::Continue;
         }
-        let (Some(&s), Some(&h)) = (r.extra.first(), r.extra.get(4)) else {
-            return Control::Continue;
-        };
-        self.history.push((r.time_s, s, h));
-        let t = r.time_s;
+        self.history.push((t, s, h));
         let Some(&(t0, s0, h0)) = self
             .history
             .iter()
@@ -296,6 +304,16 @@ impl RunObserver for FlowTableStop {
             ));
         }
         Control::Continue
+    }
+}
+
+impl RunObserver for FlowTableStop {
+    fn output(&mut self, obs: &Observation<'_>) -> Control {
+        let r = obs.row;
+        let (Some(&s), Some(&h)) = (r.extra.first(), r.extra.get(4)) else {
+            return Control::Continue;
+        };
+        self.verdict(r.time_s, s, h)
     }
 }
 
@@ -480,6 +498,65 @@ mod tests {
                 "{a:?} {b:?}"
             );
         }
+    }
+
+    fn stop_of(drops: bool) -> FlowTableStop {
+        FlowTableStop::new(FlowTableMeasure {
+            dx_m: 0.005,
+            table_motion: None,
+            settle_from_s: 16.25,
+            rest_speed_m_s: 0.002,
+            stop_when_at_rest: true,
+            measure_at_s: drops.then_some(17.0),
+            quarter: true,
+        })
+    }
+
+    /// With drops, a deposit still sliding at 4 mm/s after the last landing (16.25 s) ends the
+    /// run at the end of the drop cycles (17 s), not before; without drops the same deposit
+    /// runs on, and a deposit whose spread and height change by under 2 mm/s over 0.2 s ends
+    /// it at rest (at the first output where the 0.2 s window holds under 0.4 mm).
+    #[test]
+    fn the_run_ends_when_the_drops_are_over_or_at_rest() {
+        let creep = |t: f64| 0.2 + 0.004 * t;
+        for drops in [true, false] {
+            let mut stop = stop_of(drops);
+            let mut ended = None;
+            for k in 300..400 {
+                let t = 0.05 * k as f64;
+                if let Control::Stop(why) = stop.verdict(t, creep(t), 0.02) {
+                    ended = Some((t, why));
+                    break;
+                }
+            }
+            match (drops, ended) {
+                (true, Some((t, why))) => {
+                    assert!(
+                        (t - 17.0).abs() < 1e-9 && why.contains("drops are over"),
+                        "{why}"
+                    )
+                }
+                (false, None) => {}
+                (d, e) => panic!("drops {d}: {e:?}"),
+            }
+        }
+        let mut stop = stop_of(false);
+        let mut ended = None;
+        for k in 300..400 {
+            let t = 0.05 * k as f64;
+            // Sliding at 4 mm/s until 17.5 s, then at 1 mm/s.
+            let s = 0.2 + 0.004 * t.min(17.5) + 0.001 * (t - 17.5).max(0.0);
+            if let Control::Stop(why) = stop.verdict(t, s, 0.02) {
+                ended = Some((t, why));
+                break;
+            }
+        }
+        let (t, why) = ended.expect("at rest");
+        // Over [17.45, 17.65]: 0.05 s at 4 mm/s and 0.15 s at 1 mm/s, 0.35 mm < 0.4 mm.
+        assert!(
+            (t - 17.65).abs() < 1e-9 && why.contains("at rest"),
+            "{t} {why}"
+        );
     }
 
     /// An elongated deposit: the mean of the two extents.

@@ -345,9 +345,11 @@ pub fn write_report(
          spread is the mean of the deposit's extents along x and along y, taken on the \
          particles within 3 particle spacings of the table (the largest connected patch, so a \
          splash does not count); the equivalent-area diameter is also given. Particle spacing \
-         dx = {} mm; a spread is resolved to about one dx. A run ends when the spread and the \
-         height at the centre have changed by less than 2 mm/s over 0.2 s after the last drop, \
-         or at its end time.\n",
+         dx = {} mm; each extent runs from the outer edge of the outermost particle on one \
+         side to that on the other. A run ends, and its spread is taken, when the 15 drop \
+         cycles are over (17 s: JIS R 5201 and EN 1015-3 measure the spread right after the \
+         drops), or earlier when the spread and the height at the centre have changed by less \
+         than 2 mm/s over 0.2 s after the last drop.\n",
         if runs.iter().any(|r| r.quarter) {
             "Only the quarter x >= 0, y >= 0 of the mortar is simulated, between two smooth \
              symmetry planes that move with the table (the test is axisymmetric and its motions \

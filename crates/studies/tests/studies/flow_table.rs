@@ -187,8 +187,9 @@ fn flow_table_bad_keys_are_refused_by_name() {
     assert!(e.contains("no_such_key"), "{e}");
 }
 
-/// A very coarse run (dx 10 mm, a fast lift, one drop, 0.6 s) writes the spread columns at
-/// every output and `final_spread_m` in `summary.json`.
+/// A very coarse run (dx 10 mm, a fast lift to 0.2 s, one drop in a 0.3 s cycle) writes the
+/// spread columns at every output and `final_spread_m` in `summary.json`, and ends when the
+/// drop cycle is over (0.5 s), before its end time (0.6 s).
 #[test]
 fn coarse_flow_table_run_writes_the_spread() {
     let cf = with(
@@ -199,11 +200,13 @@ fn coarse_flow_table_run_writes_the_spread() {
             "flow_table.lift_speed_m_s=0.5",
             "flow_table.drops=1",
             "flow_table.drop_rise_s=0.1",
+            "flow_table.drop_period_s=0.3",
         ],
     )
     .expect("parses");
     let dir = out_dir("flow-table-coarse");
     let s = run_file(&cf, &dir, Some(1));
+    assert!((s.final_time_s - 0.5).abs() < 1e-9, "{}", s.final_time_s);
     let csv = std::fs::read_to_string(dir.join("timeseries.csv")).expect("csv");
     let header = csv.lines().next().unwrap_or("");
     for c in [
