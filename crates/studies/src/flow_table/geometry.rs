@@ -90,9 +90,11 @@ pub struct FlowTableConfig {
     /// With drops: end the run, and measure the spread, when the drop cycles are over
     /// ([`FlowTableConfig::end_of_drops_s`]: `drops_start_s + drops * drop_period_s`, 17 s by
     /// default, the 15 drops in 15 s after the 2 s lift), default true. JIS R 5201 and EN
-    /// 1015-3 measure the spread right after the drops, not once the mortar is at rest; with
-    /// Table 2's slip yield stresses (1-2 Pa) a deposit keeps sliding on the table after the
-    /// drops and may never count as at rest. No effect without drops.
+    /// 1015-3 measure the spread right after the drops, not once the mortar is at rest; and a
+    /// deposit of these models keeps creeping after the drops (Eq. 19's pre-failure line and
+    /// the regularised Bingham plateau are viscous, and Table 2's slip yield stresses of 0.2-2
+    /// Pa barely hold it on the table), so it may never count as at rest. No effect without
+    /// drops.
     #[serde(default = "d_true")]
     pub measure_after_drops: bool,
     /// `"full"` (default) or `"quarter"`: only the quarter x >= 0, y >= 0 of the mortar, between
