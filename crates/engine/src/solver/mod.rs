@@ -349,11 +349,26 @@ impl<const D: usize> Simulation<D> {
             return;
         }
         s.walls.a.resize(s.walls.len(), Vector::<D>::zeros());
+        // Each wall's law once (a repeated segment law searches its segments), then its
+        // particles.
+        let states: Vec<Option<[Vector<D>; 3]>> = s
+            .wall_motion
+            .iter()
+            .map(|m| {
+                m.as_ref().map(|m| {
+                    [
+                        m.displacement(t_s),
+                        m.velocity_at(t_s),
+                        m.acceleration_at(t_s),
+                    ]
+                })
+            })
+            .collect();
         for w in 0..s.walls.len() {
-            if let Some(m) = &s.wall_motion[s.walls.wall[w] as usize] {
-                s.walls.x[w] = s.walls.x0[w] + m.displacement(t_s);
-                s.walls.v[w] = m.velocity_at(t_s);
-                s.walls.a[w] = m.acceleration_at(t_s);
+            if let Some([d, v, a]) = states[s.walls.wall[w] as usize] {
+                s.walls.x[w] = s.walls.x0[w] + d;
+                s.walls.v[w] = v;
+                s.walls.a[w] = a;
             }
         }
     }
