@@ -321,6 +321,14 @@ impl RunObserver for FlowTableStop {
 mod tests {
     use super::*;
 
+    /// The particles of `p` in the quarter x > 0, y > 0.
+    fn quarter_of(p: &[[f64; 3]]) -> Vec<[f64; 3]> {
+        p.iter()
+            .filter(|x| x[0] > 0.0 && x[1] > 0.0)
+            .copied()
+            .collect()
+    }
+
     /// Lattice nodes `(i + 1/2) dx` within a disc of diameter `d`, `layers` deep above `z0`.
     fn disc(d: f64, dx: f64, layers: usize, z0: f64, cx: f64) -> Vec<[f64; 3]> {
         let n = (d / dx).ceil() as i64 + 2;
@@ -385,11 +393,7 @@ mod tests {
     fn a_mirrored_quarter_measures_as_the_whole_disc() {
         let dx = 0.005;
         let p = disc(0.2, dx, 2, 0.0, 0.0);
-        let q: Vec<[f64; 3]> = p
-            .iter()
-            .filter(|x| x[0] > 0.0 && x[1] > 0.0)
-            .copied()
-            .collect();
+        let q = quarter_of(&p);
         assert_eq!(4 * q.len(), p.len());
         let m = mirror_quarter(&q);
         assert_eq!(m.len(), p.len());
@@ -445,11 +449,7 @@ mod tests {
         assert!((r.spread_y_m - span - dx).abs() < 1e-12, "{r:?}");
         let square = (4.0 * span * span / std::f64::consts::PI).sqrt();
         assert!((r.spread_area_m - square).abs() <= dx, "{r:?} vs {square}");
-        let q: Vec<[f64; 3]> = p
-            .iter()
-            .filter(|x| x[0] > 0.0 && x[1] > 0.0)
-            .copied()
-            .collect();
+        let q = quarter_of(&p);
         let rq = deposit_quarter(&q, 0.0, dx);
         assert!((rq.spread_m - span - dx).abs() < 1e-12, "{rq:?}");
         assert!(
@@ -472,11 +472,7 @@ mod tests {
     fn the_extent_moves_with_the_outermost_particles() {
         let dx = 0.005;
         let p = disc(0.2, dx, 1, 0.0, 0.0);
-        let q: Vec<[f64; 3]> = p
-            .iter()
-            .filter(|x| x[0] > 0.0 && x[1] > 0.0)
-            .copied()
-            .collect();
+        let q = quarter_of(&p);
         let stretch = |v: &[[f64; 3]]| -> Vec<[f64; 3]> {
             v.iter().map(|x| [1.01 * x[0], 1.01 * x[1], x[2]]).collect()
         };
