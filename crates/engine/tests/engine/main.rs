@@ -1,6 +1,7 @@
 //! Integration tests of the engine through its public API (one test binary, one module per
 //! subject).
 mod case_fuzz;
+mod doc_defaults;
 mod outflow;
 mod sigma_n;
 mod sph_corrections;
