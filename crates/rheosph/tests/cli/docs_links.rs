@@ -3,7 +3,8 @@
 //! Two kinds of reference are checked, outside fenced code blocks:
 //! - markdown links `[text](target)` with a relative target: the file or folder must exist
 //!   (relative to the document), and an `#anchor` into a Markdown file must be one of its
-//!   headings (GitHub's anchors: lower case, punctuation dropped, spaces as `-`);
+//!   headings (GitHub's anchors: lower case, punctuation dropped, spaces as `-`) or an
+//!   explicit `<a id="...">`;
 //! - backticked tokens that look like repository paths: a `/` in them and either a known file
 //!   extension or a first component that is a top-level folder (`crates/`, `cases/`, `docs/`,
 //!   `scripts/`). They must exist relative to the repository root, the document, or a crate
@@ -74,12 +75,23 @@ fn slug(heading: &str) -> String {
         .collect()
 }
 
-/// The anchors of a Markdown file's headings (a repeated heading gets `-1`, `-2`, ...).
+/// The anchors of a Markdown file: its headings' (a repeated heading gets `-1`, `-2`, ...) and
+/// the explicit `<a id="...">` / `<a name="...">` ones.
 fn anchors(path: &Path) -> Vec<String> {
     let text = std::fs::read_to_string(path).unwrap_or_default();
     let mut seen: HashMap<String, usize> = HashMap::new();
     let mut out = Vec::new();
     for line in prose(&text).lines() {
+        for mark in ["<a id=\"", "<a name=\""] {
+            let mut rest = line;
+            while let Some(i) = rest.find(mark) {
+                rest = &rest[i + mark.len()..];
+                if let Some(j) = rest.find('"') {
+                    out.push(rest[..j].to_string());
+                    rest = &rest[j..];
+                }
+            }
+        }
         let t = line.trim_start();
         if t.starts_with('#') {
             let s = slug(t.trim_start_matches('#'));
