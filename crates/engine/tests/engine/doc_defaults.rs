@@ -93,7 +93,9 @@ fn cells(line: &str) -> Option<Vec<String>> {
 
 /// The rows (key, default cell) of the first table after the heading `name`.
 fn table_of(doc: &str, name: &str) -> Vec<(String, String)> {
-    let mut lines = doc.lines().skip_while(|l| heading(l).as_deref() != Some(name));
+    let mut lines = doc
+        .lines()
+        .skip_while(|l| heading(l).as_deref() != Some(name));
     assert!(
         lines.next().is_some(),
         "docs/case-format.md has no section `{name}`"
@@ -187,8 +189,9 @@ fn case_json(text: &str) -> Value {
 }
 
 fn at<'a>(v: &'a Value, path: &[&str]) -> &'a Value {
-    path.iter()
-        .fold(v, |v, k| v.get(k).unwrap_or_else(|| panic!("no `{k}` in {path:?}")))
+    path.iter().fold(v, |v, k| {
+        v.get(k).unwrap_or_else(|| panic!("no `{k}` in {path:?}"))
+    })
 }
 
 /// Checks one serialised case against the documented tables; returns the number of keys
@@ -202,7 +205,10 @@ fn check(doc: &str, code: &Value, label: &str) -> (usize, Vec<String>) {
         for (key, cell) in &rows {
             let Some(value) = table.get(key) else {
                 // A key the code does not serialise when unset (skipped when empty).
-                if !matches!(documented(cell), Documented::NotALiteral | Documented::Unset) {
+                if !matches!(
+                    documented(cell),
+                    Documented::NotALiteral | Documented::Unset
+                ) {
                     problems.push(format!(
                         "{label}: `{section}` `{key}` is documented with default {cell} but the code has no such key"
                     ));

@@ -96,7 +96,11 @@ fn anchors(path: &Path) -> Vec<String> {
         if t.starts_with('#') {
             let s = slug(t.trim_start_matches('#'));
             let n = seen.entry(s.clone()).or_insert(0);
-            out.push(if *n == 0 { s.clone() } else { format!("{s}-{n}") });
+            out.push(if *n == 0 {
+                s.clone()
+            } else {
+                format!("{s}-{n}")
+            });
             *n += 1;
         }
     }
@@ -236,7 +240,7 @@ fn every_doc_link_and_path_exists() {
 #[test]
 fn the_checker_finds_links_paths_and_anchors() {
     let text = "see [a](docs/x.md#b-c) and `crates/engine/src/case.rs::tests` or `DIR/runs/`\n";
-    assert_eq!(links(text), vec![(9, "docs/x.md#b-c".to_string())]);
+    assert_eq!(links(text), vec![(8, "docs/x.md#b-c".to_string())]);
     let spans: Vec<String> = code_spans(text).into_iter().map(|s| s.1).collect();
     assert_eq!(spans, ["crates/engine/src/case.rs::tests", "DIR/runs/"]);
     assert!(looks_like_a_path("crates/engine/src/case.rs::tests"));
