@@ -234,7 +234,8 @@ pub struct SphConfig {
     pub implicit: ImplicitConfig,
 }
 
-/// `[sph] scheme`: how a step is integrated.
+/// `[sph] scheme`: how a step is integrated; each value is bound to its integrator by one line
+/// of `solver::integrators` (docs/architecture.md "How to add an integrator").
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Deserialize, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Scheme {
@@ -243,8 +244,11 @@ pub enum Scheme {
     ExplicitWcsph,
     /// The same weakly compressible pressure, with the viscous force and the wall slip law
     /// integrated implicitly (backward Euler, conjugate gradient): no viscous time-step limit
-    /// (`crates/engine/src/solver/implicit/`).
+    /// (`crates/engine/src/solver/integrators/implicit/`).
     Implicit,
+    /// The toy symplectic Euler of `solver/integrators/forward_euler_toy.rs` (unit tests only).
+    #[cfg(test)]
+    ForwardEulerToy,
 }
 
 /// `[sph.implicit]`: convergence controls of the implicit scheme, all with safe defaults.

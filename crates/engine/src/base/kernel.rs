@@ -6,6 +6,16 @@
 
 use std::f64::consts::PI;
 
+/// The regularisation of the SPH pair denominators `r^2 + eta^2` of Eqs. 12 and 25 and the
+/// Morris viscous term, `eta^2 = PAIR_EPSILON h^2` (Monaghan 1992): keeps them finite as two
+/// particles meet.
+pub const PAIR_EPSILON: f64 = 0.01;
+
+/// `eta^2 = PAIR_EPSILON h^2` (m^2) for the smoothing length `h` (m).
+pub fn pair_eta2(h: f64) -> f64 {
+    PAIR_EPSILON * h * h
+}
+
 /// A radially symmetric SPH smoothing kernel `W(r, h)` in `D` dimensions.
 pub trait Kernel: Send + Sync {
     /// The smoothing length `h` (m).

@@ -86,7 +86,7 @@ pub(crate) fn momentum_as<const D: usize, const PERIODIC: bool>(
 ) {
     let rc2 = ctx.kernel.support_radius().powi(2);
     let h = ctx.kernel.smoothing_length();
-    let eta2 = 0.01 * h * h;
+    let eta2 = crate::base::kernel::pair_eta2(h);
     let alpha_h = ctx.alpha * h;
     let wall_mass_factor = ctx.dx.powi(D as i32);
     let contact_area = ctx.dx.powi(D as i32 - 1);

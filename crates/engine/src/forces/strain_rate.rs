@@ -80,7 +80,7 @@ pub(crate) fn strain_and_stress_as<const D: usize, const PERIODIC: bool>(
 ) {
     let rc2 = ctx.kernel.support_radius().powi(2);
     let h = ctx.kernel.smoothing_length();
-    let eta2 = 0.01 * h * h;
+    let eta2 = crate::base::kernel::pair_eta2(h);
     // Density diffusion (Molteni & Colagrossi 2009 with the hydrostatic part removed,
     // Fourtakas et al. 2019): drho_i += 2 delta h c0 sum_j V_j (rho_j - rho_i - rho^H_ji)
     // (-r_ij . grad_i W_ij) / (r_ij^2 + 0.01 h^2), rho^H_ji = -rho_i g . r_ij / c_i^2 the
@@ -258,7 +258,7 @@ pub fn velocity_gradient<const D: usize>(
             m -= (r * vol) * gw.transpose();
         }
         let vr = vij.dot(&r);
-        mu_max = mu_max.max((h * vr / (r2 + 0.01 * h * h)).abs());
+        mu_max = mu_max.max((h * vr / (r2 + crate::base::kernel::pair_eta2(h))).abs());
     }
     add_wall_strain::<D, true>(
         ctx,

@@ -1,12 +1,13 @@
-//! The solver state and one time step, reading like the paper's pipeline:
-//! walls move -> neighbour lists (rebuilt when needed) -> force evaluation at n (EOS, strain
-//! rate, rheology, continuity, momentum) -> time step (Eqs. 24-25 + viscous limit) -> predictor
-//! (Eq. 21) -> force evaluation at n+1/2 -> corrector (Eqs. 22-23) -> rheology state update
-//! (Eq. 26) -> health checks.
+//! The solver state and its time step. A step reads like the paper's pipeline: walls move ->
+//! neighbour lists (rebuilt when needed) -> force evaluation (EOS, strain rate, rheology,
+//! continuity, momentum; [`Simulation::evaluate`]) -> time step (Eqs. 24-25 + viscous limit)
+//! -> the integrator of `sph.scheme` moves the particles ([`integrators`]; the
+//! predictor-corrector of Eqs. 21-23 evaluates the forces again at `n+1/2`) -> rheology state
+//! update (Eq. 26) -> health checks. The building blocks every integrator composes are in
+//! [`step`].
 
 use crate::base::dim::Vector;
 use crate::base::kernel::Kernel;
-use crate::case::{PressureScheme, Scheme};
 use crate::forces::free_surface::{free_surface, Moments};
 use crate::forces::{
     gather_strain_neighbours, momentum, strain_and_stress, wall_pressure, ForceContext,
@@ -15,8 +16,9 @@ use crate::forces::{
 use crate::particles::neighbours::{CellGrid, NeighbourList};
 use crate::particles::{reorder, Derived};
 use crate::setup::Setup;
-use crate::solver::explicit::{correct, predict, StepStart};
-use crate::solver::implicit::{ImplicitSolver, SolveStats};
+use crate::solver::implicit::SolveStats;
+use crate::solver::integrators::{Detached, Integrator, Treatment, Treatments};
+use crate::solver::step::{Reorder, StepStart};
 use crate::solver::timestep::{choose, limits, DtLimit, Limits};
 use rayon::prelude::*;
 use std::fmt;
@@ -66,7 +68,7 @@ pub struct Simulation<const D: usize> {
     pub derived: Vec<Derived<D>>,
     /// Accelerations of the last force evaluation (m/s^2).
     pub acc: Vec<Vector<D>>,
-    xsph: Vec<Vector<D>>,
+    pub(crate) xsph: Vec<Vector<D>>,
     shift: Vec<Vector<D>>,
     scratch: ForceScratch<D>,
     /// Normal stress on the shear plane per particle (Pa).
@@ -106,8 +108,10 @@ pub struct Simulation<const D: usize> {
     pub bounds: HealthBounds,
     /// Fluid particles and their mass (kg) at the start ([`Self::removed`]).
     initial_fluid: (usize, f64),
-    /// The implicit scheme's solver state (`scheme = "implicit"` only).
-    pub(crate) implicit: Option<Box<ImplicitSolver<D>>>,
+    /// The time integrator of `sph.scheme` ([`integrators`]), with its own state.
+    integrator: Box<dyn Integrator<D>>,
+    /// Which forces the integrator solves for itself (its [`Integrator::treatments`]).
+    treatments: Treatments,
     /// Which fluid particles are at a free surface, at the last force evaluation
     /// (`sph.tension = "clip-surface"` only; empty otherwise).
     pub(crate) surface: Vec<bool>,
@@ -122,6 +126,8 @@ impl<const D: usize> Simulation<D> {
         let list_radius = setup.kernel.support_radius() + skin;
         let grid_f = CellGrid::new(&setup.domain, list_radius)?;
         let grid_w = CellGrid::new(&setup.domain, list_radius)?;
+        let integrator = integrators::build::<D>(&setup.params);
+        let treatments = integrator.treatments();
         let mut sim = Self {
             derived: vec![Derived::default(); n],
             acc: vec![Vector::<D>::zeros(); n],
@@ -155,14 +161,12 @@ impl<const D: usize> Simulation<D> {
             rebuilds: 0,
             bounds: setup.params.health,
             initial_fluid: (n, setup.fluid.mass.iter().sum()),
-            implicit: None,
+            integrator,
+            treatments,
             surface: Vec::new(),
             setup,
         };
-        if sim.setup.params.scheme == Scheme::Implicit {
-            sim.implicit = Some(Box::new(ImplicitSolver::new()));
-        }
-        sim.rebuild(true);
+        sim.rebuild(Reorder::SortByCell);
         sim.update_sigma_n();
         sim.evaluate();
         let (dt, lim) = sim.dt_from(&sim.current_limits());
@@ -194,10 +198,10 @@ impl<const D: usize> Simulation<D> {
     }
 
     /// Rebuilds the neighbour lists at the current positions (sorting the particles by cell
-    /// first when `reorder`) and takes them as the Verlet reference.
-    pub fn rebuild(&mut self, reorder: bool) {
+    /// first with [`Reorder::SortByCell`]) and takes them as the Verlet reference.
+    pub fn rebuild(&mut self, reorder: Reorder) {
         let s = &mut self.setup;
-        if reorder {
+        if reorder == Reorder::SortByCell {
             // Sort particles by cell for memory locality (deterministic counting sort).
             self.grid_f.bin(&s.fluid.x);
             let order: Vec<u32> = self.grid_f.sorted().to_vec();
@@ -264,7 +268,8 @@ impl<const D: usize> Simulation<D> {
             scratch: _,
             wall_p: _,
             start: _,
-            implicit: _,
+            integrator: _,
+            treatments: _,
             surface: _,
             // From the case.
             list_radius: _,
@@ -295,7 +300,7 @@ impl<const D: usize> Simulation<D> {
         }
         let x = std::mem::replace(&mut self.setup.fluid.x, x_ref);
         let wx = std::mem::replace(&mut self.setup.walls.x, wx_ref);
-        self.rebuild(false);
+        self.rebuild(Reorder::KeepOrder);
         self.setup.fluid.x = x;
         self.setup.walls.x = wx;
         Ok(())
@@ -386,13 +391,7 @@ impl<const D: usize> Simulation<D> {
         };
         let ctx = ForceContext {
             surface: &self.surface,
-            ..force_context(
-                s,
-                s.params.viscous_operator,
-                dt_s,
-                self.implicit.is_none(),
-                !self.pressure_implicit(),
-            )
+            ..force_context(s, s.params.viscous_operator, dt_s, self.treatments)
         };
         let sc = &mut self.scratch;
         sc.resize(s.fluid.len(), self.fluid_fluid.pairs());
@@ -480,8 +479,22 @@ impl<const D: usize> Simulation<D> {
     /// Whether the pressure is integrated implicitly (`scheme = "implicit"` with
     /// `sph.implicit.pressure = "implicit"`).
     pub fn pressure_implicit(&self) -> bool {
-        self.setup.params.scheme == Scheme::Implicit
-            && self.setup.params.implicit.pressure == PressureScheme::Implicit
+        self.treatments.pressure == Treatment::Implicit
+    }
+
+    /// Which forces the integrator solves for itself.
+    pub fn treatments(&self) -> Treatments {
+        self.treatments
+    }
+
+    /// Advances one step, never past `t_max_s`, with the integrator of `sph.scheme`. On a
+    /// failed solve or health check the state is rolled back to the start of the step (the
+    /// last good state) and the divergence returned.
+    pub fn step(&mut self, t_max_s: f64) -> Result<(), Divergence> {
+        let mut integrator = std::mem::replace(&mut self.integrator, Box::new(Detached));
+        let out = integrator.step(self, t_max_s);
+        self.integrator = integrator;
+        out
     }
 
     pub(crate) fn dt_from(&self, lim: &Limits) -> (f64, DtLimit) {
@@ -504,7 +517,7 @@ impl<const D: usize> Simulation<D> {
             &self.derived,
             &s.fluid.rho,
         );
-        if self.implicit.is_some() {
+        if self.treatments.viscosity == Treatment::Implicit {
             // The viscous force is implicit: no viscous diffusion limit.
             l.viscous_s = f64::INFINITY;
         }
@@ -543,192 +556,10 @@ impl<const D: usize> Simulation<D> {
         l
     }
 
-    /// Advances one step, never past `t_max_s`. On a failed health check the state is rolled
-    /// back to the start of the step (the last good state) and the divergence returned.
-    pub fn step(&mut self, t_max_s: f64) -> Result<(), Divergence> {
-        if self.pressure_implicit() {
-            return self.step_implicit_pressure(t_max_s);
-        }
-        let t0 = self.time_s;
-        self.begin_step(t0);
-        let dt = self.choose_step(t0, t_max_s)?;
-        {
-            let s = &mut self.setup;
-            self.start.save(&s.fluid.x, &s.fluid.v, &s.fluid.rho);
-            let der = &self.derived;
-            predict(
-                &self.start,
-                dt,
-                &self.acc,
-                |i| der[i].drho,
-                &self.xsph,
-                &s.domain,
-                &mut s.fluid.x,
-                &mut s.fluid.v,
-                &mut s.fluid.rho,
-            );
-        }
-        self.move_walls(t0 + 0.5 * dt);
-        if self.lists_stale() {
-            self.rebuild(false);
-        }
-        self.evaluate();
-        {
-            let s = &mut self.setup;
-            let der = &self.derived;
-            correct(
-                &self.start,
-                dt,
-                &self.acc,
-                |i| der[i].drho,
-                &self.xsph,
-                &s.domain,
-                &mut s.fluid.x,
-                &mut s.fluid.v,
-                &mut s.fluid.rho,
-            );
-            // Rheology state (VGM failure and contact angle, Eq. 26) with the half-step rates
-            // (the implicit scheme does it after its viscous solve; state-less models skip it).
-            let rh = &s.rheology;
-            let sig = &self.sigma_n;
-            if self.implicit.is_none() && rh.has_state() {
-                s.fluid
-                    .state
-                    .par_iter_mut()
-                    .enumerate()
-                    .for_each(|(i, st)| {
-                        rh.advance(st, der[i].gamma_dot, sig[i], dt);
-                    });
-            }
-        }
-        let mut failed = None;
-        if self.implicit.is_some() {
-            // Implicit viscosity (and Murata slip) over the whole step at x^{n+1}.
-            self.move_walls(t0 + dt);
-            if self.lists_stale() {
-                self.rebuild(false);
-            }
-            failed = self.implicit_viscosity(dt).err();
-        }
-        self.finish_step(t0, dt, failed)
-    }
-
-    /// Start of a step at `t0`: walls placed, lists rebuilt when stale, sigma_n and the rates
-    /// at `n` (always re-evaluated: the last step may have moved walls or particles).
-    pub(crate) fn begin_step(&mut self, t0: f64) {
-        self.move_walls(t0);
-        if self.lists_stale() {
-            self.rebuild(true);
-        }
-        self.update_sigma_n();
-        self.evaluate();
-    }
-
-    /// The step from the limits of the last evaluation, never past `t_max_s` (and without a
-    /// sliver before it); records it and its limit. Fails below the time-step floor.
-    pub(crate) fn choose_step(&mut self, t0: f64, t_max_s: f64) -> Result<f64, Divergence> {
-        // Steps also land on the changes of the wall motion laws (segment ends, table rows;
-        // not the constant-velocity stop, as before these laws): a velocity jump then falls
-        // between two steps.
-        let t_max_s = self
-            .setup
-            .wall_motion
-            .iter()
-            .flatten()
-            .filter_map(|m| m.next_change_after(t0))
-            .fold(t_max_s, f64::min);
-        let lim = self.current_limits();
-        let (mut dt, mut which) = self.dt_from(&lim);
-        self.last_limits = lim;
-        self.natural_dt = (dt, which);
-        if dt.is_nan() || dt < self.bounds.dt_floor_s {
-            return Err(self.divergence(format!(
-                "time step {dt:.3e} s fell below the floor {:.1e} s (limits: force {:.3e}, courant {:.3e}, viscous {:.3e} s)",
-                self.bounds.dt_floor_s, lim.force_s, lim.courant_s, lim.viscous_s
-            ), None));
-        }
-        if t0 + dt > t_max_s {
-            dt = (t_max_s - t0).max(0.0);
-            which = DtLimit::Output;
-        } else if t0 + 1.5 * dt > t_max_s {
-            // Avoid a sliver of a step before the target.
-            dt = 0.5 * (t_max_s - t0);
-            which = DtLimit::Output;
-        }
-        self.dt_s = dt;
-        self.dt_limit = which;
-        Ok(dt)
-    }
-
-    /// End of a step from `t0` of length `dt`: the clock advances, and on a failed solve
-    /// (`failed`) or health check the state is rolled back to the start of the step (the last
-    /// good state) and the divergence returned.
-    pub(crate) fn finish_step(
-        &mut self,
-        t0: f64,
-        dt: f64,
-        failed: Option<Divergence>,
-    ) -> Result<(), Divergence> {
-        self.time_s = t0 + dt;
-        self.step += 1;
-        self.move_walls(self.time_s);
-        if failed.is_none() && self.setup.params.shifting > 0.0 {
-            self.shift_particles(dt);
-        }
-        let health = match failed {
-            Some(e) => Err(e),
-            None => self.check_health(),
-        };
-        if let Err(e) = health {
-            let s = &mut self.setup;
-            s.fluid.x.copy_from_slice(&self.start.x);
-            s.fluid.v.copy_from_slice(&self.start.v);
-            s.fluid.rho.copy_from_slice(&self.start.rho);
-            self.time_s = t0;
-            self.step -= 1;
-            self.move_walls(t0);
-            return Err(e);
-        }
-        if self.bounds.remove_leaving {
-            self.remove_leaving();
-        }
-        Ok(())
-    }
-
-    /// Particle shifting at the end of a step of `dt` (`sph.shifting`, [`crate::forces::shifting`]):
-    /// positions only, on the lists of the step (their skin covers the shift; the next step's
-    /// staleness check sees it).
-    fn shift_particles(&mut self, dt: f64) {
-        let mut shift = std::mem::take(&mut self.shift);
-        shift.resize(self.setup.fluid.len(), Vector::<D>::zeros());
-        crate::forces::shifting::shifts(
-            &self.moments(),
-            self.setup.params.shifting,
-            dt,
-            &mut shift,
-        );
-        self.shift = shift;
-        let s = &mut self.setup;
-        let domain = &s.domain;
-        s.fluid
-            .x
-            .par_iter_mut()
-            .zip(self.shift.par_iter())
-            .for_each(|(x, d)| {
-                *x += d;
-                domain.wrap(x);
-            });
-    }
-
     /// The pressure (Pa) of the last implicit pressure solve, per fluid particle in the current
     /// order (`None` without the implicit pressure or before its first step).
     pub fn last_pressure_solution(&self) -> Option<&[f64]> {
-        match &self.implicit {
-            Some(sv) if self.pressure_implicit() && !sv.pressure.p.is_empty() => {
-                Some(&sv.pressure.p)
-            }
-            _ => None,
-        }
+        self.integrator.pressure_solution()
     }
 
     /// Kernel factors of the fluid-fluid pairs of the last force evaluation (aligned with the
@@ -739,7 +570,7 @@ impl<const D: usize> Simulation<D> {
 
     /// Iterations and residuals of the last step's solves (zeros for the explicit scheme).
     pub fn solve_stats(&self) -> SolveStats {
-        self.implicit.as_ref().map(|s| s.stats).unwrap_or_default()
+        self.integrator.solve_stats()
     }
 
     pub(crate) fn divergence(&self, what: String, particle: Option<usize>) -> Divergence {
@@ -842,24 +673,24 @@ impl<const D: usize> Simulation<D> {
         reorder(&mut self.acc, &keep);
         reorder(&mut self.xsph, &keep);
         reorder(&mut self.shift, &keep);
-        self.rebuild(true);
+        self.rebuild(Reorder::SortByCell);
         true
     }
 }
 
-pub mod explicit;
-pub mod implicit;
+pub mod integrators;
 pub mod params;
+pub mod step;
 pub mod timestep;
+pub use integrators::implicit;
 
 /// The force context of a force evaluation: the setup's models and parameters, with the
-/// viscous operator, the time step and which of viscosity and pressure are explicit.
+/// viscous operator, the time step and how viscosity and pressure are integrated.
 pub(crate) fn force_context<const D: usize>(
     s: &Setup<D>,
     viscous: crate::forces::ViscousOperator,
     dt_s: f64,
-    viscous_explicit: bool,
-    pressure_explicit: bool,
+    treatments: Treatments,
 ) -> ForceContext<'_, D> {
     ForceContext {
         kernel: &s.kernel,
@@ -874,8 +705,8 @@ pub(crate) fn force_context<const D: usize>(
         dx: s.dx,
         viscous,
         dt_s,
-        viscous_explicit,
-        pressure_explicit,
+        viscous_explicit: treatments.viscosity == Treatment::Explicit,
+        pressure_explicit: treatments.pressure == Treatment::Explicit,
         wall_projection: s.params.wall_pressure_projection,
         wall_pressure: s.params.wall_pressure,
         gradient_correction: s.params.shear_rate_correction,

@@ -657,7 +657,7 @@ fn shuffle(sim: &mut Simulation<2>, j: f64) {
             x[1] += dy;
         }
     }
-    sim.rebuild(true);
+    sim.rebuild(rheosph_engine::solver::step::Reorder::SortByCell);
 }
 
 /// [`bingham_film`] from a disordered start: every particle moved by up to

@@ -1,47 +1,97 @@
 //! The predictor-corrector scheme of Eqs. 21-23 (Monaghan 1989), applied to density, velocity
-//! and position:
+//! and position (`sph.scheme = "explicit-wcsph"`, two force evaluations a step):
 //! - predictor (Eq. 21): `rho^{n+1/2} = rho^n + dt/2 S^n`, `v^{n+1/2} = v^n + dt/2 F^n`,
 //!   `x^{n+1/2} = x^n + dt/2 v^n`;
 //! - corrector (Eq. 22): the half-step values again from `n` with the rates at `n+1/2`;
 //! - final (Eq. 23): `q^{n+1} = 2 q^{n+1/2} - q^n`, i.e. `v^{n+1} = v^n + dt F^{n+1/2}`,
-//!   `x^{n+1} = x^n + dt (v^n + v^{n+1}) / 2` (plus the XSPH correction when enabled).
+//!   `x^{n+1} = x^n + dt (v^n + v^{n+1}) / 2` (plus the XSPH correction when enabled);
+//! - the rheology state (VGM failure and contact angle, Eq. 26) with the half-step rates.
 
+use super::{Integrator, Treatments};
 use crate::base::dim::Vector;
 use crate::base::parallel::STREAM_CHUNK;
 use crate::particles::neighbours::Domain;
+use crate::solver::step::{Reorder, StepStart};
+use crate::solver::{Divergence, Simulation, SolverParams};
 use rayon::prelude::*;
 
-/// Elements per parallel task when saving the step start.
-const COPY_CHUNK: usize = 4096;
+/// The predictor-corrector integrator: no state of its own (the step start is the solver's,
+/// for the rollback).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PredictorCorrector<const D: usize>;
 
-/// The state at the start of a step, kept to form Eqs. 22-23 (scratch, allocated once).
-#[derive(Clone, Debug, Default)]
-pub struct StepStart<const D: usize> {
-    /// x^n.
-    pub x: Vec<Vector<D>>,
-    /// v^n.
-    pub v: Vec<Vector<D>>,
-    /// rho^n.
-    pub rho: Vec<f64>,
+impl<const D: usize> Integrator<D> for PredictorCorrector<D> {
+    fn from_params(_: &SolverParams) -> Self {
+        PredictorCorrector
+    }
+
+    fn treatments(&self) -> Treatments {
+        Treatments::EXPLICIT
+    }
+
+    fn step(&mut self, sim: &mut Simulation<D>, t_max_s: f64) -> Result<(), Divergence> {
+        let t0 = sim.time_s;
+        sim.begin_step(t0);
+        let dt = sim.choose_step(t0, t_max_s)?;
+        predict_evaluate_correct(sim, t0, dt);
+        advance_rheology_state(sim, dt);
+        sim.finish_step(t0, dt, None)
+    }
 }
 
-impl<const D: usize> StepStart<D> {
-    /// Saves the state at step start.
-    pub fn save(&mut self, x: &[Vector<D>], v: &[Vector<D>], rho: &[f64]) {
-        fn copy<T: Copy + Send + Sync>(dst: &mut Vec<T>, src: &[T]) {
-            if dst.len() != src.len() {
-                dst.clear();
-                dst.extend_from_slice(src);
-                return;
-            }
-            dst.par_chunks_mut(COPY_CHUNK)
-                .zip(src.par_chunks(COPY_CHUNK))
-                .for_each(|(d, s)| d.copy_from_slice(s));
-        }
-        copy(&mut self.x, x);
-        copy(&mut self.v, v);
-        copy(&mut self.rho, rho);
+/// Eqs. 21-23 over the step `[t0, t0 + dt]` from the rates at `n` in `sim`: the step start
+/// saved, the predictor, the walls at `t0 + dt/2`, the force evaluation at `n+1/2` and the
+/// corrector. The walls stay at `t0 + dt/2`.
+pub(crate) fn predict_evaluate_correct<const D: usize>(sim: &mut Simulation<D>, t0: f64, dt: f64) {
+    sim.save_step_start();
+    {
+        let s = &mut sim.setup;
+        let der = &sim.derived;
+        predict(
+            &sim.start,
+            dt,
+            &sim.acc,
+            |i| der[i].drho,
+            &sim.xsph,
+            &s.domain,
+            &mut s.fluid.x,
+            &mut s.fluid.v,
+            &mut s.fluid.rho,
+        );
     }
+    sim.move_walls(t0 + 0.5 * dt);
+    sim.rebuild_if_stale(Reorder::KeepOrder);
+    sim.evaluate();
+    let s = &mut sim.setup;
+    let der = &sim.derived;
+    correct(
+        &sim.start,
+        dt,
+        &sim.acc,
+        |i| der[i].drho,
+        &sim.xsph,
+        &s.domain,
+        &mut s.fluid.x,
+        &mut s.fluid.v,
+        &mut s.fluid.rho,
+    );
+}
+
+/// Eq. 26 over `dt` with the rates of the last force evaluation (state-less models skip it).
+fn advance_rheology_state<const D: usize>(sim: &mut Simulation<D>, dt: f64) {
+    let s = &mut sim.setup;
+    let rh = &s.rheology;
+    if !rh.has_state() {
+        return;
+    }
+    let (der, sig) = (&sim.derived, &sim.sigma_n);
+    s.fluid
+        .state
+        .par_iter_mut()
+        .enumerate()
+        .for_each(|(i, st)| {
+            rh.advance(st, der[i].gamma_dot, sig[i], dt);
+        });
 }
 
 /// Eq. 21: advances (x, v, rho) from the step start by dt/2 with the rates at n.

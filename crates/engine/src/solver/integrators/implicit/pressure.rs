@@ -25,7 +25,7 @@
 //! same bits with any thread count).
 
 use super::cg::dot_scalar as dot;
-use super::{force_context, ImplicitSolver};
+use super::{force_context, FirstIterate, ImplicitSolver};
 use crate::base::dim::Vector;
 use crate::base::kernel::Kernel;
 use crate::forces::wall_pressure::PressureParts;
@@ -34,6 +34,7 @@ use crate::forces::{
 };
 use crate::particles::neighbours::NeighbourList;
 use crate::particles::{Fluid, Walls};
+use crate::solver::step::Reorder;
 use crate::solver::{Divergence, Simulation};
 use rayon::prelude::*;
 
@@ -644,7 +645,7 @@ impl<const D: usize> PressureSolver<D> {
     }
 }
 
-impl<const D: usize> Simulation<D> {
+impl<const D: usize> ImplicitSolver<D> {
     /// One step with the implicit pressure and the implicit viscosity (docs/equations.md
     /// section 13): the rates at `n` without the pressure force, `v_adv = v^n + dt a`, the
     /// pressure solve at `x^n`, `v' = v_adv + dt G(p^theta)`, `x = x^n + dt (theta v' + (1 -
@@ -652,33 +653,18 @@ impl<const D: usize> Simulation<D> {
     /// solve on `v'` with the positions and densities corrected by `theta` times the viscous
     /// change (`x^{n+1} = x^n + dt (theta v^{n+1} + (1 - theta) v^n)`, and the same for
     /// `rho^{n+1}` up to the geometry of the correction).
-    pub(crate) fn step_implicit_pressure(&mut self, t_max_s: f64) -> Result<(), Divergence> {
-        let t0 = self.time_s;
-        self.begin_step(t0);
-        let dt = self.choose_step(t0, t_max_s)?;
-        let mut sv = self
-            .implicit
-            .take()
-            .unwrap_or_else(|| Box::new(ImplicitSolver::new()));
-        let out = self.implicit_pressure_with(&mut sv, t0, dt);
-        self.implicit = Some(sv);
-        self.finish_step(t0, dt, out.err())
-    }
-
-    fn implicit_pressure_with(
+    pub(crate) fn pressure_step(
         &mut self,
-        sv: &mut ImplicitSolver<D>,
+        sim: &mut Simulation<D>,
         t0: f64,
         dt: f64,
     ) -> Result<(), Divergence> {
-        let n = self.n_fluid();
-        {
-            let s = &self.setup;
-            self.start.save(&s.fluid.x, &s.fluid.v, &s.fluid.rho);
-        }
+        let sv = self;
+        let n = sim.n_fluid();
+        sim.save_step_start();
         sv.pressure.v_adv.resize(n, Vector::<D>::zeros());
         {
-            let (v, acc) = (&self.setup.fluid.v, &self.acc);
+            let (v, acc) = (&sim.setup.fluid.v, &sim.acc);
             sv.pressure
                 .v_adv
                 .par_iter_mut()
@@ -687,31 +673,31 @@ impl<const D: usize> Simulation<D> {
         }
         sv.drho_explicit.resize(n, 0.0);
         {
-            let der = &self.derived;
+            let der = &sim.derived;
             sv.drho_explicit
                 .par_iter_mut()
                 .enumerate()
                 .for_each(|(i, d)| *d = der[i].drho_diffusion);
         }
-        let cfg = self.setup.params.implicit.clone();
+        let cfg = sim.setup.params.implicit.clone();
         let outcome = {
-            let s = &self.setup;
+            let s = &sim.setup;
             let ctx = ForceContext {
-                surface: &self.surface,
+                surface: &sim.surface,
                 ..force_context(s, dt)
             };
             let inp = PressureInputs {
                 ctx: &ctx,
                 fluid: &s.fluid,
                 walls: &s.walls,
-                fluid_fluid: &self.fluid_fluid,
-                fluid_wall: &self.fluid_wall,
-                wall_fluid: &self.wall_fluid,
-                wall_p: &self.wall_p,
+                fluid_fluid: &sim.fluid_fluid,
+                fluid_wall: &sim.fluid_wall,
+                wall_fluid: &sim.wall_fluid,
+                wall_p: &sim.wall_p,
                 drho_explicit: &sv.drho_explicit,
-                v_n: &self.start.v,
+                v_n: &sim.start.v,
                 theta: cfg.pressure_theta,
-                pair: self.force_pairs(),
+                pair: sim.force_pairs(),
                 dt,
             };
             sv.pressure
@@ -727,15 +713,15 @@ impl<const D: usize> Simulation<D> {
                 ),
                 particle: None,
                 position: None,
-                time_s: self.time_s,
-                step: self.step,
+                time_s: sim.time_s,
+                step: sim.step,
             });
         }
         {
-            let s = &mut self.setup;
+            let s = &mut sim.setup;
             let (u, dr) = (&sv.pressure.u, &sv.pressure.drho_step);
             let dom = &s.domain;
-            let (x0, v0) = (&self.start.x, &self.start.v);
+            let (x0, v0) = (&sim.start.x, &sim.start.v);
             let theta = cfg.pressure_theta;
             s.fluid
                 .x
@@ -750,17 +736,15 @@ impl<const D: usize> Simulation<D> {
                     *r += dr[i];
                 });
         }
-        self.move_walls(t0 + dt);
-        if self.lists_stale() {
-            self.rebuild(false);
-        }
-        self.implicit_viscosity_with(sv, dt, cfg.pressure_theta, true)?;
+        sim.move_walls(t0 + dt);
+        sim.rebuild_if_stale(Reorder::KeepOrder);
+        sv.viscous_step(sim, dt, cfg.pressure_theta, FirstIterate::StepStart)?;
         // Pressure of the end state (Eq. 11) for the outputs and sigma_n, the free surface
         // flagged at x^{n+1}.
-        self.flag_free_surface();
-        let eos = self.setup.eos;
-        let (rho, surface) = (&self.setup.fluid.rho, &self.surface);
-        self.derived.par_iter_mut().enumerate().for_each(|(i, d)| {
+        sim.flag_free_surface();
+        let eos = sim.setup.eos;
+        let (rho, surface) = (&sim.setup.fluid.rho, &sim.surface);
+        sim.derived.par_iter_mut().enumerate().for_each(|(i, d)| {
             d.p = crate::forces::free_surface::pressure(&eos, rho[i], surface, i)
         });
         Ok(())
