@@ -31,8 +31,8 @@ pub struct Case {
     /// Interval between outputs (s).
     pub output_interval_s: f64,
     /// Axis along which `front_m` is measured: "x", "y" or "z" (default "x").
-    #[serde(default = "default_axis")]
-    pub flow_axis: String,
+    #[serde(default)]
+    pub flow_axis: Axis,
     /// Lattice origin (m): particles sit at origin + (i + 1/2) dx (default 0).
     #[serde(default)]
     pub lattice_origin_m: Option<Vec<f64>>,
@@ -128,9 +128,6 @@ impl Default for HealthConfig {
 fn default_h_over_dx() -> f64 {
     1.3
 }
-fn default_axis() -> String {
-    "x".into()
-}
 
 /// `[domain]`.
 #[derive(Clone, Debug, Deserialize, serde::Serialize, PartialEq)]
@@ -142,7 +139,7 @@ pub struct DomainConfig {
     pub max_m: Vec<f64>,
     /// Periodic axes, e.g. `["x"]`.
     #[serde(default)]
-    pub periodic: Vec<String>,
+    pub periodic: Vec<Axis>,
 }
 
 /// `[sph]`: numerical parameters, all with documented defaults.
@@ -182,7 +179,8 @@ pub struct SphConfig {
     /// Upper bound on the time step (s), on top of the limits of Eqs. 24-25 (default: none).
     #[serde(default)]
     pub max_dt_s: Option<f64>,
-    /// XSPH epsilon (default 0: off).
+    /// XSPH epsilon (default 0: off). Deprecated ([`Case::deprecations`]): `shifting` keeps
+    /// the particles ordered instead.
     #[serde(default)]
     pub xsph_epsilon: f64,
     /// Verlet skin of the neighbour lists over h (default 0.15).
@@ -207,17 +205,21 @@ pub struct SphConfig {
     #[serde(default)]
     pub viscosity_mean: crate::forces::ViscosityMean,
     /// How sigma_n is found per particle for pressure-dependent rheology: "overburden"
-    /// (default) or "pressure".
+    /// (default), "pressure", `{ uniform_pa = ... }`, "table2" or "overburden-surcharge"
+    /// (`model::rheology::SigmaNMode`).
     #[serde(default)]
     pub sigma_n: crate::model::rheology::SigmaNMode,
-    /// Experimental: the wall pressure force of Eq. 10 along the wall normal and gravity only
+    /// The wall pressure force of Eq. 10 along the wall normal and gravity only
     /// (`forces::wall_pressure_direction`; default false, the whole kernel gradient as in
     /// Adami et al. 2012). See docs/equations.md "Wall pressure" for what it fixes and breaks.
+    /// Deprecated ([`Case::deprecations`]): `wall_pressure = "split"` removes the along-wall
+    /// push without it.
     #[serde(default)]
     pub wall_pressure_projection: bool,
-    /// The wall particles' pressure in Eq. 10: "shepard" (default, Adami et al. 2012 Eq. 27)
-    /// or "mirror" (per pair, the fluid particle's own pressure extrapolated hydrostatically;
-    /// `forces::WallPressure`).
+    /// The wall particles' pressure in Eq. 10: "shepard" (default, Adami et al. 2012 Eq. 27),
+    /// "mirror" (per pair, the fluid particle's own pressure extrapolated hydrostatically),
+    /// "split" (Shepard along the wall normal, mirrored along the wall) or "shepard-normal"
+    /// (the wall particle's half along the normal and gravity only; `forces::WallPressure`).
     #[serde(default)]
     pub wall_pressure: crate::forces::WallPressure,
     /// Negative pressures: "allow" (default, Eq. 11 as it is), "clip" (`p >= 0`: the
@@ -261,7 +263,7 @@ pub struct ImplicitConfig {
     /// Iteration cap of each CG solve of the viscosity, default 1000.
     #[serde(default = "default_max_iterations")]
     pub max_iterations: usize,
-    /// Largest number of Picard passes (viscosity re-evaluated from the new velocity), default 3.
+    /// Largest number of Picard passes (viscosity re-evaluated from the new velocity), default 10.
     #[serde(default = "default_picard")]
     pub picard_iterations: usize,
     /// Picard stops once the velocity changes by less than this fraction, default 1e-3.
@@ -666,15 +668,96 @@ fn one_line(e: &toml::de::Error, text: &str) -> String {
     s
 }
 
-/// Parses an axis name ("x", "y", "z") for `dims` dimensions.
-pub fn axis_index(name: &str, dims: usize) -> Option<usize> {
-    let k = match name {
-        "x" => 0,
-        "y" => 1,
-        "z" => 2,
-        _ => return None,
-    };
-    (k < dims).then_some(k)
+/// An axis of the lattice, read and written as "x", "y" or "z" (`flow_axis`,
+/// `domain.periodic`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Axis {
+    /// The first axis.
+    #[default]
+    X,
+    /// The second axis.
+    Y,
+    /// The third axis (3D only).
+    Z,
+}
+
+impl Axis {
+    /// The case-file name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Axis::X => "x",
+            Axis::Y => "y",
+            Axis::Z => "z",
+        }
+    }
+
+    /// The index of the axis in `dims` dimensions, `None` where it has none (`z` in 2D).
+    pub fn index(self, dims: usize) -> Option<usize> {
+        let k = self as usize;
+        (k < dims).then_some(k)
+    }
+
+    /// The allowed names in `dims` dimensions, for messages: "x, y" or "x, y, z".
+    pub fn allowed(dims: usize) -> &'static str {
+        if dims == 3 {
+            "x, y, z"
+        } else {
+            "x, y"
+        }
+    }
+}
+
+impl fmt::Display for Axis {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A key that is still read, and acts as documented, but is deprecated: what is set and what
+/// to use instead (`rheosph check` and `rheosph run` print one line per key set).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Deprecation {
+    /// The key, with its table (`sph.xsph_epsilon`).
+    pub key: &'static str,
+    /// The value given.
+    pub value: String,
+    /// What to use instead.
+    pub instead: &'static str,
+}
+
+impl fmt::Display for Deprecation {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "key `{}` = {} is deprecated: {}",
+            self.key, self.value, self.instead
+        )
+    }
+}
+
+impl Case {
+    /// The deprecated keys this case sets to anything but their default (docs/case-format.md
+    /// names each with what replaces it).
+    pub fn deprecations(&self) -> Vec<Deprecation> {
+        let mut out = Vec::new();
+        let sph = &self.sph;
+        if sph.xsph_epsilon != 0.0 {
+            out.push(Deprecation {
+                key: "sph.xsph_epsilon",
+                value: sph.xsph_epsilon.to_string(),
+                instead: "use `sph.shifting` (particle shifting, e.g. 2) to keep the particles ordered; XSPH is not part of the paper's scheme and is refused with the implicit pressure",
+            });
+        }
+        if sph.wall_pressure_projection {
+            out.push(Deprecation {
+                key: "sph.wall_pressure_projection",
+                value: "true".into(),
+                instead: "use `sph.wall_pressure = \"split\"`, which removes the along-wall push of the wall pressure under a heap and keeps the hydrostatic tank within its tolerance (docs/equations.md \"Wall pressure\")",
+            });
+        }
+        out
+    }
 }
 
 #[cfg(test)]
@@ -701,6 +784,44 @@ max_m = [0.5, 0.5]
 open = ["+y"]
 condition = { murata = { tau_sy_Pa = 2.0, eta_s_Pa_s_per_m = 100.0 } }
 "#;
+
+    /// Axes read as their names; a name outside x, y, z is refused naming the key, the value
+    /// and the allowed names; `z` has no index in 2D.
+    #[test]
+    fn axes_read_their_names_and_refuse_others() {
+        let text = MINIMAL.replace("dx_m = 0.01", "dx_m = 0.01\nflow_axis = \"y\"");
+        let c = Case::from_toml(&text, Path::new("t.toml")).expect("parses");
+        assert_eq!(c.flow_axis, Axis::Y);
+        assert_eq!(Axis::Y.index(2), Some(1));
+        assert_eq!(Axis::Z.index(2), None);
+        assert_eq!(Axis::Z.index(3), Some(2));
+        let text = MINIMAL.replace("dx_m = 0.01", "dx_m = 0.01\nflow_axis = \"w\"");
+        let e = Case::from_toml(&text, Path::new("t.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("flow_axis") && e.contains("`w`") && e.contains("`x`, `y`, `z`"),
+            "{e}"
+        );
+    }
+
+    /// The deprecated keys are read and named with what replaces them; the defaults name
+    /// none.
+    #[test]
+    fn deprecated_keys_are_read_and_named() {
+        let c = Case::from_toml(MINIMAL, Path::new("t.toml")).expect("parses");
+        assert!(c.deprecations().is_empty());
+        let text = MINIMAL.replace(
+            "[[fluid]]",
+            "[sph]\nxsph_epsilon = 0.5\nwall_pressure_projection = true\n[[fluid]]",
+        );
+        let c = Case::from_toml(&text, Path::new("t.toml")).expect("still read");
+        assert_eq!(c.sph.xsph_epsilon, 0.5);
+        let d: Vec<String> = c.deprecations().iter().map(|d| d.to_string()).collect();
+        assert_eq!(d.len(), 2, "{d:?}");
+        assert!(d[0].contains("sph.xsph_epsilon") && d[0].contains("sph.shifting"));
+        assert!(d[1].contains("sph.wall_pressure_projection") && d[1].contains("split"));
+    }
 
     #[test]
     fn minimal_case_parses() {

@@ -490,6 +490,9 @@ pub fn prepare_out_dir(dir: &Path, overwrite: bool) -> Result<(), RunError> {
 
 /// Builds a simulation of dimension `D` from a case.
 pub fn build<const D: usize>(case: &Case, file: &Path) -> Result<Simulation<D>, RunError> {
+    for d in case.deprecations() {
+        eprintln!("warning: {}: {d}", file.display());
+    }
     let setup = Setup::<D>::new(case, file).map_err(RunError::Case)?;
     Simulation::new(setup).map_err(|e| {
         RunError::Case(CaseError {

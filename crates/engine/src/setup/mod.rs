@@ -11,7 +11,7 @@
 
 use crate::base::dim::Vector;
 use crate::base::kernel::CubicSpline;
-use crate::case::{axis_index, Case, CaseError};
+use crate::case::{Axis, Case, CaseError};
 use crate::forces::artificial_pressure::ArtificialPressure;
 use crate::model::eos::Tait;
 use crate::model::rheology::{Rheology, SlipPreset};
@@ -99,14 +99,14 @@ impl<const D: usize> Setup<D> {
         let sph = &case.sph;
         let rep = &sph.repulsive;
         let gravity = problems.vector::<D>("gravity_m_s2", &case.gravity_m_s2, "m/s^2");
-        let flow_axis = axis_index(&case.flow_axis, D);
+        let flow_axis = case.flow_axis.index(D);
         if flow_axis.is_none() {
             problems.push(
                 "flow_axis",
                 format!(
-                    "= {:?}: must be one of x, y{}",
-                    case.flow_axis,
-                    if D == 3 { ", z" } else { "" }
+                    "= {:?}: must be one of {}",
+                    case.flow_axis.name(),
+                    Axis::allowed(D)
                 ),
             );
         }
@@ -320,14 +320,11 @@ fn domain_of<const D: usize>(
             let hi = problems.vector::<D>("domain.max_m", &dc.max_m, "m");
             let mut periodic = [false; D];
             for a in &dc.periodic {
-                match axis_index(a, D) {
+                match a.index(D) {
                     Some(k) => periodic[k] = true,
                     None => problems.push(
                         "domain.periodic",
-                        format!(
-                            "= {a:?}: allowed axes are x, y{}",
-                            if D == 3 { ", z" } else { "" }
-                        ),
+                        format!("= {:?}: allowed axes are {}", a.name(), Axis::allowed(D)),
                     ),
                 }
             }

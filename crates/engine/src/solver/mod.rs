@@ -679,6 +679,8 @@ impl<const D: usize> Simulation<D> {
 }
 
 pub mod integrators;
+#[cfg(test)]
+mod option_tests;
 pub mod params;
 pub mod step;
 pub mod timestep;

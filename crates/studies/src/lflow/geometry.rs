@@ -251,7 +251,7 @@ impl LflowConfig {
         out.fluid.insert(0, fluid);
         out.walls.insert(0, tank);
         out.walls.insert(1, gate);
-        out.flow_axis = "x".into();
+        out.flow_axis = rheosph_engine::case::Axis::X;
         out
     }
 }

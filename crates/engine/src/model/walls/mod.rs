@@ -336,9 +336,8 @@ fn face(name: &str, dims: usize) -> Option<(usize, bool)> {
 /// A wall particle candidate: position, normal into the fluid, depth behind the surface.
 type Candidate<const D: usize> = (Vector<D>, Vector<D>, f64);
 
-/// Builds the wall particles of one wall entry.
-// Long because it is one match over the wall shapes (tank, block, panel), each a few lines of
-// lattice geometry.
+/// Builds the wall particles of one wall entry: its layers checked, then the shape's own
+/// builder.
 fn wall_candidates<const D: usize>(
     w: &WallConfig,
     index: usize,
@@ -354,180 +353,222 @@ fn wall_candidates<const D: usize>(
         errs.push((format!("{p}.layers"), format!("{layers}: must be 1..=20")));
         return Vec::new();
     }
-    let thick = layers as f64 * dx;
-    let mut out = Vec::new();
     match w.kind {
         WallShape::Tank | WallShape::Block => {
-            let (Some(lo), Some(hi)) = (
-                vec_key::<D>(&w.min_m, &format!("{p}.min_m"), errs),
-                vec_key::<D>(&w.max_m, &format!("{p}.max_m"), errs),
-            ) else {
-                return out;
-            };
-            if (0..D).any(|k| hi[k] <= lo[k]) {
-                errs.push((
-                    format!("{p}.max_m"),
-                    format!(
-                        "{:?}: must exceed min_m {:?} on every axis",
-                        hi.as_slice(),
-                        lo.as_slice()
-                    ),
-                ));
-                return out;
-            }
-            let mut open = Vec::new();
-            for o in &w.open {
-                match face(o, D) {
-                    Some(f) => open.push(f),
-                    None => errs.push((
-                        format!("{p}.open"),
-                        format!(
-                            "{o:?}: allowed faces are +x -x +y -y{}",
-                            if D == 3 { " +z -z" } else { "" }
-                        ),
-                    )),
-                }
-            }
-            let is_tank = w.kind == WallShape::Tank;
-            let (glo, ghi) = if is_tank {
-                (lo.add_scalar(-thick), hi.add_scalar(thick))
-            } else {
-                (lo, hi)
-            };
-            // Lattice nodes x = origin + (i + 1/2) dx covering [glo, ghi].
-            let mut i0 = [0i64; D];
-            let mut n = [0i64; D];
-            for k in 0..D {
-                i0[k] = ((glo[k] - lattice_origin[k]) / dx - 0.5).ceil() as i64;
-                let i1 = ((ghi[k] - lattice_origin[k]) / dx - 0.5).floor() as i64;
-                n[k] = (i1 - i0[k] + 1).max(0);
-            }
-            let total: i64 = n.iter().product();
-            if total > 50_000_000 {
-                errs.push((
-                    p.clone(),
-                    "wall too large for dx: over 5e7 lattice nodes".into(),
-                ));
-                return out;
-            }
-            let mut idx = [0i64; D];
-            'nodes: for _ in 0..total {
-                let x = Vector::<D>::from_fn(|k, _| {
-                    lattice_origin[k] + (i0[k] + idx[k]) as f64 * dx + 0.5 * dx
-                });
-                // advance the multi-index
-                for k in 0..D {
-                    idx[k] += 1;
-                    if idx[k] < n[k] {
-                        break;
-                    }
-                    idx[k] = 0;
-                }
-                if is_tank {
-                    // Outside the inner box, inside the shell, not beyond an open face.
-                    let mut out_vec = Vector::<D>::zeros();
-                    for k in 0..D {
-                        if x[k] < lo[k] {
-                            out_vec[k] = x[k] - lo[k];
-                        } else if x[k] > hi[k] {
-                            out_vec[k] = x[k] - hi[k];
-                        }
-                    }
-                    for &(a, max_side) in &open {
-                        if (max_side && x[a] > hi[a]) || (!max_side && x[a] < lo[a]) {
-                            continue 'nodes;
-                        }
-                    }
-                    let depth = out_vec.norm();
-                    if depth == 0.0 {
-                        continue;
-                    }
-                    out.push((x, -out_vec / depth, depth));
-                } else {
-                    // Inside the block, within `thick` of its nearest face.
-                    let mut best = (f64::INFINITY, 0usize, false);
-                    for k in 0..D {
-                        let dl = x[k] - lo[k];
-                        let dh = hi[k] - x[k];
-                        if dl < best.0 {
-                            best = (dl, k, false);
-                        }
-                        if dh < best.0 {
-                            best = (dh, k, true);
-                        }
-                    }
-                    if best.0 <= 0.0 || best.0 > thick {
-                        continue;
-                    }
-                    let mut nrm = Vector::<D>::zeros();
-                    nrm[best.1] = if best.2 { 1.0 } else { -1.0 };
-                    out.push((x, nrm, best.0));
-                }
-            }
+            box_candidates::<D>(w, &p, dx, lattice_origin, layers as f64 * dx, errs)
         }
-        WallShape::Panel => {
-            let Some(o) = vec_key::<D>(&w.origin_m, &format!("{p}.origin_m"), errs) else {
-                return out;
-            };
-            let edges: Vec<Vector<D>> = match &w.edges_m {
-                Some(e) if e.len() == D - 1 => {
-                    let mut v = Vec::new();
-                    for (k, s) in e.iter().enumerate() {
-                        match vec_key::<D>(&Some(s.clone()), &format!("{p}.edges_m[{k}]"), errs) {
-                            Some(x) if x.norm() > 0.0 => v.push(x),
-                            Some(_) => {
-                                errs.push((format!("{p}.edges_m[{k}]"), "zero length".into()))
-                            }
-                            None => {}
-                        }
-                    }
-                    v
-                }
-                _ => {
-                    errs.push((
-                        format!("{p}.edges_m"),
-                        format!("must list {} edge vector(s) of {D} numbers (m)", D - 1),
-                    ));
-                    Vec::new()
-                }
-            };
-            if edges.len() != D - 1 {
-                return out;
-            }
-            let normal = panel_normal::<D>(&edges);
-            let counts: Vec<usize> = edges
-                .iter()
-                .map(|e| ((e.norm() / dx).round() as usize).max(1))
-                .collect();
-            let total: usize = counts.iter().product();
-            for flat in 0..total {
-                let mut rem = flat;
-                let mut x = o;
-                for (e, &c) in edges.iter().zip(&counts) {
-                    let a = rem % c;
-                    rem /= c;
-                    x += e * ((a as f64 + 0.5) / c as f64);
-                }
-                for l in 0..layers {
-                    let depth = (l as f64 + 0.5) * dx;
-                    out.push((x - normal * depth, normal, depth));
-                }
-            }
-        }
+        WallShape::Panel => panel_candidates::<D>(w, &p, dx, layers, errs),
         WallShape::Cylinder(ref keys)
         | WallShape::Frustum(ref keys)
         | WallShape::Disc(ref keys)
-        | WallShape::Mesh(ref keys) => {
-            out = shapes::wall_shape_candidates::<D>(
-                w,
-                keys,
-                &p,
-                dx,
-                lattice_origin,
-                layers,
-                base_dir,
-                errs,
-            );
+        | WallShape::Mesh(ref keys) => shapes::wall_shape_candidates::<D>(
+            w,
+            keys,
+            &p,
+            dx,
+            lattice_origin,
+            layers,
+            base_dir,
+            errs,
+        ),
+    }
+}
+
+/// The wall particles of a tank (a shell of `thick` around the box `min_m..max_m`, without
+/// its open faces) or a block (the box's nodes within `thick` of its faces), on the lattice.
+fn box_candidates<const D: usize>(
+    w: &WallConfig,
+    p: &str,
+    dx: f64,
+    lattice_origin: &Vector<D>,
+    thick: f64,
+    errs: &mut Vec<GeometryError>,
+) -> Vec<Candidate<D>> {
+    let mut out = Vec::new();
+    let (Some(lo), Some(hi)) = (
+        vec_key::<D>(&w.min_m, &format!("{p}.min_m"), errs),
+        vec_key::<D>(&w.max_m, &format!("{p}.max_m"), errs),
+    ) else {
+        return out;
+    };
+    if (0..D).any(|k| hi[k] <= lo[k]) {
+        errs.push((
+            format!("{p}.max_m"),
+            format!(
+                "{:?}: must exceed min_m {:?} on every axis",
+                hi.as_slice(),
+                lo.as_slice()
+            ),
+        ));
+        return out;
+    }
+    let mut open = Vec::new();
+    for o in &w.open {
+        match face(o, D) {
+            Some(f) => open.push(f),
+            None => errs.push((
+                format!("{p}.open"),
+                format!(
+                    "{o:?}: allowed faces are +x -x +y -y{}",
+                    if D == 3 { " +z -z" } else { "" }
+                ),
+            )),
+        }
+    }
+    let is_tank = w.kind == WallShape::Tank;
+    let (glo, ghi) = if is_tank {
+        (lo.add_scalar(-thick), hi.add_scalar(thick))
+    } else {
+        (lo, hi)
+    };
+    // Lattice nodes x = origin + (i + 1/2) dx covering [glo, ghi].
+    let mut i0 = [0i64; D];
+    let mut n = [0i64; D];
+    for k in 0..D {
+        i0[k] = ((glo[k] - lattice_origin[k]) / dx - 0.5).ceil() as i64;
+        let i1 = ((ghi[k] - lattice_origin[k]) / dx - 0.5).floor() as i64;
+        n[k] = (i1 - i0[k] + 1).max(0);
+    }
+    let total: i64 = n.iter().product();
+    if total > 50_000_000 {
+        errs.push((
+            p.to_string(),
+            "wall too large for dx: over 5e7 lattice nodes".into(),
+        ));
+        return out;
+    }
+    let mut idx = [0i64; D];
+    for _ in 0..total {
+        let x = Vector::<D>::from_fn(|k, _| {
+            lattice_origin[k] + (i0[k] + idx[k]) as f64 * dx + 0.5 * dx
+        });
+        // advance the multi-index
+        for k in 0..D {
+            idx[k] += 1;
+            if idx[k] < n[k] {
+                break;
+            }
+            idx[k] = 0;
+        }
+        let node = if is_tank {
+            tank_node(&x, &lo, &hi, &open)
+        } else {
+            block_node(&x, &lo, &hi, thick)
+        };
+        out.extend(node);
+    }
+    out
+}
+
+/// A tank's wall particle at lattice node `x`, if it is one: outside the inner box `lo..hi`,
+/// not beyond an open face (`open`: (axis, the max side)); its normal points back into the
+/// box, its depth is the distance to it.
+fn tank_node<const D: usize>(
+    x: &Vector<D>,
+    lo: &Vector<D>,
+    hi: &Vector<D>,
+    open: &[(usize, bool)],
+) -> Option<Candidate<D>> {
+    let mut out_vec = Vector::<D>::zeros();
+    for k in 0..D {
+        if x[k] < lo[k] {
+            out_vec[k] = x[k] - lo[k];
+        } else if x[k] > hi[k] {
+            out_vec[k] = x[k] - hi[k];
+        }
+    }
+    for &(a, max_side) in open {
+        if (max_side && x[a] > hi[a]) || (!max_side && x[a] < lo[a]) {
+            return None;
+        }
+    }
+    let depth = out_vec.norm();
+    if depth == 0.0 {
+        return None;
+    }
+    Some((*x, -out_vec / depth, depth))
+}
+
+/// A block's wall particle at lattice node `x`, if it is one: inside the box `lo..hi`, within
+/// `thick` of its nearest face, whose outward normal it takes.
+fn block_node<const D: usize>(
+    x: &Vector<D>,
+    lo: &Vector<D>,
+    hi: &Vector<D>,
+    thick: f64,
+) -> Option<Candidate<D>> {
+    let mut best = (f64::INFINITY, 0usize, false);
+    for k in 0..D {
+        let dl = x[k] - lo[k];
+        let dh = hi[k] - x[k];
+        if dl < best.0 {
+            best = (dl, k, false);
+        }
+        if dh < best.0 {
+            best = (dh, k, true);
+        }
+    }
+    if best.0 <= 0.0 || best.0 > thick {
+        return None;
+    }
+    let mut nrm = Vector::<D>::zeros();
+    nrm[best.1] = if best.2 { 1.0 } else { -1.0 };
+    Some((*x, nrm, best.0))
+}
+
+/// The wall particles of a panel: a parallelogram (2D: a segment) from `origin_m` along
+/// `edges_m`, sampled at about dx, `layers` deep behind it.
+fn panel_candidates<const D: usize>(
+    w: &WallConfig,
+    p: &str,
+    dx: f64,
+    layers: usize,
+    errs: &mut Vec<GeometryError>,
+) -> Vec<Candidate<D>> {
+    let mut out = Vec::new();
+    let Some(o) = vec_key::<D>(&w.origin_m, &format!("{p}.origin_m"), errs) else {
+        return out;
+    };
+    let edges: Vec<Vector<D>> = match &w.edges_m {
+        Some(e) if e.len() == D - 1 => {
+            let mut v = Vec::new();
+            for (k, s) in e.iter().enumerate() {
+                match vec_key::<D>(&Some(s.clone()), &format!("{p}.edges_m[{k}]"), errs) {
+                    Some(x) if x.norm() > 0.0 => v.push(x),
+                    Some(_) => errs.push((format!("{p}.edges_m[{k}]"), "zero length".into())),
+                    None => {}
+                }
+            }
+            v
+        }
+        _ => {
+            errs.push((
+                format!("{p}.edges_m"),
+                format!("must list {} edge vector(s) of {D} numbers (m)", D - 1),
+            ));
+            Vec::new()
+        }
+    };
+    if edges.len() != D - 1 {
+        return out;
+    }
+    let normal = panel_normal::<D>(&edges);
+    let counts: Vec<usize> = edges
+        .iter()
+        .map(|e| ((e.norm() / dx).round() as usize).max(1))
+        .collect();
+    let total: usize = counts.iter().product();
+    for flat in 0..total {
+        let mut rem = flat;
+        let mut x = o;
+        for (e, &c) in edges.iter().zip(&counts) {
+            let a = rem % c;
+            rem /= c;
+            x += e * ((a as f64 + 0.5) / c as f64);
+        }
+        for l in 0..layers {
+            let depth = (l as f64 + 0.5) * dx;
+            out.push((x - normal * depth, normal, depth));
         }
     }
     out

@@ -403,7 +403,7 @@ impl<const D: usize> PressureSolver<D> {
                 WallPressure::Mirror | WallPressure::Split
             ),
         );
-        // Adami's term as one product (the shipped cases' bits).
+        // Adami's Eq. 27 term as written, one product of the whole gradient.
         let plain = ctx.wall_pressure == WallPressure::Shepard;
         // The Shepard wall pressure (not needed mirrored).
         let nw = if shepard { self.pw.len() } else { 0 };
