@@ -5,7 +5,6 @@
 //! takes; it is compiled for the unit tests only.
 
 use super::{Integrator, Treatments};
-use crate::base::dim::Vector;
 use crate::solver::{Divergence, Simulation, SolverParams};
 use rayon::prelude::*;
 
