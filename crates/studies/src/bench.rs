@@ -472,7 +472,10 @@ pub fn run_lflow_bench(opts: &LflowBenchOptions) -> Result<LflowReport, String> 
     let (case, path) = load_lflow()?;
     let mut timed = case.clone();
     timed.case.output.vtk = false;
-    if let Some(l) = timed.studies.lflow.as_mut() {
+    if let Some(l) = timed
+        .studies
+        .get_mut::<crate::lflow::geometry::LflowConfig>()
+    {
         l.stop_when_arrested = true;
     }
     let run_dir = opts.out_dir.join("implicit_run");
@@ -659,7 +662,10 @@ mod tests {
         let c = &cf.case;
         assert_eq!((c.dimension, c.dx_m), (2, 0.0032));
         assert_eq!(c.sph.scheme, rheosph_engine::case::Scheme::Implicit);
-        assert!(cf.studies.lflow.is_some());
+        assert!(cf
+            .studies
+            .get::<crate::lflow::geometry::LflowConfig>()
+            .is_some());
         assert_eq!(c.display_name(), "series1_vgm");
     }
 

@@ -1,17 +1,17 @@
 //! A case file as the program reads it: the engine's keys ([`rheosph_engine::case::Case`]) and
-//! the sections of the studies built on it (today `[lflow]`, the L-flow geometry of
-//! [`crate::lflow::geometry`]).
+//! the sections of the studies built on it (one top-level table per study of the
+//! [`Registry`]: `[lflow]`, `[flow_table]`).
 //!
 //! The engine's schema refuses unknown keys, so a study's sections are cut out of the text
-//! before the engine parses it: every line of a `[lflow]` or `[lflow.*]` table (from its header
-//! to the next header of another table) and every top-level `lflow = ...` / `lflow.* = ...`
-//! line is blanked in the engine's copy, and the study parses a copy in which everything else
-//! is blanked. Line numbers stay those of the file in both, so every message points at the
-//! file's own line.
+//! before the engine parses it: every line of a study's table (`[lflow]` or `[lflow.*]`, from
+//! its header to the next header of another table) and every top-level `lflow = ...` /
+//! `lflow.* = ...` line is blanked in the engine's copy, and each study parses a copy in which
+//! everything but its own section is blanked. Line numbers stay those of the file in every
+//! copy, so every message points at the file's own line.
 //!
 //! [`CaseFile::run_input`] turns the file into what the engine runs: the study's geometry
 //! expanded into fluid blocks and walls, the case as given (JSON, for `summary.json` and
-//! checkpoints) and how the flow is measured.
+//! checkpoints), how the flow is measured and the study's columns.
 //!
 //! `--set KEY=VALUE` ([`Override`], [`CaseFile::from_toml_with_overrides`]) edits the file's
 //! text before it is parsed: the dotted key path is set to the TOML value in the document (an
@@ -21,31 +21,14 @@
 //! in messages stay those of the file; a problem on a line an override wrote names the
 //! `--set` instead.
 
-use crate::flow_table::geometry::FlowTableConfig;
-use crate::lflow::geometry::LflowConfig;
-use rheosph_engine::case::{parse_toml, Case, CaseError};
-use rheosph_engine::measure::{FlowMeasure, FlowOrigin};
+pub use crate::study::StudySections;
+use crate::study::{problem_line, Registry};
+use rheosph_engine::case::{Case, CaseError};
 use rheosph_engine::run::RunInput;
 use rheosph_engine::setup::{dimension_of, Setup};
-use serde::Deserialize;
 use std::cell::RefCell;
 use std::path::Path;
 use toml_edit::{DocumentMut, Item, TableLike, Value};
-
-/// The top-level sections owned by studies, not by the engine.
-pub const STUDY_SECTIONS: [&str; 2] = ["lflow", "flow_table"];
-
-/// The study sections of a case file.
-#[derive(Clone, Debug, Default, Deserialize, serde::Serialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct StudySections {
-    /// `[lflow]`: the L-flow test geometry (adds a fluid block, the box and the gate).
-    #[serde(default)]
-    pub lflow: Option<LflowConfig>,
-    /// `[flow_table]`: the flow-table test (adds the filled mould, the table and the drops).
-    #[serde(default)]
-    pub flow_table: Option<FlowTableConfig>,
-}
 
 /// A whole case file: the engine's case and the study sections.
 #[derive(Clone, Debug, PartialEq)]
@@ -83,26 +66,33 @@ fn line_key(line: &str) -> Option<&str> {
 }
 
 /// Splits case-file text into the engine's copy and the studies' copy (same lines, each with
-/// the other's lines blanked).
+/// the other's lines blanked), for the shipped studies.
 pub fn split_sections(text: &str) -> (String, String) {
+    let r = Registry::shipped();
+    split_by(text, |k| r.is_section(k))
+}
+
+/// Splits case-file text into the lines outside and the lines inside the top-level sections
+/// named `is_study` (same lines, each with the other's lines blanked).
+fn split_by(text: &str, is_study: impl Fn(&str) -> bool) -> (String, String) {
     let mut engine = String::with_capacity(text.len());
     let mut study = String::new();
     // None: top level; Some(true): inside a study table.
     let mut table: Option<bool> = None;
     for line in text.split_inclusive('\n') {
         let newline = if line.ends_with('\n') { "\n" } else { "" };
-        let is_study = match header_key(line) {
+        let in_study = match header_key(line) {
             Some(k) => {
-                let s = STUDY_SECTIONS.contains(&k);
+                let s = is_study(k);
                 table = Some(s);
                 s
             }
             None => match table {
                 Some(s) => s,
-                None => line_key(line).is_some_and(|k| STUDY_SECTIONS.contains(&k)),
+                None => line_key(line).is_some_and(&is_study),
             },
         };
-        if is_study {
+        if in_study {
             engine.push_str(newline);
             study.push_str(line);
         } else {
@@ -386,11 +376,20 @@ impl CaseFile {
     /// Parses case-file text (`file` is used in messages), with the overrides of an enclosing
     /// [`with_overrides`] if any.
     pub fn from_toml(text: &str, file: &Path) -> Result<CaseFile, CaseError> {
+        Self::from_toml_in(&Registry::shipped(), text, file)
+    }
+
+    /// [`CaseFile::from_toml`] with the studies of `registry`.
+    pub fn from_toml_in(
+        registry: &Registry,
+        text: &str,
+        file: &Path,
+    ) -> Result<CaseFile, CaseError> {
         let scoped = SCOPED.with(|s| s.borrow().clone());
         if scoped.is_empty() {
-            Self::parse_text(text, file)
+            Self::parse_text(registry, text, file)
         } else {
-            Self::overridden(text, file, &scoped)
+            Self::overridden(registry, text, file, &scoped)
         }
     }
 
@@ -401,20 +400,26 @@ impl CaseFile {
         file: &Path,
         overrides: &[Override],
     ) -> Result<CaseFile, CaseError> {
+        let registry = Registry::shipped();
         let mut all = overrides.to_vec();
         all.extend(SCOPED.with(|s| s.borrow().clone()));
         if all.is_empty() {
-            Self::parse_text(text, file)
+            Self::parse_text(&registry, text, file)
         } else {
-            Self::overridden(text, file, &all)
+            Self::overridden(&registry, text, file, &all)
         }
     }
 
-    fn overridden(text: &str, file: &Path, overrides: &[Override]) -> Result<CaseFile, CaseError> {
+    fn overridden(
+        registry: &Registry,
+        text: &str,
+        file: &Path,
+        overrides: &[Override],
+    ) -> Result<CaseFile, CaseError> {
         let edited = match apply_overrides(text, overrides) {
             Ok(Some(t)) => t,
             // A syntax error of the file itself: the parser's message, with its line.
-            Ok(None) => return Self::parse_text(text, file),
+            Ok(None) => return Self::parse_text(registry, text, file),
             Err(e) => {
                 return Err(CaseError {
                     file: file.to_path_buf(),
@@ -422,7 +427,7 @@ impl CaseFile {
                 })
             }
         };
-        Self::parse_text(&edited, file).map_err(|mut e| {
+        Self::parse_text(registry, &edited, file).map_err(|mut e| {
             let map = line_map(text, &edited);
             for p in e.problems.iter_mut() {
                 *p = remap_problem(p, &map, &edited, overrides);
@@ -431,17 +436,29 @@ impl CaseFile {
         })
     }
 
-    fn parse_text(text: &str, file: &Path) -> Result<CaseFile, CaseError> {
-        let (engine, study) = split_sections(text);
-        let case = Case::from_toml(&engine, file);
-        let studies = parse_toml::<StudySections>(&study, file);
-        match (case, studies) {
-            (Ok(case), Ok(studies)) => Ok(CaseFile { case, studies }),
-            (Err(e), Ok(_)) | (Ok(_), Err(e)) => Err(e),
-            (Err(mut a), Err(b)) => {
-                a.problems.extend(b.problems);
-                Err(a)
+    /// The engine's keys and each study's section, every problem of all of them in one list.
+    fn parse_text(registry: &Registry, text: &str, file: &Path) -> Result<CaseFile, CaseError> {
+        let (engine, _) = split_by(text, |k| registry.is_section(k));
+        let mut problems = Vec::new();
+        let case = Case::from_toml(&engine, file).map_err(|e| problems.extend(e.problems));
+        let mut sections = Vec::new();
+        for study in registry.studies() {
+            let (_, own) = split_by(text, |k| k == study.section());
+            match study.read(&own, file) {
+                Ok(Some(s)) => sections.push(s),
+                Ok(None) => {}
+                Err(e) => problems.extend(e.problems),
             }
+        }
+        match case {
+            Ok(case) if problems.is_empty() => Ok(CaseFile {
+                case,
+                studies: StudySections(sections),
+            }),
+            _ => Err(CaseError {
+                file: file.to_path_buf(),
+                problems,
+            }),
         }
     }
 
@@ -464,18 +481,28 @@ impl CaseFile {
         Ok(cf)
     }
 
-    /// The case as given, as JSON: the engine's keys in their order with the study sections
-    /// where the case schema kept them before the split (before `health`).
+    /// The case as given, as JSON: the engine's keys in their order, with the study sections
+    /// the case gives (and `null` for a study that is always shown,
+    /// [`crate::study::Study::NULL_WHEN_ABSENT`]) in the registry's order before `health`.
     pub fn as_given(&self) -> serde_json::Value {
         let mut v = serde_json::to_value(&self.case).unwrap_or_default();
         if let Some(map) = v.as_object_mut() {
-            let at = map.keys().position(|k| k == "health").unwrap_or(map.len());
-            let lflow = serde_json::to_value(&self.studies.lflow).unwrap_or_default();
-            map.shift_insert(at, "lflow".to_string(), lflow);
-            // Only when given, so the case of every other run reads as before.
-            if let Some(ft) = &self.studies.flow_table {
-                let ft = serde_json::to_value(ft).unwrap_or_default();
-                map.shift_insert(at + 1, "flow_table".to_string(), ft);
+            let mut at = map.keys().position(|k| k == "health").unwrap_or(map.len());
+            for study in Registry::shipped().studies() {
+                let given = self.studies.named(study.section()).map(|s| s.to_json());
+                if let Some(json) =
+                    given.or_else(|| study.null_when_absent().then_some(serde_json::Value::Null))
+                {
+                    map.shift_insert(at, study.section().to_string(), json);
+                    at += 1;
+                }
+            }
+            // A study of another registry (a test's) goes after the shipped ones.
+            for s in &self.studies.0 {
+                if !Registry::shipped().is_section(s.section()) {
+                    map.shift_insert(at, s.section().to_string(), s.to_json());
+                    at += 1;
+                }
             }
         }
         v
@@ -483,106 +510,79 @@ impl CaseFile {
 
     /// The case file back from its [`CaseFile::as_given`] JSON (a checkpoint's stored case).
     pub fn from_as_given(json: &str) -> Result<CaseFile, String> {
-        let mut v: serde_json::Value = serde_json::from_str(json).map_err(|e| e.to_string())?;
-        let lflow = v
-            .as_object_mut()
-            .and_then(|m| m.shift_remove("lflow"))
-            .unwrap_or_default();
-        let flow_table = v
-            .as_object_mut()
-            .and_then(|m| m.shift_remove("flow_table"))
-            .unwrap_or_default();
+        let v: serde_json::Value = serde_json::from_str(json).map_err(|e| e.to_string())?;
+        Self::from_as_given_value(&Registry::shipped(), v)
+    }
+
+    /// [`CaseFile::from_as_given`] of the JSON value, with the studies of `registry` (a
+    /// summary's `case`).
+    pub fn from_as_given_value(
+        registry: &Registry,
+        mut v: serde_json::Value,
+    ) -> Result<CaseFile, String> {
+        let mut sections = Vec::new();
+        for study in registry.studies() {
+            let json = v
+                .as_object_mut()
+                .and_then(|m| m.shift_remove(study.section()))
+                .unwrap_or_default();
+            sections.extend(study.from_json(json)?);
+        }
         let case: Case = serde_json::from_value(v).map_err(|e| e.to_string())?;
-        let lflow: Option<LflowConfig> =
-            serde_json::from_value(lflow).map_err(|e| e.to_string())?;
-        let flow_table: Option<FlowTableConfig> =
-            serde_json::from_value(flow_table).map_err(|e| e.to_string())?;
         Ok(CaseFile {
             case,
-            studies: StudySections { lflow, flow_table },
+            studies: StudySections(sections),
         })
     }
 
-    /// What the engine runs: the L-flow geometry expanded into the case, the flow measured on
-    /// its channel floor from its gate. Problems of the study sections are reported together
-    /// with the engine's problems of the expanded case.
+    /// What the engine runs: the study's geometry expanded into the case, its flow
+    /// measurement, stop rule (in words) and columns. Problems of the study sections are
+    /// reported together (and, for a study whose geometry expands whatever its keys, with the
+    /// engine's problems of the expanded case).
     pub fn run_input(&self, file: &Path) -> Result<RunInput, CaseError> {
-        if let Some(ft) = &self.studies.flow_table {
-            return self.flow_table_input(ft, file);
-        }
-        let Some(l) = &self.studies.lflow else {
+        let sections = &self.studies.0;
+        let Some(study) = self.studies.running() else {
             let mut input = RunInput::plain(&self.case, file);
             input.as_given = self.as_given();
             return Ok(input);
         };
-        let dx = self.case.dx_m;
-        let mut problems: Vec<String> = l
-            .validate(dx)
-            .into_iter()
-            .map(|(key, msg)| format!("key `{key}` {msg}"))
+        let mut problems: Vec<String> = sections
+            .iter()
+            .flat_map(|s| s.check(&self.case))
+            .map(|e| problem_line(&e))
             .collect();
-        let case = l.expand(&self.case);
+        if sections.len() > 1 {
+            let names: Vec<String> = sections
+                .iter()
+                .map(|s| format!("[{}]", s.section()))
+                .collect();
+            problems.push(format!(
+                "{}: a case is one study; give one of the {}",
+                names.join(" and "),
+                if names.len() == 2 { "two" } else { "them" }
+            ));
+        }
         if !problems.is_empty() {
-            // The engine's problems of the expanded case come after them, as one list.
-            let engine = match dimension_of(&case, file) {
-                Ok(2) => Setup::<2>::new(&case, file).err(),
-                Ok(_) => Setup::<3>::new(&case, file).err(),
-                Err(e) => Some(e),
-            };
-            problems.extend(engine.map(|e| e.problems).unwrap_or_default());
+            if study.engine_problems_too() && sections.len() == 1 {
+                // The engine's problems of the expanded case come after them, as one list.
+                let case = study.expand(&self.case);
+                let engine = match dimension_of(&case, file) {
+                    Ok(2) => Setup::<2>::new(&case, file).err(),
+                    Ok(_) => Setup::<3>::new(&case, file).err(),
+                    Err(e) => Some(e),
+                };
+                problems.extend(engine.map(|e| e.problems).unwrap_or_default());
+            }
             return Err(CaseError {
                 file: file.to_path_buf(),
                 problems,
             });
         }
-        let m = l.measure(dx);
-        Ok(RunInput {
-            case,
-            file: file.to_path_buf(),
-            as_given: self.as_given(),
-            flow: FlowMeasure {
-                origin: FlowOrigin::FloorFront {
-                    face_x_m: m.gate_face_x_m,
-                    floor_y_m: m.floor_y_m,
-                },
-                stop_speed_m_s: m.stop_speed_m_s,
-                armed_from_s: m.gate_open_s,
-            },
-            stop_rule: m
-                .stop_when_arrested
-                .then(|| "ends at flow stop or at the end wall".to_string()),
-            columns: None,
-        })
-    }
-
-    /// [`CaseFile::run_input`] of a `[flow_table]` case: the mould, its fill and the table
-    /// expanded, the spread columns and the stop at rest installed.
-    fn flow_table_input(&self, ft: &FlowTableConfig, file: &Path) -> Result<RunInput, CaseError> {
-        let mut problems: Vec<String> = ft
-            .validate(&self.case)
-            .into_iter()
-            .map(|(key, msg)| format!("key `{key}` {msg}"))
-            .collect();
-        if self.studies.lflow.is_some() {
-            problems
-                .push("[lflow] and [flow_table]: a case is one study; give one of the two".into());
-        }
-        if !problems.is_empty() {
-            return Err(CaseError {
-                file: file.to_path_buf(),
-                problems,
-            });
-        }
-        let case = ft.expand(&self.case);
-        let m = ft.measure(&self.case);
-        let mut input = RunInput::plain(&case, file);
+        let mut input = RunInput::plain(&study.expand(&self.case), file);
         input.as_given = self.as_given();
-        input.stop_rule = m
-            .stop_when_at_rest
-            .then(|| "ends when the deposit is at rest after the last drop".to_string());
-        input.columns = Some(std::sync::Arc::new(
-            crate::flow_table::measure::FlowTableColumns::new(&m),
-        ));
+        input.flow = study.flow(&self.case);
+        input.stop_rule = study.stop_rule_words(&self.case);
+        input.columns = study.columns(&self.case);
         Ok(input)
     }
 }
@@ -590,6 +590,7 @@ impl CaseFile {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::lflow::geometry::LflowConfig;
 
     const TEXT: &str = "name = \"t\"\ndimension = 2\n[material]\nmodel = \"newtonian\"\n\
                         [lflow]\nfill_height_m = 0.2\n[lflow.x]\n[health]\ndt_floor_s = 1e-12\n";
@@ -634,7 +635,12 @@ mod tests {
         let cf = CaseFile::from_toml_with_overrides(LFLOW, Path::new("c.toml"), &o).expect("ok");
         assert_eq!(cf.case.sph.implicit.acoustic_courant, 1.5);
         assert_eq!(cf.case.dx_m, 0.01);
-        assert_eq!(cf.studies.lflow.map(|l| l.stop_when_arrested), Some(false));
+        assert_eq!(
+            cf.studies
+                .get::<LflowConfig>()
+                .map(|l| l.stop_when_arrested),
+            Some(false)
+        );
         // Without overrides: the file as it is.
         let plain = parse_set(LFLOW, &[]).expect("ok");
         assert_eq!(
@@ -658,7 +664,10 @@ mod tests {
             ],
         )
         .expect("ok");
-        assert_eq!(cf.studies.lflow.map(|l| l.channel_length_m), Some(0.65));
+        assert_eq!(
+            cf.studies.get::<LflowConfig>().map(|l| l.channel_length_m),
+            Some(0.65)
+        );
         assert_eq!(cf.case.sph.density_diffusion, 0.1);
         assert!(!cf.case.output.vtk);
         let text = &TEXT_TANK.replace("bogus_key = 1\n", "");
@@ -767,7 +776,7 @@ mod tests {
         assert_eq!(list.len(), 9);
         for (name, cf) in &list {
             assert_eq!(
-                cf.studies.lflow.as_ref().map(|l| l.channel_length_m),
+                cf.studies.get::<LflowConfig>().map(|l| l.channel_length_m),
                 Some(0.65),
                 "{name}"
             );

@@ -3,8 +3,8 @@
 //! run loop ([`rheosph_engine::run`]).
 
 use crate::case_file::{CaseFile, Override};
-use crate::flow_table::measure::FlowTableStop;
-use crate::lflow::geometry::LflowStop;
+use crate::lflow::study::metres;
+use crate::study::{Registry, Section};
 use rheosph_engine::run::{
     self, CheckReport, Observers, RunError, RunObserver, RunOptions, RunSummary,
 };
@@ -12,100 +12,48 @@ use std::path::{Path, PathBuf};
 
 pub use crate::format::num;
 
-/// A length (m) as [`num`] writes it, below a micrometre as 0 (far below any resolution).
-fn metres(x: f64) -> String {
-    if x.abs() < 1e-6 {
-        "0".into()
-    } else {
-        num(x, 3)
-    }
+/// The case file of a run, read back from its summary's `case` (the case as given) with the
+/// shipped studies; None if it does not read (a summary of another registry's study).
+pub fn case_of(s: &RunSummary) -> Option<CaseFile> {
+    CaseFile::from_as_given_value(&Registry::shipped(), s.case.clone()).ok()
 }
 
-/// The L-flow section of a summary's case (`case.lflow`), if the run was an L-flow.
-fn lflow_of(s: &RunSummary) -> Option<&serde_json::Map<String, serde_json::Value>> {
-    s.case.get("lflow").and_then(|l| l.as_object())
-}
-
-/// Why the run ended, in words: the stop rule that ended it, or the end time; for an L-flow
-/// that ran to its end time, whether the flow stopped, is still flowing or never flowed.
+/// Why the run ended, in words: the stop rule that ended it, or the end time, with what the
+/// case's study adds to it (the L-flow: whether the flow stopped, is still flowing or never
+/// flowed).
 pub fn ending(s: &RunSummary) -> String {
     if let Some(why) = &s.stop_reason {
         return why.clone();
     }
     let mut out = format!("end time {} s reached", num(s.final_time_s, 4));
-    if let Some(l) = lflow_of(s) {
-        let stop = l
-            .get("stop_speed_m_s")
-            .and_then(|v| v.as_f64())
-            .unwrap_or(rheosph_engine::measure::FlowMeasure::default().stop_speed_m_s);
-        match (s.flow_stop_time_s, s.flowed) {
-            (Some(t), _) => out.push_str(&format!(
-                "; the flow stopped at {} s (flow velocity below {} m/s)",
-                num(t, 3),
-                num(stop, 3)
-            )),
-            (None, false) => out.push_str(&never_flowed(s.final_flow_distance_m, stop)),
-            (None, true) => out.push_str("; the flow has not stopped"),
-        }
+    let cf = case_of(s);
+    if let Some(more) = cf
+        .as_ref()
+        .and_then(|cf| cf.studies.running())
+        .and_then(|st| st.ending(s))
+    {
+        out.push_str(&more);
     }
     out
 }
 
-/// The ending of an L-flow that never flowed as fast as the stop speed `stop` (m/s): it did
-/// not flow, or, past the gate (`distance_m` > 0), it crept slower than that.
-fn never_flowed(distance_m: f64, stop: f64) -> String {
-    if distance_m > 0.0 {
-        format!(
-            "; the flow never reached the stop speed {} m/s: it crept past the gate slower than \
-             that",
-            num(stop, 3)
-        )
-    } else {
-        format!(
-            "; the flow never reached the stop speed {} m/s: it did not flow",
-            num(stop, 3)
-        )
-    }
-}
-
-/// What came out: the flow distance (L-flow: from the gate) or the front, at the final time.
+/// What came out: what the case's study measures (the L-flow's distance from the gate, the
+/// flow table's spread), or the front, at the final time.
 pub fn outcome(s: &RunSummary) -> String {
+    let cf = case_of(s);
+    let study = cf.as_ref().and_then(|cf| cf.studies.running());
+    if let Some(o) = study.and_then(|st| st.outcome(s)) {
+        return o;
+    }
     let r = &s.last;
-    if let Some(Some(d)) = s.study_finals.get("final_spread_m") {
-        let h = s
-            .study_finals
-            .get("final_centre_height_m")
-            .copied()
-            .flatten()
-            .unwrap_or(f64::NAN);
-        return format!(
-            "spread {} m (height at the axis {} m) at {} s",
-            metres(*d),
-            metres(h),
-            num(s.final_time_s, 3)
-        );
-    }
-    if lflow_of(s).is_some() {
-        format!(
-            "flow distance {} m past the gate at {} s (flow velocity {} m/s)",
-            metres(s.final_flow_distance_m),
-            num(s.final_time_s, 3),
-            num(r.flow_velocity_m_s, 3)
-        )
-    } else {
-        let axis = s
-            .case
-            .get("flow_axis")
-            .and_then(|a| a.as_str())
-            .unwrap_or("x");
-        format!(
-            "front at {axis} = {} m ({} m from its start), largest speed {} m/s at {} s",
-            metres(r.front_m),
-            metres(s.final_flow_distance_m),
-            num(r.max_speed_m_s, 3),
-            num(s.final_time_s, 3)
-        )
-    }
+    let axis = cf.as_ref().map_or("x", |cf| cf.case.flow_axis.as_str());
+    format!(
+        "front at {axis} = {} m ({} m from its start), largest speed {} m/s at {} s",
+        metres(r.front_m),
+        metres(s.final_flow_distance_m),
+        num(r.max_speed_m_s, 3),
+        num(s.final_time_s, 3)
+    )
 }
 
 /// The lines `rheosph run` prints at the end: why the run ended, what came out, where the
@@ -145,18 +93,13 @@ pub fn result_line(s: &RunSummary, out_dir: &Path) -> String {
     )
 }
 
-/// The stop rules the study sections of a case install.
+/// The stop rule the study of a case installs (none for a plain case).
 fn stop_rules(cf: &CaseFile) -> Vec<Box<dyn RunObserver>> {
-    let mut out: Vec<Box<dyn RunObserver>> = Vec::new();
-    if let Some(l) = &cf.studies.lflow {
-        out.push(Box::new(LflowStop {
-            measure: l.measure(cf.case.dx_m),
-        }));
-    }
-    if let Some(ft) = &cf.studies.flow_table {
-        out.push(Box::new(FlowTableStop::new(ft.measure(&cf.case))));
-    }
-    out
+    cf.studies
+        .0
+        .iter()
+        .filter_map(|s: &Box<dyn Section>| s.stop_rule(&cf.case))
+        .collect()
 }
 
 /// The study's stop rules, then `observer`, as one observer.
@@ -276,9 +219,20 @@ pub fn check_file_with(
     Ok((run::check_case(&input.case, path)?, input.stop_rule))
 }
 
+/// Expands and sets up a parsed case (as `rheosph check` does) without running it: how a
+/// study's command refuses a bad case before its first run starts. `file` names the case in
+/// messages.
+pub fn check_set_up(cf: &CaseFile, file: &str) -> Result<(), String> {
+    let file = PathBuf::from(file);
+    let input = cf.run_input(&file).map_err(|e| e.to_string())?;
+    run::check_case(&input.case, &file).map_err(|e| e.to_string())?;
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
-    use super::{never_flowed, num};
+    use super::num;
+    use crate::lflow::study::never_flowed;
 
     /// Series 1 VGM at the paper's resolution creeps 0.091 m past the gate in 10 s without
     /// ever reaching 0.015 m/s: a creep, not "it did not flow".

@@ -19,6 +19,7 @@
 //! table.
 
 use rheosph_engine::case::{Case, FluidShapeConfig, FluidShapeKind};
+use rheosph_engine::model::rheology::ParamError;
 use rheosph_engine::model::walls::{
     motion::SegmentConfig, MotionConfig, ShapeKeys, WallCondition, WallConfig, WallShape,
 };
@@ -189,6 +190,42 @@ pub struct FlowTableMeasure {
     pub quarter: bool,
 }
 
+/// The problems of a flow-table case's gravity, one per component: it must point along -z,
+/// e.g. `[0.0, 0.0, -9.81]`.
+fn gravity_problems(g: &[f64]) -> Vec<ParamError> {
+    const NEEDS: &str = "a [flow_table] case needs gravity along -z, e.g. [0.0, 0.0, -9.81]";
+    let mut e = Vec::new();
+    for (k, &v) in g.iter().enumerate().take(2) {
+        if v != 0.0 {
+            e.push(ParamError::new(
+                format!("gravity_m_s2[{k}]"),
+                v,
+                format!("must be 0: {NEEDS}"),
+            ));
+        }
+    }
+    match g.get(2) {
+        Some(&z) if z < 0.0 && z.is_finite() => {}
+        Some(&z) => e.push(ParamError::new(
+            "gravity_m_s2[2]",
+            z,
+            format!("must be finite and < 0: {NEEDS}"),
+        )),
+        None => e.push(ParamError::missing(
+            "gravity_m_s2[2]",
+            &format!("a number < 0 (m/s^2): {NEEDS}"),
+        )),
+    }
+    if g.len() > 3 {
+        e.push(ParamError::new(
+            "gravity_m_s2",
+            g.len() as f64,
+            format!("components given; must be 3: {NEEDS}"),
+        ));
+    }
+    e
+}
+
 impl FlowTableConfig {
     /// Time the lift ends (s).
     pub fn lift_end_s(&self) -> f64 {
@@ -216,14 +253,16 @@ impl FlowTableConfig {
             + self.fall_s(g_m_s2)
     }
 
-    /// Checks the keys against the case (`dx`, gravity, dimension): (key, message) each.
-    pub fn validate(&self, case: &Case) -> Vec<(String, String)> {
+    /// Checks the keys against the case (`dx`, gravity, dimension): each problem names its
+    /// key, its value and what is allowed.
+    pub fn validate(&self, case: &Case) -> Vec<ParamError> {
         let mut e = Vec::new();
         let mut pos = |key: &str, v: f64, unit: &str| {
             if !(v > 0.0 && v.is_finite()) {
-                e.push((
+                e.push(ParamError::new(
                     format!("flow_table.{key}"),
-                    format!("= {v}: must be a finite number > 0 {unit}"),
+                    v,
+                    format!("must be a finite number > 0 {unit}"),
                 ));
             }
         };
@@ -241,9 +280,10 @@ impl FlowTableConfig {
         }
         let mut nonneg = |key: &str, v: f64| {
             if !(v >= 0.0 && v.is_finite()) {
-                e.push((
+                e.push(ParamError::new(
                     format!("flow_table.{key}"),
-                    format!("= {v}: must be a finite number >= 0 s"),
+                    v,
+                    "must be a finite number >= 0 s",
                 ));
             }
         };
@@ -253,85 +293,79 @@ impl FlowTableConfig {
         }
         if let Some(c) = self.mould_clearance_m {
             if !(c >= 0.0 && c.is_finite()) {
-                e.push((
-                    "flow_table.mould_clearance_m".into(),
-                    format!("= {c}: must be a finite number >= 0 m"),
+                e.push(ParamError::new(
+                    "flow_table.mould_clearance_m",
+                    c,
+                    "must be a finite number >= 0 m",
                 ));
             }
         }
         if self.drops > MAX_DROPS {
-            e.push((
-                "flow_table.drops".into(),
-                format!("= {}: must be 0 to {MAX_DROPS}", self.drops),
+            e.push(ParamError::new(
+                "flow_table.drops",
+                self.drops as f64,
+                format!("must be 0 to {MAX_DROPS}"),
             ));
         }
         if case.dimension != 3 {
-            e.push((
-                "dimension".into(),
-                format!(
-                    "= {}: a [flow_table] case must be 3 (the test is axisymmetric, not planar)",
-                    case.dimension
-                ),
+            e.push(ParamError::new(
+                "dimension",
+                case.dimension as f64,
+                "a [flow_table] case must be 3 (the test is axisymmetric, not planar)",
             ));
         }
-        let g = &case.gravity_m_s2;
-        if !(g.len() == 3 && g[0] == 0.0 && g[1] == 0.0 && g[2] < 0.0 && g[2].is_finite()) {
-            e.push((
-                "gravity_m_s2".into(),
-                format!(
-                    "= {g:?}: a [flow_table] case needs gravity along -z, e.g. [0.0, 0.0, -9.81]"
-                ),
-            ));
-        }
+        e.extend(gravity_problems(&case.gravity_m_s2));
         let (rb, rt) = (
             0.5 * self.mould_bottom_diameter_m,
             0.5 * self.mould_top_diameter_m,
         );
         if self.table_radius_m < rb {
-            e.push((
-                "flow_table.table_radius_m".into(),
-                format!(
-                    "= {}: must be at least the mould's bottom radius {} m",
-                    self.table_radius_m, rb
-                ),
+            e.push(ParamError::new(
+                "flow_table.table_radius_m",
+                self.table_radius_m,
+                format!("must be at least the mould's bottom radius {rb} m"),
             ));
         }
         if self.lift_height_m < self.mould_height_m {
-            e.push((
-                "flow_table.lift_height_m".into(),
+            e.push(ParamError::new(
+                "flow_table.lift_height_m",
+                self.lift_height_m,
                 format!(
-                    "= {}: must be at least flow_table.mould_height_m = {} (the mould must clear the mortar)",
-                    self.lift_height_m, self.mould_height_m
+                    "must be at least flow_table.mould_height_m = {} (the mould must clear the mortar)",
+                    self.mould_height_m
                 ),
             ));
         }
         if rt > rb {
-            e.push((
-                "flow_table.mould_top_diameter_m".into(),
+            e.push(ParamError::new(
+                "flow_table.mould_top_diameter_m",
+                self.mould_top_diameter_m,
                 format!(
-                    "= {}: must not exceed flow_table.mould_bottom_diameter_m = {} (a mould narrower at the bottom cannot be lifted off)",
-                    self.mould_top_diameter_m, self.mould_bottom_diameter_m
+                    "must not exceed flow_table.mould_bottom_diameter_m = {} (a mould narrower at the bottom cannot be lifted off)",
+                    self.mould_bottom_diameter_m
                 ),
             ));
         }
+        let g = &case.gravity_m_s2;
         let gz = g.get(2).map_or(9.81, |z| z.abs());
         if self.drops > 0 && gz > 0.0 {
             let busy = self.drop_rise_s + self.fall_s(gz);
             if busy > self.drop_period_s {
-                e.push((
-                    "flow_table.drop_period_s".into(),
+                e.push(ParamError::new(
+                    "flow_table.drop_period_s",
+                    self.drop_period_s,
                     format!(
-                        "= {}: must be at least drop_rise_s + sqrt(2 drop_height_m / g) = {:.4} s",
-                        self.drop_period_s, busy
+                        "must be at least drop_rise_s + sqrt(2 drop_height_m / g) = {busy:.4} s"
                     ),
                 ));
             }
             if let Some(t) = self.drops_start_s {
                 if t < self.lift_end_s() - 1e-12 {
-                    e.push((
-                        "flow_table.drops_start_s".into(),
+                    e.push(ParamError::new(
+                        "flow_table.drops_start_s",
+                        t,
                         format!(
-                            "= {t}: must not be before the lift ends at {} s",
+                            "must not be before the lift ends at {} s",
                             self.lift_end_s()
                         ),
                     ));
@@ -345,9 +379,10 @@ impl FlowTableConfig {
                 ("mould_height_m", self.mould_height_m),
             ] {
                 if v < 3.0 * dx {
-                    e.push((
+                    e.push(ParamError::new(
                         format!("flow_table.{k}"),
-                        format!("= {v}: must be at least 3 dx ({} m)", 3.0 * dx),
+                        v,
+                        format!("must be at least 3 dx ({} m)", 3.0 * dx),
                     ));
                 }
             }

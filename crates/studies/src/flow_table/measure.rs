@@ -31,6 +31,7 @@
 //! deposit.
 
 use super::geometry::{FlowTableMeasure, REST_WINDOW_S};
+use rheosph_engine::io::run_output::Row;
 use rheosph_engine::model::walls::motion::Motion;
 use rheosph_engine::run::{Control, Observation, RunObserver, Snapshot, StudyColumns};
 use std::collections::BTreeSet;
@@ -219,6 +220,44 @@ impl FlowTableColumns {
     pub fn table_z(&self, t_s: f64) -> f64 {
         self.table.as_ref().map_or(0.0, |m| m.displacement(t_s)[2])
     }
+
+    /// The values of one output in [`COLUMNS`]' order.
+    pub fn row_values(m: &Measured) -> Vec<f64> {
+        let d = &m.deposit;
+        vec![
+            d.spread_m,
+            d.spread_x_m,
+            d.spread_y_m,
+            d.spread_area_m,
+            d.centre_height_m,
+            m.table_z_m,
+        ]
+    }
+
+    /// What a time-series row of a flow-table run holds (its study values, in [`COLUMNS`]'
+    /// order); None for a row without them.
+    pub fn of_row(row: &Row) -> Option<Measured> {
+        let e = &row.extra;
+        (e.len() == COLUMNS.len()).then(|| Measured {
+            deposit: Deposit {
+                spread_m: e[0],
+                spread_x_m: e[1],
+                spread_y_m: e[2],
+                spread_area_m: e[3],
+                centre_height_m: e[4],
+            },
+            table_z_m: e[5],
+        })
+    }
+}
+
+/// What a flow-table run measures at one output: the deposit and the table's top.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Measured {
+    /// The deposit's measures (m; NaN: not measurable).
+    pub deposit: Deposit,
+    /// The table's top (m).
+    pub table_z_m: f64,
 }
 
 impl StudyColumns for FlowTableColumns {
@@ -228,19 +267,15 @@ impl StudyColumns for FlowTableColumns {
 
     fn values(&self, snapshot: &Snapshot) -> Vec<f64> {
         let z = self.table_z(snapshot.time_s);
-        let d = if self.quarter {
+        let deposit = if self.quarter {
             deposit_quarter(&snapshot.x, z, self.dx_m)
         } else {
             deposit(&snapshot.x, z, self.dx_m)
         };
-        vec![
-            d.spread_m,
-            d.spread_x_m,
-            d.spread_y_m,
-            d.spread_area_m,
-            d.centre_height_m,
-            z,
-        ]
+        Self::row_values(&Measured {
+            deposit,
+            table_z_m: z,
+        })
     }
 }
 
@@ -309,11 +344,11 @@ impl FlowTableStop {
 
 impl RunObserver for FlowTableStop {
     fn output(&mut self, obs: &Observation<'_>) -> Control {
-        let r = obs.row;
-        let (Some(&s), Some(&h)) = (r.extra.first(), r.extra.get(4)) else {
+        let Some(m) = FlowTableColumns::of_row(obs.row) else {
             return Control::Continue;
         };
-        self.verdict(r.time_s, s, h)
+        let d = m.deposit;
+        self.verdict(obs.row.time_s, d.spread_m, d.centre_height_m)
     }
 }
 

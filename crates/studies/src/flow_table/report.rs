@@ -7,14 +7,15 @@
 //! spreads: the material parameters are the presets of Table 2.
 
 use crate::case_file::CaseFile;
+use crate::flow_table::measure::{Deposit, FlowTableColumns, Measured};
 use crate::format::num;
 use crate::plot::{FieldPlot, LinePlot, Series, Style, PALETTE};
 use crate::runs::{ending, run_case_file};
+use crate::study::queue::run_jobs;
 use rheosph_engine::io::atomic::write_atomic;
 use rheosph_engine::run::{Control, OnOutput, RunError, RunOptions, RunSummary, Snapshot};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 
 /// The six cases: (name, TOML text).
 pub const CASES: [(&str, &str); 6] = [
@@ -174,10 +175,13 @@ pub fn run_one(
         Path::new(&format!("cases/flow_table/{name}.toml")),
         &ro,
         &mut OnOutput(|o: &rheosph_engine::run::Observation<'_>| {
-            let r = o.row;
-            let e = |k: usize| r.extra.get(k).copied().unwrap_or(f64::NAN);
-            series.push([r.time_s, e(0), e(3), e(4)]);
-            last = Some((o.snapshot(), e(5)));
+            let m = FlowTableColumns::of_row(o.row).unwrap_or(Measured {
+                deposit: NO_DEPOSIT,
+                table_z_m: f64::NAN,
+            });
+            let d = m.deposit;
+            series.push([o.row.time_s, d.spread_m, d.spread_area_m, d.centre_height_m]);
+            last = Some((o.snapshot(), m.table_z_m));
             Control::Continue
         }),
     );
@@ -199,77 +203,68 @@ pub fn run_one(
         table_z_m,
         quarter: cf
             .studies
-            .flow_table
-            .as_ref()
+            .get::<super::geometry::FlowTableConfig>()
             .is_some_and(|f| f.symmetry == super::geometry::Symmetry::Quarter),
     })
 }
 
-/// Runs the cases (several at a time) and writes the report.
+/// Runs the cases (several at a time, on the study job queue) and writes the report.
 pub fn run_flowtable(opts: &FlowTableOptions) -> Result<Vec<FlowTableRun>, String> {
     let list = cases(opts)?;
     std::fs::create_dir_all(opts.out_dir.join("runs"))
         .map_err(|e| format!("{}: {e}", opts.out_dir.display()))?;
     let t0 = std::time::Instant::now();
-    let n = list.len();
-    let next = Mutex::new(0usize);
-    let slots: Vec<Mutex<Option<Result<FlowTableRun, String>>>> =
-        (0..n).map(|_| Mutex::new(None)).collect();
-    // A plain job queue over OS threads, each run with its own pool (as `rheosph lflow`).
-    std::thread::scope(|sc| {
-        for _ in 0..opts.jobs.max(1).min(n) {
-            sc.spawn(|| loop {
-                let k = {
-                    let Ok(mut g) = next.lock() else { return };
-                    let k = *g;
-                    *g += 1;
-                    k
-                };
-                if k >= n {
-                    return;
-                }
-                let (name, cf) = &list[k];
-                let started = std::time::Instant::now();
-                let dir = opts.out_dir.join("runs").join(name);
-                let r = run_one(name, cf, &dir, opts.threads_per_job);
-                if let Ok(run) = &r {
-                    eprintln!(
-                        "flowtable: {name} done in {:.1} s: spread {} mm; {}",
-                        started.elapsed().as_secs_f64(),
-                        num(1e3 * final_spread(run), 3),
-                        run_ending(run)
-                    );
-                }
-                if let Ok(mut slot) = slots[k].lock() {
-                    *slot = Some(r);
-                }
-            });
-        }
-    });
+    let results = run_jobs(
+        &list,
+        opts.jobs,
+        |_, (name, cf)| {
+            let started = std::time::Instant::now();
+            let dir = opts.out_dir.join("runs").join(name);
+            run_one(name, cf, &dir, opts.threads_per_job).map(|run| (run, started.elapsed()))
+        },
+        |_, _, _, r| {
+            if let Ok((run, took)) = r {
+                eprintln!(
+                    "flowtable: {} done in {:.1} s: spread {} mm; {}",
+                    run.name,
+                    took.as_secs_f64(),
+                    num(1e3 * final_spread(run), 3),
+                    run_ending(run)
+                );
+            }
+        },
+    );
     let mut runs = Vec::new();
-    for m in slots {
-        let r = m
-            .into_inner()
-            .ok()
-            .flatten()
-            .unwrap_or_else(|| Err("a run did not finish".into()));
-        runs.push(r?);
+    for r in results {
+        runs.push(r?.0);
     }
     write_report(opts, &runs, t0.elapsed().as_secs_f64())?;
     Ok(runs)
 }
 
+/// A deposit that was not measured (every measure NaN).
+const NO_DEPOSIT: Deposit = Deposit {
+    spread_m: f64::NAN,
+    spread_x_m: f64::NAN,
+    spread_y_m: f64::NAN,
+    spread_area_m: f64::NAN,
+    centre_height_m: f64::NAN,
+};
+
+/// The deposit at the end of a run (its last output, `summary.json`'s `final_spread_m` and
+/// the other `final_` values); every measure NaN for a run that diverged (its last spread is
+/// in [`FlowTableRun::series`]).
+pub fn final_deposit(r: &FlowTableRun) -> Deposit {
+    r.summary
+        .as_ref()
+        .and_then(|s| FlowTableColumns::of_row(&s.last))
+        .map_or(NO_DEPOSIT, |m| m.deposit)
+}
+
 /// `final_spread_m` of a run; NaN for a run that diverged (its last spread is in
 /// [`FlowTableRun::series`]) or has none.
 pub fn final_spread(r: &FlowTableRun) -> f64 {
-    final_of(r, "final_spread_m")
-}
-
-fn final_of(r: &FlowTableRun, key: &str) -> f64 {
-    r.summary
-        .as_ref()
-        .and_then(|s| s.study_finals.get(key).copied().flatten())
-        .unwrap_or(f64::NAN)
+    final_deposit(r).spread_m
 }
 
 /// `x` to 3 significant digits, "-" when it is not finite (a run that diverged has no final
@@ -386,8 +381,8 @@ pub fn write_report(
             md,
             "| No.{k} | {model} | {} | {} | {} | {} ({}-{}) | {} | {} | {within} | {} |",
             shown(1e3 * s),
-            shown(1e3 * final_of(r, "final_spread_area_m")),
-            shown(1e3 * final_of(r, "final_centre_height_m")),
+            shown(1e3 * final_deposit(r).spread_area_m),
+            shown(1e3 * final_deposit(r).centre_height_m),
             num(1e3 * mean, 3),
             num(1e3 * lo, 3),
             num(1e3 * hi, 3),

@@ -14,6 +14,7 @@
 //! file come after them.
 
 use rheosph_engine::case::{Case, FluidBlock};
+use rheosph_engine::model::rheology::ParamError;
 use rheosph_engine::model::walls::{MotionConfig, WallCondition, WallConfig, WallShape};
 use serde::Deserialize;
 
@@ -114,12 +115,13 @@ pub struct LflowMeasure {
 }
 
 impl LflowConfig {
-    /// Checks the keys: (key, message) for each problem.
-    pub fn validate(&self, dx: f64) -> Vec<(String, String)> {
+    /// Checks the keys: each problem names its key (`lflow.fill_height_m`), its value and
+    /// what is allowed.
+    pub fn validate(&self, dx: f64) -> Vec<ParamError> {
         let mut e = Vec::new();
         let mut pos = |key: &str, v: f64| {
             if !(v > 0.0 && v.is_finite()) {
-                e.push((format!("lflow.{key}"), format!("= {v}: must be > 0 m")));
+                e.push(ParamError::new(format!("lflow.{key}"), v, "must be > 0 m"));
             }
         };
         pos("section_length_m", self.section_length_m);
@@ -132,29 +134,33 @@ impl LflowConfig {
         }
         pos("gate_travel_m", self.gate_travel_m);
         if !(self.gate_speed_m_s > 0.0 && self.gate_speed_m_s.is_finite()) {
-            e.push((
-                "lflow.gate_speed_m_s".into(),
-                format!("= {}: must be > 0 m/s", self.gate_speed_m_s),
+            e.push(ParamError::new(
+                "lflow.gate_speed_m_s",
+                self.gate_speed_m_s,
+                "must be > 0 m/s",
             ));
         }
         if !(self.gate_start_s >= 0.0 && self.gate_start_s.is_finite()) {
-            e.push((
-                "lflow.gate_start_s".into(),
-                format!("= {}: must be >= 0 s", self.gate_start_s),
+            e.push(ParamError::new(
+                "lflow.gate_start_s",
+                self.gate_start_s,
+                "must be >= 0 s",
             ));
         }
         if !(self.stop_speed_m_s > 0.0 && self.stop_speed_m_s.is_finite()) {
-            e.push((
-                "lflow.stop_speed_m_s".into(),
-                format!("= {}: must be > 0 m/s", self.stop_speed_m_s),
+            e.push(ParamError::new(
+                "lflow.stop_speed_m_s",
+                self.stop_speed_m_s,
+                "must be > 0 m/s",
             ));
         }
         if self.fill_height_m > self.wall_height_m {
-            e.push((
-                "lflow.fill_height_m".into(),
+            e.push(ParamError::new(
+                "lflow.fill_height_m",
+                self.fill_height_m,
                 format!(
-                    "= {}: must not exceed lflow.wall_height_m = {}",
-                    self.fill_height_m, self.wall_height_m
+                    "must not exceed lflow.wall_height_m = {}",
+                    self.wall_height_m
                 ),
             ));
         }
@@ -165,9 +171,10 @@ impl LflowConfig {
                 ("channel_length_m", self.channel_length_m),
             ] {
                 if v < 3.0 * dx {
-                    e.push((
+                    e.push(ParamError::new(
                         format!("lflow.{k}"),
-                        format!("= {v}: must be at least 3 dx"),
+                        v,
+                        "must be at least 3 dx",
                     ));
                 }
             }

@@ -10,8 +10,10 @@
 //! without slip resistance do not read the slip law.
 
 use crate::case_file::CaseFile;
+use crate::lflow::geometry::LflowConfig;
 use crate::lflow::report::CASES;
 use crate::runs::run_case_file;
+use crate::study::queue::run_jobs;
 use rheosph_engine::base::kernel::Kernel;
 use rheosph_engine::case::Tension;
 use rheosph_engine::forces::WallPressure;
@@ -23,7 +25,6 @@ use rheosph_engine::run::{Control, OnOutput, RunOptions, Snapshot};
 use rheosph_engine::solver::Simulation;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 
 /// How a failed VGM particle behaves at low shear rate (the "VGM unloading" factor).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -198,7 +199,7 @@ impl Combo {
                 }
             }
         }
-        if let Some(l) = cf.studies.lflow.as_mut() {
+        if let Some(l) = cf.studies.get_mut::<LflowConfig>() {
             l.channel_length_m = self.channel_length_m;
         }
     }
@@ -309,8 +310,7 @@ pub fn run_one(name: &str, cf: &CaseFile, dir: &Path) -> RunResult {
     ];
     let stop = cf
         .studies
-        .lflow
-        .as_ref()
+        .get::<LflowConfig>()
         .map_or(0.015, |l| l.stop_speed_m_s);
     let started = std::time::Instant::now();
     let res = run_case_file(
@@ -334,7 +334,7 @@ pub fn run_one(name: &str, cf: &CaseFile, dir: &Path) -> RunResult {
     let pressure = last_noise.map(|(snap, _)| pressure_noise_of(&snap, h_m, &g3));
     match res {
         Ok(s) => {
-            let reached_end = cf.studies.lflow.as_ref().is_some_and(|l| {
+            let reached_end = cf.studies.get::<LflowConfig>().is_some_and(|l| {
                 s.final_flow_distance_m >= l.channel_length_m - 2.0 * cf.case.dx_m
             });
             RunResult {
@@ -643,44 +643,31 @@ pub fn run_study(combos: &[Combo], dx_m: f64, jobs: usize, out_dir: &Path) -> St
         }
     }
     let n = jobs_list.len();
-    let next = Mutex::new(0usize);
-    let done = Mutex::new(0usize);
-    let results: Vec<Mutex<Option<RunResult>>> = (0..n).map(|_| Mutex::new(None)).collect();
-    std::thread::scope(|sc| {
-        for _ in 0..jobs.max(1).min(n.max(1)) {
-            sc.spawn(|| loop {
-                let k = {
-                    let mut g = next.lock().expect("queue");
-                    let k = *g;
-                    *g += 1;
-                    k
-                };
-                if k >= n {
-                    return;
-                }
-                let (key, name, cf) = &jobs_list[k];
-                let dir: PathBuf = out_dir.join("runs").join(format!("run{k:03}_{name}"));
-                let r = cached_run(key, name, cf, &dir);
-                let mut dn = done.lock().expect("count");
-                *dn += 1;
-                eprintln!(
-                    "[{:>3}/{n}] {key}: {:.3} m, stop {}, {:.1} s{}",
-                    *dn,
-                    r.distance_m,
-                    r.stop_s.map_or("-".into(), |t| format!("{t:.2} s")),
-                    r.wall_s,
-                    r.error
-                        .as_deref()
-                        .map_or(String::new(), |e| format!(" ERROR {e}"))
-                );
-                *results[k].lock().expect("slot") = Some(r);
-            });
-        }
-    });
+    let results = run_jobs(
+        &jobs_list,
+        jobs,
+        |k, (key, name, cf)| {
+            let dir: PathBuf = out_dir.join("runs").join(format!("run{k:03}_{name}"));
+            cached_run(key, name, cf, &dir)
+        },
+        |done, n, k, r| {
+            eprintln!(
+                "[{:>3}/{n}] {}: {:.3} m, stop {}, {:.1} s{}",
+                done,
+                jobs_list[k].0,
+                r.distance_m,
+                r.stop_s.map_or("-".into(), |t| format!("{t:.2} s")),
+                r.wall_s,
+                r.error
+                    .as_deref()
+                    .map_or(String::new(), |e| format!(" ERROR {e}"))
+            );
+        },
+    );
     let by_key: BTreeMap<String, RunResult> = jobs_list
         .iter()
         .zip(results)
-        .filter_map(|((k, _, _), r)| r.into_inner().ok().flatten().map(|r| (k.clone(), r)))
+        .map(|((k, _, _), r)| (k.clone(), r))
         .collect();
     let run_wall_s = by_key.values().map(|r| r.wall_s).sum();
     let mut out = StudyResult {
@@ -947,8 +934,7 @@ pub fn build_dam_break(density_diffusion: f64) -> Result<Simulation<2>, String> 
 /// Whether a wall condition is the slip one (used to tell the "nss" cases).
 pub fn has_slip(cf: &CaseFile) -> bool {
     cf.studies
-        .lflow
-        .as_ref()
+        .get::<LflowConfig>()
         .is_some_and(|l| l.wall_condition != WallCondition::FreeSlip)
 }
 

@@ -31,7 +31,11 @@ fn flow_table_section_expands_into_mould_fill_table_and_motions() {
     let full = full.run_input(Path::new("t.toml")).expect("expands");
     assert_eq!(full.case.walls.len(), 2);
     let cf = load_file("flow_table/series1_vgm.toml");
-    let ft = cf.studies.flow_table.clone().expect("[flow_table]");
+    let ft = cf
+        .studies
+        .get::<rheosph_studies::flow_table::geometry::FlowTableConfig>()
+        .cloned()
+        .expect("[flow_table]");
     let input = cf.run_input(Path::new("t.toml")).expect("expands");
     let c = &input.case;
     assert_eq!(c.walls.len(), 4);

@@ -26,7 +26,10 @@ fn coarse(name: &str, end_s: f64) -> CaseFile {
     c.end_time_s = end_s;
     c.output_interval_s = 0.05;
     c.output.vtk = false;
-    if let Some(l) = cf.studies.lflow.as_mut() {
+    if let Some(l) = cf
+        .studies
+        .get_mut::<rheosph_studies::lflow::geometry::LflowConfig>()
+    {
         l.stop_when_arrested = false;
     }
     cf

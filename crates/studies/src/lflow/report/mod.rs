@@ -9,12 +9,12 @@
 
 use crate::case_file::CaseFile;
 use crate::lflow::geometry::LflowConfig;
-use crate::runs::run_case_file;
+use crate::runs::{case_of, run_case_file};
+use crate::study::queue::run_jobs;
 use rheosph_engine::io::atomic::write_atomic;
 use rheosph_engine::model::rheology::Preset;
 use rheosph_engine::run::{Control, OnOutput, RunOptions, RunSummary, Snapshot};
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 
 mod figures;
 mod text;
@@ -119,130 +119,102 @@ pub fn cases(opts: &LflowOptions) -> Result<Vec<(String, CaseFile)>, String> {
     Ok(out)
 }
 
-/// Runs the cases (several at a time) and writes the report.
+/// Runs the cases (several at a time, on the study job queue) and writes the report.
 pub fn run_lflow(opts: &LflowOptions) -> Result<Vec<LflowRun>, String> {
     let list = cases(opts)?;
     std::fs::create_dir_all(opts.out_dir.join("runs"))
         .map_err(|e| format!("{}: {e}", opts.out_dir.display()))?;
     let t0 = std::time::Instant::now();
-    let done = Mutex::new(0usize);
-    let n = list.len();
-    // A plain job queue over OS threads: each run has its own rayon pool of
-    // `threads_per_job` threads, so at most `jobs` runs progress at a time (a rayon pool here
-    // would let a waiting worker start further runs).
-    let next = Mutex::new(0usize);
-    let slots: Vec<Mutex<Option<Result<LflowRun, String>>>> =
-        (0..n).map(|_| Mutex::new(None)).collect();
-    let run_one = |name: &String, case: &CaseFile| -> Result<LflowRun, String> {
-        let dir = opts.out_dir.join("runs").join(name);
-        let _ = std::fs::remove_dir_all(&dir);
-        let ro = RunOptions {
-            out_dir: dir,
-            threads: Some(opts.threads_per_job.max(1)),
-            end_time_s: None,
-            overwrite: true,
-            checkpoint_every_s: None,
-        };
-        let mut series = Vec::new();
-        let mut snaps: Vec<Snapshot> = Vec::new();
-        let mut last: Option<Snapshot> = None;
-        let mut next_snap = 0usize;
-        let started = std::time::Instant::now();
-        let summary = run_case_file(
-            case,
-            Path::new(&format!("cases/lflow/{name}.toml")),
-            &ro,
-            &mut OnOutput(|o: &rheosph_engine::run::Observation<'_>| {
-                let r = o.row;
-                series.push([
-                    r.time_s,
-                    r.flow_distance_m,
-                    r.flow_velocity_m_s,
-                    r.mean_tau_f_star_pa,
-                    r.mean_eta_t_pa_s,
-                ]);
-                if next_snap < SNAPSHOT_TIMES_S.len()
-                    && r.time_s >= SNAPSHOT_TIMES_S[next_snap] - 1e-9
-                {
-                    snaps.push(o.snapshot());
-                    next_snap += 1;
+    let results = run_jobs(
+        &list,
+        opts.jobs,
+        |_, (name, case)| {
+            let started = std::time::Instant::now();
+            run_one(opts, name, case).map(|r| (r, started.elapsed()))
+        },
+        |done, n, _, r| {
+            let Ok((run, took)) = r else { return };
+            let summary = &run.summary;
+            eprintln!(
+                "lflow: {} done ({done}/{n}) in {:.1} s: flow distance {:.3} m, stop {}",
+                run.name,
+                took.as_secs_f64(),
+                summary.final_flow_distance_m,
+                match (summary.flow_stop_time_s, summary.flowed) {
+                    (Some(t), _) => format!("at {t:.2} s"),
+                    (None, true) => "not reached".to_string(),
+                    (None, false) =>
+                        "not reached (it never flowed faster than the stop speed)".to_string(),
                 }
-                last = Some(o.snapshot());
-                Control::Continue
-            }),
-        )
-        .map_err(|e| format!("{name}: {e}"))?;
-        snaps.extend(last);
-        let mut d = done.lock().map_err(|e| e.to_string())?;
-        *d += 1;
-        eprintln!(
-            "lflow: {name} done ({}/{n}) in {:.1} s: flow distance {:.3} m, stop {}",
-            *d,
-            started.elapsed().as_secs_f64(),
-            summary.final_flow_distance_m,
-            match (summary.flow_stop_time_s, summary.flowed) {
-                (Some(t), _) => format!("at {t:.2} s"),
-                (None, true) => "not reached".to_string(),
-                (None, false) =>
-                    "not reached (it never flowed faster than the stop speed)".to_string(),
-            }
-        );
-        Ok(LflowRun {
-            name: name.clone(),
-            summary,
-            series,
-            snapshots: snaps,
-        })
-    };
-    std::thread::scope(|sc| {
-        for _ in 0..opts.jobs.max(1).min(n.max(1)) {
-            sc.spawn(|| loop {
-                let k = {
-                    let Ok(mut g) = next.lock() else { return };
-                    let k = *g;
-                    *g += 1;
-                    k
-                };
-                if k >= n {
-                    return;
-                }
-                let (name, case) = &list[k];
-                let r = run_one(name, case);
-                if let Ok(mut slot) = slots[k].lock() {
-                    *slot = Some(r);
-                }
-            });
-        }
-    });
-    let results: Vec<Result<LflowRun, String>> = slots
-        .into_iter()
-        .map(|m| {
-            m.into_inner()
-                .ok()
-                .flatten()
-                .unwrap_or_else(|| Err("a run did not finish".into()))
-        })
-        .collect();
+            );
+        },
+    );
     let mut runs = Vec::new();
     for r in results {
-        runs.push(r?);
+        runs.push(r?.0);
     }
     write_report(opts, &runs, t0.elapsed().as_secs_f64())?;
     Ok(runs)
 }
 
+/// Runs one case into `DIR/runs/NAME/`, recording its series and snapshots.
+fn run_one(opts: &LflowOptions, name: &str, case: &CaseFile) -> Result<LflowRun, String> {
+    let dir = opts.out_dir.join("runs").join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    let ro = RunOptions {
+        out_dir: dir,
+        threads: Some(opts.threads_per_job.max(1)),
+        end_time_s: None,
+        overwrite: true,
+        checkpoint_every_s: None,
+    };
+    let mut series = Vec::new();
+    let mut snaps: Vec<Snapshot> = Vec::new();
+    let mut last: Option<Snapshot> = None;
+    let mut next_snap = 0usize;
+    let summary = run_case_file(
+        case,
+        Path::new(&format!("cases/lflow/{name}.toml")),
+        &ro,
+        &mut OnOutput(|o: &rheosph_engine::run::Observation<'_>| {
+            let r = o.row;
+            series.push([
+                r.time_s,
+                r.flow_distance_m,
+                r.flow_velocity_m_s,
+                r.mean_tau_f_star_pa,
+                r.mean_eta_t_pa_s,
+            ]);
+            if next_snap < SNAPSHOT_TIMES_S.len() && r.time_s >= SNAPSHOT_TIMES_S[next_snap] - 1e-9
+            {
+                snaps.push(o.snapshot());
+                next_snap += 1;
+            }
+            last = Some(o.snapshot());
+            Control::Continue
+        }),
+    )
+    .map_err(|e| format!("{name}: {e}"))?;
+    snaps.extend(last);
+    Ok(LflowRun {
+        name: name.to_string(),
+        summary,
+        series,
+        snapshots: snaps,
+    })
+}
+
+/// The `[lflow]` keys and dx (m) a run ran with (its summary's case, read back typed).
+fn geometry_of(r: &LflowRun) -> Option<(LflowConfig, f64)> {
+    let cf = case_of(&r.summary)?;
+    let l = cf.studies.get::<LflowConfig>()?.clone();
+    Some((l, cf.case.dx_m))
+}
+
 /// The run's front is within 2 dx of the channel's end wall.
 fn reached_end(r: &LflowRun) -> bool {
-    let c = &r.summary.case;
-    let dx = c.get("dx_m").and_then(|v| v.as_f64());
-    let length = c
-        .get("lflow")
-        .and_then(|l| l.get("channel_length_m"))
-        .and_then(|v| v.as_f64());
-    match (dx, length) {
-        (Some(dx), Some(l)) => r.summary.final_flow_distance_m >= l - 2.0 * dx,
-        _ => false,
-    }
+    geometry_of(r)
+        .is_some_and(|(l, dx)| r.summary.final_flow_distance_m >= l.channel_length_m - 2.0 * dx)
 }
 
 fn get<'a>(runs: &'a [LflowRun], name: &str) -> Option<&'a LflowRun> {
@@ -573,20 +545,24 @@ pub(crate) struct Study<'a> {
 
 impl<'a> Study<'a> {
     fn of(opts: &'a LflowOptions, runs: &[LflowRun]) -> Self {
-        let case = runs.first().map(|r| &r.summary.case);
+        let case = runs.first().and_then(|r| case_of(&r.summary));
         let geometry = case
-            .and_then(|c| c.get("lflow"))
-            .and_then(|l| serde_json::from_value::<LflowConfig>(l.clone()).ok())
+            .as_ref()
+            .and_then(|c| c.studies.get::<LflowConfig>().cloned())
             .or_else(|| serde_json::from_value::<LflowConfig>(serde_json::json!({})).ok());
         let dx_m = case
-            .and_then(|c| c.get("dx_m"))
-            .and_then(|v| v.as_f64())
+            .as_ref()
+            .map(|c| c.case.dx_m)
             .or(opts.dx_m)
             .unwrap_or(PAPER_DX_M);
-        let g_m_s2 = case
-            .and_then(|c| c.get("gravity_m_s2"))
-            .and_then(|g| serde_json::from_value::<Vec<f64>>(g.clone()).ok())
-            .map_or(9.81, |g| g.iter().map(|x| x * x).sum::<f64>().sqrt());
+        let g_m_s2 = case.as_ref().map_or(9.81, |c| {
+            c.case
+                .gravity_m_s2
+                .iter()
+                .map(|x| x * x)
+                .sum::<f64>()
+                .sqrt()
+        });
         Study {
             opts,
             geometry: geometry.expect("the [lflow] defaults deserialize from {}"),
