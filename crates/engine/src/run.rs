@@ -499,8 +499,136 @@ pub fn build<const D: usize>(case: &Case, file: &Path) -> Result<Simulation<D>, 
     })
 }
 
-// Long because it is the run loop itself: start or resume, step, probes, outputs, observers,
-// checkpoints and the summary, in the order they happen.
+/// Where the run loop stands between steps: the recorder of the outputs, the next output
+/// time and the next checkpoint time (s).
+struct LoopState {
+    rec: Recorder,
+    next_out: f64,
+    next_ckpt: Option<f64>,
+}
+
+/// The first output of a fresh run (into a prepared output folder), or the recorder and the
+/// next times of a resumed one restored from its checkpoint.
+fn start_or_resume<const D: usize>(
+    sim: &mut Simulation<D>,
+    input: &RunInput,
+    opts: &RunOptions,
+    resume: Option<Checkpoint>,
+    observer: &mut dyn RunObserver,
+) -> Result<LoopState, RunError> {
+    let interval = input.case.output_interval_s;
+    let every = opts.checkpoint_every_s;
+    match resume {
+        None => {
+            prepare_out_dir(&opts.out_dir, opts.overwrite)?;
+            let mut rec = Recorder::new(&opts.out_dir, sim, input.flow)?;
+            rec.set_columns(input.columns.clone());
+            let row = rec.record(sim)?;
+            // A stop at the first output is ignored, as the loop has not started.
+            let _ = observer.output(&Observation {
+                row: &row,
+                flow_stop_time_s: rec.flow_stop_time_s,
+                snapshot: &|| Snapshot::of(sim),
+            });
+            Ok(LoopState {
+                rec,
+                next_out: interval,
+                next_ckpt: every,
+            })
+        }
+        Some(ck) => {
+            checkpoint::apply(&ck, sim).map_err(|e| {
+                RunError::Usage(format!(
+                    "{}: the checkpoint does not fit the case: {e}",
+                    opts.out_dir.display()
+                ))
+            })?;
+            let mut rec = Recorder::new(&opts.out_dir, sim, input.flow)?;
+            rec.set_columns(input.columns.clone());
+            rec.restore(ck.recorder)?;
+            let next_ckpt = match (every, ck.next_checkpoint_s, ck.checkpoint_every_s) {
+                (Some(e), Some(n), Some(old)) if e == old => Some(n),
+                (Some(e), _, _) => Some(sim.time_s + e),
+                (None, _, _) => None,
+            };
+            Ok(LoopState {
+                rec,
+                next_out: ck.next_output_s,
+                next_ckpt,
+            })
+        }
+    }
+}
+
+/// Writes checkpoints of a run, at most one per step.
+struct Checkpointer<'a> {
+    input: &'a RunInput,
+    opts: &'a RunOptions,
+    saved_step: Option<u64>,
+}
+
+impl Checkpointer<'_> {
+    /// Writes the checkpoint of the current state (unless this step's is written).
+    fn save<const D: usize>(
+        &mut self,
+        sim: &Simulation<D>,
+        state: &LoopState,
+    ) -> Result<(), std::io::Error> {
+        if self.saved_step == Some(sim.step) {
+            return Ok(());
+        }
+        let ck = checkpoint::capture(
+            sim,
+            &self.input.as_given,
+            &self.input.file,
+            state.rec.state(),
+            state.next_out,
+            self.opts.checkpoint_every_s,
+            state.next_ckpt,
+        );
+        checkpoint::write(&self.opts.out_dir, &ck)?;
+        self.saved_step = Some(sim.step);
+        Ok(())
+    }
+}
+
+/// The last good state of a run that diverged, written to `OUT/last_good/` (even when the
+/// case turns VTK output off).
+fn write_last_good<const D: usize>(
+    sim: &Simulation<D>,
+    input: &RunInput,
+    opts: &RunOptions,
+) -> Result<(), RunError> {
+    let dir = opts.out_dir.join("last_good");
+    std::fs::create_dir_all(dir.join("particles"))?;
+    std::fs::create_dir_all(dir.join("walls"))?;
+    let mut r = Recorder::new(&dir, sim, input.flow)?;
+    r.write_snapshot(sim, "last_good")?;
+    Ok(())
+}
+
+/// The time-series row of an output time, shown to the observers; whether one of them stops
+/// the run (and why). Moves the next output time past the current time.
+fn output_now<const D: usize>(
+    sim: &Simulation<D>,
+    state: &mut LoopState,
+    interval: f64,
+    observer: &mut dyn RunObserver,
+) -> Result<Control, RunError> {
+    let row = state.rec.record(sim)?;
+    let verdict = observer.output(&Observation {
+        row: &row,
+        flow_stop_time_s: state.rec.flow_stop_time_s,
+        snapshot: &|| Snapshot::of(sim),
+    });
+    while state.next_out <= sim.time_s + 1e-12 {
+        state.next_out += interval;
+    }
+    Ok(verdict)
+}
+
+/// The run loop of dimension `D`: start or resume, then step to every output and probe time
+/// until the end time or a stop rule, with checkpoints and progress, and the summary.
 fn run_dim<const D: usize>(
     input: &RunInput,
     opts: &RunOptions,
@@ -512,111 +640,52 @@ fn run_dim<const D: usize>(
     let end = opts.end_time_s.unwrap_or(case.end_time_s);
     let interval = case.output_interval_s;
     let every = opts.checkpoint_every_s;
-    let (mut rec, mut next_out, mut next_ckpt) = match resume {
-        None => {
-            prepare_out_dir(&opts.out_dir, opts.overwrite)?;
-            let mut rec = Recorder::new(&opts.out_dir, &sim, input.flow)?;
-            rec.set_columns(input.columns.clone());
-            let row = rec.record(&sim)?;
-            // A stop at the first output is ignored, as the loop has not started.
-            let _ = observer.output(&Observation {
-                row: &row,
-                flow_stop_time_s: rec.flow_stop_time_s,
-                snapshot: &|| Snapshot::of(&sim),
-            });
-            (rec, interval, every)
-        }
-        Some(ck) => {
-            checkpoint::apply(&ck, &mut sim).map_err(|e| {
-                RunError::Usage(format!(
-                    "{}: the checkpoint does not fit the case: {e}",
-                    opts.out_dir.display()
-                ))
-            })?;
-            let mut rec = Recorder::new(&opts.out_dir, &sim, input.flow)?;
-            rec.set_columns(input.columns.clone());
-            rec.restore(ck.recorder)?;
-            let next_ckpt = match (every, ck.next_checkpoint_s, ck.checkpoint_every_s) {
-                (Some(e), Some(n), Some(old)) if e == old => Some(n),
-                (Some(e), _, _) => Some(sim.time_s + e),
-                (None, _, _) => None,
-            };
-            (rec, ck.next_output_s, next_ckpt)
-        }
-    };
+    let mut state = start_or_resume(&mut sim, input, opts, resume, observer)?;
     observer.start(input, end);
     let mut stop_reason = None;
     let t_start = Instant::now();
-    let steps0 = sim.step;
-    let evals0 = sim.force_evals;
-    let mut saved_step = None;
-    let mut save = |sim: &Simulation<D>, rec: &Recorder, next_out: f64, next_ckpt: Option<f64>| {
-        if saved_step == Some(sim.step) {
-            return Ok(());
-        }
-        let ck = checkpoint::capture(
-            sim,
-            &input.as_given,
-            file,
-            rec.state(),
-            next_out,
-            every,
-            next_ckpt,
-        );
-        checkpoint::write(&opts.out_dir, &ck)?;
-        saved_step = Some(sim.step);
-        Ok::<(), std::io::Error>(())
+    let (steps0, evals0) = (sim.step, sim.force_evals);
+    let mut ckpt = Checkpointer {
+        input,
+        opts,
+        saved_step: None,
     };
     while sim.time_s < end - 1e-12 {
         if crate::interrupt::requested() {
             observer.finish(Ending::Abandoned);
-            save(&sim, &rec, next_out, next_ckpt)?;
+            ckpt.save(&sim, &state)?;
             return Err(RunError::Interrupted {
                 time_s: sim.time_s,
                 step: sim.step,
                 out_dir: opts.out_dir.clone(),
             });
         }
-        let mut target = next_out.min(end);
-        if let Some(tp) = rec.next_probe_time(&sim) {
+        let mut target = state.next_out.min(end);
+        if let Some(tp) = state.rec.next_probe_time(&sim) {
             if tp > sim.time_s + 1e-12 {
                 target = target.min(tp);
             }
         }
         if let Err(d) = sim.step(target) {
             observer.finish(Ending::Abandoned);
-            let dir = opts.out_dir.join("last_good");
-            // The snapshot is written even when the case turns VTK output off.
-            std::fs::create_dir_all(dir.join("particles"))?;
-            std::fs::create_dir_all(dir.join("walls"))?;
-            let mut r = Recorder::new(&dir, &sim, input.flow)?;
-            r.write_snapshot(&sim, "last_good")?;
+            write_last_good(&sim, input, opts)?;
             return Err(RunError::Diverged(d));
         }
-        rec.sample_probes(&sim, false)?;
-        if sim.time_s >= next_out - 1e-12 || sim.time_s >= end - 1e-12 {
-            let row = rec.record(&sim)?;
-            let verdict = observer.output(&Observation {
-                row: &row,
-                flow_stop_time_s: rec.flow_stop_time_s,
-                snapshot: &|| Snapshot::of(&sim),
-            });
-            while next_out <= sim.time_s + 1e-12 {
-                next_out += interval;
-            }
-            if let Control::Stop(why) = verdict {
+        state.rec.sample_probes(&sim, false)?;
+        if sim.time_s >= state.next_out - 1e-12 || sim.time_s >= end - 1e-12 {
+            if let Control::Stop(why) = output_now(&sim, &mut state, interval, observer)? {
                 stop_reason = Some(why);
                 break;
             }
         }
-        if let (Some(nc), Some(e)) = (next_ckpt, every) {
+        if let (Some(nc), Some(e)) = (state.next_ckpt, every) {
             if sim.time_s >= nc - 1e-12 {
                 let mut n = nc;
                 while n <= sim.time_s + 1e-12 {
                     n += e;
                 }
-                next_ckpt = Some(n);
-                save(&sim, &rec, next_out, next_ckpt)?;
+                state.next_ckpt = Some(n);
+                ckpt.save(&sim, &state)?;
             }
         }
         if sim.step % PROGRESS_EVERY_STEPS == 0 {
@@ -630,14 +699,41 @@ fn run_dim<const D: usize>(
         }
     }
     if every.is_some() {
-        save(&sim, &rec, next_out, next_ckpt)?;
+        ckpt.save(&sim, &state)?;
     }
     observer.finish(Ending::Done);
-    let wall = t_start.elapsed().as_secs_f64();
+    let timing = Timing {
+        wall_s: t_start.elapsed().as_secs_f64(),
+        steps: sim.step - steps0,
+        evals: sim.force_evals - evals0,
+    };
+    let summary = summarize(&sim, input, &state.rec, end, stop_reason, timing);
+    let json =
+        serde_json::to_string_pretty(&summary).map_err(|e| RunError::Other(e.to_string()))?;
+    write_atomic(&opts.out_dir.join("summary.json"), json.as_bytes())?;
+    Ok(summary)
+}
+
+/// The time loop's wall time (s) and the steps and force evaluations it made.
+struct Timing {
+    wall_s: f64,
+    steps: u64,
+    evals: u64,
+}
+
+/// What a finished run reports (`summary.json`).
+fn summarize<const D: usize>(
+    sim: &Simulation<D>,
+    input: &RunInput,
+    rec: &Recorder,
+    end: f64,
+    stop_reason: Option<String>,
+    timing: Timing,
+) -> RunSummary {
+    let case = &input.case;
+    let wall = timing.wall_s;
     let n = sim.n_fluid();
-    let steps = sim.step - steps0;
-    let evals = sim.force_evals - evals0;
-    let summary = RunSummary {
+    RunSummary {
         case_name: case.display_name().to_string(),
         dimension: D,
         fluid_particles: n,
@@ -646,8 +742,8 @@ fn run_dim<const D: usize>(
         force_evaluations: sim.force_evals,
         neighbour_rebuilds: sim.rebuilds,
         wall_time_s: wall,
-        particle_steps_per_s: (n as f64 * steps as f64) / wall.max(1e-9),
-        particle_force_evaluations_per_s: (n as f64 * evals as f64) / wall.max(1e-9),
+        particle_steps_per_s: (n as f64 * timing.steps as f64) / wall.max(1e-9),
+        particle_force_evaluations_per_s: (n as f64 * timing.evals as f64) / wall.max(1e-9),
         threads: rayon::current_num_threads(),
         sound_speed_m_s: sim.setup.eos.c0_m_s,
         h_m: sim.setup.dx * case.h_over_dx,
@@ -669,11 +765,7 @@ fn run_dim<const D: usize>(
                 mass_fraction: mass_kg / m0.max(f64::MIN_POSITIVE),
             }
         }),
-    };
-    let json =
-        serde_json::to_string_pretty(&summary).map_err(|e| RunError::Other(e.to_string()))?;
-    write_atomic(&opts.out_dir.join("summary.json"), json.as_bytes())?;
-    Ok(summary)
+    }
 }
 
 /// `final_<name>` of each study column, from the last row (None for NaN: `null`).

@@ -4,7 +4,7 @@
 //! ([`flow_table`]), the validation runners and closed forms ([`validation`]), the benchmark
 //! ([`bench`]) and the PNG plots ([`plot`]).
 //!
-//! A study is a folder here and a line in [`study::Registry::shipped`].
+//! A study is a folder here and a line in [`SHIPPED_STUDIES`].
 pub mod bench;
 pub mod case_file;
 pub mod flow_table;
@@ -14,6 +14,10 @@ pub mod plot;
 pub mod runs;
 pub mod study;
 pub mod validation;
+
+/// The shipped studies, one line each (their folders are the modules above): what
+/// [`study::Registry::shipped`] holds.
+pub const SHIPPED_STUDIES: &[&dyn study::AnyStudy] = &[&lflow::Lflow, &flow_table::FlowTable];
 
 /// Help of `--set`, shared by the commands that take it (a literal, so that a command can
 /// `concat!` what its own `--set` applies to).

@@ -17,7 +17,7 @@
 //!   job queue ([`queue::run_jobs`]).
 //!
 //! A study is one folder implementing [`Study`] on a unit struct, and one line in
-//! [`Registry::shipped`] (plus its `pub mod` line in `lib.rs`). A registry that a test or an
+//! [`crate::SHIPPED_STUDIES`] (beside its `pub mod` line in `lib.rs`). A registry that a test or an
 //! example builds ([`Registry::with`]) reads, runs and checks case files with its studies in
 //! the same way.
 
@@ -320,10 +320,10 @@ pub struct Registry {
 }
 
 impl Registry {
-    /// The shipped studies, one line each.
+    /// The shipped studies ([`crate::SHIPPED_STUDIES`]).
     pub fn shipped() -> Registry {
         Registry {
-            studies: vec![&crate::lflow::Lflow, &crate::flow_table::FlowTable],
+            studies: crate::SHIPPED_STUDIES.to_vec(),
         }
     }
 
