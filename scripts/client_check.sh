@@ -16,8 +16,9 @@
 #    `apt-get install paraview`), ParaView, and compares every array bit for bit, and the
 #    .pvd times.
 #
-# ParaView is optional: without pvpython it is reported as skipped ($RHEOSPH_PVPYTHON names
-# another pvpython; RHEOSPH_PVPYTHON=none skips it). Exit status 0 if every reader read every
+# ParaView is optional: without pvpython it is skipped, and the last line of the output says
+# so ("ParaView: SKIPPED (pvpython not found)"; $RHEOSPH_PVPYTHON names another pvpython;
+# RHEOSPH_PVPYTHON=none skips it). Exit status 0 if every reader read every
 # array identically, 1 on any difference, other codes if a step failed.
 set -euo pipefail
 
@@ -53,7 +54,11 @@ print("client_check: " + ", ".join(f"{p} {m.version(p)}" for p in ("vtk", "meshi
 EOF
 
 pv=${RHEOSPH_PVPYTHON:-$(command -v pvpython || true)}
-[[ $pv == none ]] && pv=
+pv_why="pvpython not found"
+if [[ $pv == none ]]; then
+    pv=
+    pv_why="RHEOSPH_PVPYTHON=none"
+fi
 if [[ -n $pv ]]; then
     echo "client_check: $("$pv" --version 2>/dev/null | tail -n 1) ($pv)"
 else
@@ -70,4 +75,10 @@ target/release/rheosph run cases/dam_break_3d.toml --out "$work/runs/dam_break_3
 RHEOSPH_VTK_FIXTURE_DIR="$PWD/$work/fixtures" \
     cargo test --release --quiet -p rheosph-engine --test engine vtk_reader
 
-"$py" scripts/client_check.py compare --pvpython "$pv" "$work/runs" "$work/fixtures"
+status=0
+"$py" scripts/client_check.py compare --pvpython "$pv" "$work/runs" "$work/fixtures" || status=$?
+# The last line says what was not checked: a pass without ParaView is not a ParaView check.
+if [[ -z $pv ]]; then
+    echo "ParaView: SKIPPED ($pv_why)"
+fi
+exit "$status"

@@ -395,18 +395,28 @@ fn flowtable_writes_six_runs_and_the_report() {
     ]);
     assert_eq!(code, 0, "{err}");
     assert!(out.starts_with("report: "), "{out}");
-    for s in 1..=3 {
-        for m in ["vgm", "bingham"] {
-            let p = out_dir.join(format!("runs/series{s}_{m}/summary.json"));
+    // The report's table carries each run's spread as its summary has it, and its error
+    // against Table 1's measured spread (168, 205, 208 mm), both as the report prints numbers
+    // (`format::num`, 3 significant digits).
+    let md = std::fs::read_to_string(out_dir.join("report.md")).expect("report");
+    for (k, measured_mm) in [(1, 168.0), (2, 205.0), (3, 208.0)] {
+        for (m, model) in [("vgm", "VGM"), ("bingham", "Bingham")] {
+            let p = out_dir.join(format!("runs/series{k}_{m}/summary.json"));
             let j = std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
-            assert!(j.contains("\"final_spread_m\""), "{j}");
+            let spread_mm = 1e3 * json_number(&j, "final_spread_m");
+            let num = |x: f64| rheosph_studies::format::num(x, 3);
+            let row = format!(
+                "| No.{k} | {model} | {} | ",
+                num(spread_mm)
+            );
+            let line = md
+                .lines()
+                .find(|l| l.starts_with(&row))
+                .unwrap_or_else(|| panic!("no row {row:?} in\n{md}"));
+            let error = format!(" | {} | ", num(spread_mm - measured_mm));
+            assert!(line.contains(&error), "{line}: no {error:?}");
         }
     }
-    let md = std::fs::read_to_string(out_dir.join("report.md")).expect("report");
-    assert!(
-        md.contains("168") && md.contains("205") && md.contains("208"),
-        "{md}"
-    );
     assert!(out_dir.join("spread.png").exists());
     assert!(out_dir.join("top_series1_vgm.png").exists());
     let _ = std::fs::remove_dir_all(&out_dir);
@@ -448,4 +458,18 @@ fn flowtable_reports_a_diverged_run_and_goes_on() {
     assert!(!md.contains("NaN"), "{md}");
     assert!(md.contains("1.00001"), "{md}");
     let _ = std::fs::remove_dir_all(&out_dir);
+}
+
+/// The number after `"key":` in a JSON text.
+fn json_number(json: &str, key: &str) -> f64 {
+    let at = json
+        .find(&format!("\"{key}\""))
+        .unwrap_or_else(|| panic!("no {key} in {json}"));
+    let rest = json[at + key.len() + 2..].trim_start().trim_start_matches(':').trim_start();
+    let end = rest
+        .find(|c: char| !(c.is_ascii_digit() || "+-.eE".contains(c)))
+        .unwrap_or(rest.len());
+    rest[..end]
+        .parse()
+        .unwrap_or_else(|e| panic!("{key}: {e} in {json}"))
 }

@@ -1,8 +1,8 @@
 //! Robustness (issue 6): every bad input gives exit status 2 and names its key; a run made to
 //! blow up stops with exit status 3 and a readable last good snapshot; checkpoints resume bit
 //! for bit; SIGTERM writes a checkpoint and exits 130; 1 and 2 threads give identical
-//! results; mass is conserved exactly and momentum of a free blob to round-off; existing
-//! output folders are refused without --overwrite.
+//! results; the volume sum m/rho is kept within 1-2 % and the momentum of a free blob to
+//! round-off; existing output folders are refused without --overwrite.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -619,22 +619,41 @@ fn one_and_two_threads_give_identical_results() {
     }
     assert_same_outputs(&outs[0], &outs[1]);
     assert_same_outputs(&outs[1], &outs[2]);
-    // Mass is exactly conserved: the mass column is the same string in every row.
-    let ts = std::fs::read_to_string(outs[0].join("timeseries.csv")).expect("ts");
-    let header: Vec<&str> = ts.lines().next().unwrap_or("").split(',').collect();
-    let col = header
+    // The volume sum m/rho of the same case, run in-process, within 1 % of its start (measured
+    // 0.75 %).
+    let drift = volume_drift(&case, &dir.join("volume"));
+    assert!(drift < 0.01, "volume sum m/rho drifts by {:.3} %", 100.0 * drift);
+}
+
+/// The largest relative drift of the fluid's volume `sum m/rho` from its start over the output
+/// times of the case file `case`, run in-process into `out`. The masses are fixed, so the total
+/// mass cannot fail; the volume follows the density of the continuity equation and the Tait
+/// EOS, which with the shipped `c0 = 10 u_max` (density variation `(u/c0)^2` and `g H / c0^2`,
+/// each 1/200) stays within about 1 % of rho0: a wrong continuity term or EOS moves it by more.
+fn volume_drift(case: &Path, out: &Path) -> f64 {
+    use rheosph_engine::run::{Control, OnOutput, RunInput, RunOptions};
+    let c = rheosph_engine::case::Case::load(case).unwrap_or_else(|e| panic!("{e}"));
+    let mut volume: Vec<f64> = Vec::new();
+    rheosph_engine::run::run(
+        &RunInput::plain(&c, case),
+        &RunOptions {
+            out_dir: out.to_path_buf(),
+            threads: Some(1),
+            end_time_s: None,
+            overwrite: true,
+            checkpoint_every_s: None,
+        },
+        &mut OnOutput(|obs: &rheosph_engine::run::Observation<'_>| {
+            volume.push(obs.snapshot().volume.iter().sum());
+            Control::Continue
+        }),
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    assert!(volume.len() > 2, "{volume:?}");
+    volume
         .iter()
-        .position(|h| *h == "mass_kg")
-        .expect("mass_kg");
-    let masses: Vec<&str> = ts
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').nth(col).unwrap_or(""))
-        .collect();
-    assert!(
-        masses.len() > 2 && masses.iter().all(|m| *m == masses[0]),
-        "{masses:?}"
-    );
+        .map(|v| (v / volume[0] - 1.0).abs())
+        .fold(0.0, f64::max)
 }
 
 fn column(ts: &str, name: &str) -> Vec<f64> {
@@ -652,7 +671,7 @@ fn column(ts: &str, name: &str) -> Vec<f64> {
 /// Two blobs of fluid with different velocities collide with no walls and no gravity: the
 /// pairwise forces are antisymmetric, so the total momentum keeps its initial value to
 /// round-off (relative to the momentum scale M |v|max), while the blobs exchange momentum.
-/// Mass is the same at every output; the energy columns add up.
+/// The volume `sum m/rho` stays within 2 % of its start; the energy columns add up.
 #[test]
 fn a_free_blob_conserves_momentum() {
     let dir = scratch("blob");
@@ -696,8 +715,13 @@ velocity_m_s = [-0.3, 0.2]
     for k in 1..px.len() {
         let err = ((px[k] - px[0]).powi(2) + (py[k] - py[0]).powi(2)).sqrt() / scale;
         assert!(err < 1e-10, "row {k}: relative momentum change {err:e}");
-        assert_eq!(mass[k], mass[0]);
     }
+    // The volume sum m/rho within 2 % of its start (`volume_drift`): the blobs meet at 0.8 m/s
+    // with c0 = 10 m/s, and the impact compresses the fluid behind its front by about
+    // u_rel / (2 c0) = 4 %, over at most half of the fluid at a time (measured 0.90 %, at the
+    // first output after the impact).
+    let drift = volume_drift(&case, &dir.join("volume"));
+    assert!(drift < 0.02, "volume sum m/rho drifts by {:.3} %", 100.0 * drift);
     // The collision changes the velocities (the test is not trivially at rest).
     let ke = column(&ts, "kinetic_energy_J");
     assert!(ke.last().copied().unwrap_or(0.0) < 0.99 * ke[0], "{ke:?}");

@@ -2,7 +2,7 @@
 #![allow(dead_code)]
 
 use rheosph_engine::case::Case;
-use rheosph_engine::run::{run_case, NoObserver, RunOptions, RunSummary};
+use rheosph_engine::run::{run_case, Control, NoObserver, OnOutput, RunInput, RunOptions, RunSummary};
 use rheosph_studies::case_file::CaseFile;
 use std::path::{Path, PathBuf};
 
@@ -69,6 +69,87 @@ fn quiet_opts(dir: &Path, threads: Option<usize>) -> RunOptions {
         overwrite: true,
         checkpoint_every_s: None,
     }
+}
+
+/// The largest relative drift of the fluid's volume `sum m/rho` from its value at the first
+/// output, over `(time_s, volume)` rows.
+///
+/// What the tolerance of a volume check is (`VOLUME_DRIFT_TOLERANCE`): the particle masses are
+/// fixed, so the total mass cannot fail, but the volume they fill follows the density that the
+/// continuity equation and the Tait EOS (Eq. 11) give. Linearised, `delta rho / rho0 = p /
+/// (rho0 c0^2)`; with the shipped `c0 = 10 u_max` (u_max = sqrt(2 g H)) the hydrostatic
+/// pressure `rho0 g H` is `g H / c0^2 = 1/200` of `rho0 c0^2` and the dynamic pressure
+/// `rho0 u_max^2 / 2` the same 1/200: the density of a weakly compressible flow stays within
+/// about 1 % of rho0 everywhere, so the total volume within 1 % of its start. A wrong continuity
+/// term, a wrong EOS (a pressure that no longer holds the density near rho0), particles
+/// clumping or tearing apart move it by more.
+pub fn worst_volume_drift(volume: &[(f64, f64)]) -> f64 {
+    let v0 = volume.first().expect("volume rows").1;
+    volume
+        .iter()
+        .map(|r| (r.1 / v0 - 1.0).abs())
+        .fold(0.0, f64::max)
+}
+
+/// The volume tolerance of a weakly compressible run with `c0 = 10 u_max`: 1 % (see
+/// [`worst_volume_drift`]).
+pub const VOLUME_DRIFT_TOLERANCE: f64 = 0.01;
+
+/// Asserts the volume drift of `volume` below `tolerance`, naming the run.
+pub fn assert_volume_kept(name: &str, volume: &[(f64, f64)], tolerance: f64) {
+    assert!(volume.len() >= 2, "{name}: {} volume rows", volume.len());
+    let d = worst_volume_drift(volume);
+    eprintln!("{name}: volume sum m/rho within {d:.5} of its start");
+    assert!(
+        d < tolerance,
+        "{name}: volume sum m/rho drifts by {:.3} % (tolerance {:.1} %)",
+        100.0 * d,
+        100.0 * tolerance
+    );
+}
+
+/// Runs a case quietly into `dir` and records the fluid's volume `sum m/rho` (m^D) at every
+/// output time.
+pub fn run_with_volume(
+    case: &Case,
+    dir: &Path,
+    threads: Option<usize>,
+) -> (RunSummary, Vec<(f64, f64)>) {
+    let mut volume = Vec::new();
+    let s = rheosph_engine::run::run(
+        &RunInput::plain(case, Path::new("test.toml")),
+        &quiet_opts(dir, threads),
+        &mut OnOutput(|obs: &rheosph_engine::run::Observation<'_>| {
+            let snap = obs.snapshot();
+            volume.push((snap.time_s, snap.volume.iter().sum::<f64>()));
+            Control::Continue
+        }),
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    (s, volume)
+}
+
+/// Runs a case file (study sections and stop rules included) quietly into `dir` and records the
+/// fluid's volume `sum m/rho` at every output time.
+pub fn run_file_with_volume(
+    cf: &CaseFile,
+    dir: &Path,
+    threads: Option<usize>,
+) -> (RunSummary, Vec<(f64, f64)>) {
+    let mut volume = Vec::new();
+    let opts = quiet_opts(dir, threads);
+    let s = rheosph_studies::runs::run_case_file(
+        cf,
+        Path::new("test.toml"),
+        &opts,
+        &mut OnOutput(|obs: &rheosph_engine::run::Observation<'_>| {
+            let snap = obs.snapshot();
+            volume.push((snap.time_s, snap.volume.iter().sum::<f64>()));
+            Control::Continue
+        }),
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    (s, volume)
 }
 
 /// Loads a shipped case file with its study sections (`[lflow]`).

@@ -3,7 +3,10 @@
 
 use crate::common;
 
-use common::{assert_hydrostatic, load, out_dir, run};
+use common::{
+    assert_hydrostatic, assert_volume_kept, load, out_dir, run, run_with_volume,
+    VOLUME_DRIFT_TOLERANCE,
+};
 use rheosph_studies::validation::closed_form::{
     front_errors, martin_moyce, poiseuille_exact, profile_l2_errors, read_probe, read_timeseries,
     settled_kinetic_energy_ratio,
@@ -12,14 +15,16 @@ use rheosph_studies::validation::closed_form::{
 /// validation.md 2.1: a tank at rest. Source: p = rho g depth. Tolerance: 3 % at every probe
 /// point at least 2h below the free surface (top of the fluid block, y = 0.2 m) and 2h above
 /// the floor, at t = 0.5, 1 and 2 s; kinetic energy settles (over the last quarter of the run
-/// below a tenth of its maximum, `settled_kinetic_energy_ratio`); mass conserved; no particle
-/// leaves the tank.
+/// below a tenth of its maximum, `settled_kinetic_energy_ratio`); the volume `sum m/rho` within
+/// 1 % of its start (`common::worst_volume_drift`: c0 = 10 sqrt(2 g H) keeps the density within
+/// about 1 % of rho0); no particle leaves the tank.
 #[test]
 fn hydrostatic_2d_coarse() {
     let mut case = load("hydrostatic_2d.toml");
     case.dx_m = 0.01;
     let dir = out_dir("hydro2d");
-    run(&case, &dir, None);
+    let (_, volume) = run_with_volume(&case, &dir, None);
+    assert_volume_kept("hydrostatic 2D", &volume, VOLUME_DRIFT_TOLERANCE);
     let h = 1.3 * case.dx_m;
     let samples = read_probe(&dir.join("probes/vertical.csv")).expect("probe");
     for t in [0.5, 1.0, 2.0] {
@@ -30,12 +35,6 @@ fn hydrostatic_2d_coarse() {
     assert!(
         settled < 0.1,
         "kinetic energy settles: late/max {settled:.3e}"
-    );
-    let mass = read_timeseries(&dir.join("timeseries.csv"), "mass_kg").expect("mass");
-    assert_eq!(
-        mass.first().map(|m| m.1),
-        mass.last().map(|m| m.1),
-        "mass conserved exactly"
     );
     let front = read_timeseries(&dir.join("timeseries.csv"), "front_m").expect("front");
     // front_m is the rightmost particle centre + dx/2.
@@ -160,23 +159,42 @@ fn dam_break_2d_coarse() {
     );
 }
 
-/// The coarse 3D dam break runs to T = 3 without losing particles (mass constant, run ok).
+/// The 3D dam break (cases/dam_break_3d.toml: a/10, a slice a/2 wide between free-slip walls,
+/// so the same flow as the 2D case) against Martin & Moyce (1952), for 0.5 <= T <= 3: mean
+/// error below 13 % unshifted (the 2D test's tolerance) and below 5 % at every point after the
+/// best shift |s| <= 0.3 (the 2D test's 4 % at a/20; the shipped 3D case is twice as coarse,
+/// measured 6.9 % and 4.83 % after the shift -0.145); the volume `sum m/rho` within 1 % of its
+/// start (`common::worst_volume_drift`; measured 0.37 %); nothing beyond the far wall.
 #[test]
-fn dam_break_3d_runs() {
+fn dam_break_3d_front_and_volume() {
     let mut case = load("dam_break_3d.toml");
     case.output.vtk = false;
     let dir = out_dir("dambreak3d");
-    let s = run(&case, &dir, None);
+    let (s, volume) = run_with_volume(&case, &dir, None);
     assert!(s.final_time_s >= 0.162 - 1e-9);
-    let mass = read_timeseries(&dir.join("timeseries.csv"), "mass_kg").expect("mass");
-    assert_eq!(mass.first().map(|m| m.1), mass.last().map(|m| m.1));
+    assert_volume_kept("dam break 3D", &volume, VOLUME_DRIFT_TOLERANCE);
+    let a: f64 = 0.05715;
     let front = read_timeseries(&dir.join("timeseries.csv"), "front_m").expect("front");
     assert!(
-        front.last().expect("row").1 > 2.5 * 0.05715,
-        "the front advanced"
+        front.iter().all(|f| f.1 - 0.5 * case.dx_m <= 6.0 * a),
+        "nothing beyond the far wall"
+    );
+    let scale = (2.0 * 9.81 / a).sqrt();
+    let sim: Vec<(f64, f64)> = front.into_iter().map(|(t, x)| (t * scale, x / a)).collect();
+    let e = front_errors(&sim, &martin_moyce(), 0.5, 3.0, 0.3).expect("overlap");
+    eprintln!(
+        "3D dam break: mean unshifted {:.4}, max shifted {:.4} (shift {:.3})",
+        e.mean_unshifted, e.max_shifted, e.best_shift
     );
     assert!(
-        front.iter().all(|f| f.1 - 0.5 * case.dx_m <= 6.0 * 0.05715),
-        "nothing beyond the far wall"
+        e.mean_unshifted < 0.13,
+        "mean unshifted error {:.4}",
+        e.mean_unshifted
+    );
+    assert!(
+        e.max_shifted < 0.05,
+        "max error {:.4} after shift {:.3}",
+        e.max_shifted,
+        e.best_shift
     );
 }

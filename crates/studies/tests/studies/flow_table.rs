@@ -274,3 +274,141 @@ fn flow_table_quarter_matches_the_whole_cone() {
     // The cone has collapsed: the spread is past the mould's 100 mm bottom.
     assert!(sf > 0.1 && sq > 0.1, "{sq} {sf}");
 }
+
+/// A shipped flow-table case (`flow_table/NAME.toml`) at `dx_m` with the extra `sets`, run to
+/// its end (the drops over, or at rest); returns its summary's `final_spread_m` (m).
+fn spread_of(name: &str, dx_m: f64, sets: &[&str], threads: Option<usize>) -> f64 {
+    let mut all = vec![format!("dx_m={dx_m}")];
+    all.extend(sets.iter().map(|s| s.to_string()));
+    let all: Vec<&str> = all.iter().map(|s| s.as_str()).collect();
+    let cf = with(&format!("flow_table/{name}.toml"), &all).expect("parses");
+    let dir = out_dir(&format!("flow-table-spread-{name}-{dx_m}"));
+    let s = run_file(&cf, &dir, threads);
+    let _ = std::fs::remove_dir_all(&dir);
+    let spread = s
+        .study_finals
+        .get("final_spread_m")
+        .copied()
+        .flatten()
+        .expect("final_spread_m");
+    eprintln!(
+        "{name} at dx {dx_m} m: spread {:.2} mm at {} s ({} steps, {:.1} s)",
+        1e3 * spread,
+        s.final_time_s,
+        s.steps,
+        s.wall_time_s
+    );
+    spread
+}
+
+/// The relative band of a regression value: a change of the order of the neighbour sums alone
+/// (two runs that differ only in wall particles no fluid particle sees, docs/validation.md "The
+/// flow table in the quarter") moved the deposit's area diameter by 0.5 % at 7.5 mm; the band
+/// is twice that. 1 and 2 threads give the same bits, so the thread count adds nothing.
+const REGRESSION_BAND: f64 = 0.01;
+
+/// `got` (m) within [`REGRESSION_BAND`] of `recorded_mm` (mm, printed to 0.1 mm) plus half its
+/// last digit.
+fn assert_spread(what: &str, got: f64, recorded_mm: f64) {
+    let got_mm = 1e3 * got;
+    assert!(
+        (got_mm - recorded_mm).abs() < REGRESSION_BAND * recorded_mm + 0.05,
+        "{what}: spread {got_mm:.2} mm against the recorded {recorded_mm} mm ({:+.2} %, band {:.0} %)",
+        100.0 * (got_mm / recorded_mm - 1.0),
+        100.0 * REGRESSION_BAND
+    );
+}
+
+/// The coarse flow table for the default suite: series 2 VGM in the quarter at dx 10 mm, the
+/// lift and the first 5 of the drops (the run ends when they are over, at 7 s; 2995 steps).
+/// Regression value, recorded at commit 2f4b1b5 with the release test binary: 160.33 mm (not
+/// a prediction: dx 10 mm puts 2 particles through the final layer; the README's spreads at
+/// 3.75 and 2.5 mm are guarded by `full_flow_table_spreads` and `full_flow_table_vgm_at_2_5_mm`).
+/// Within [`REGRESSION_BAND`]: a change of the rheology, the slip law on the table or the drop
+/// height moves it by more.
+#[test]
+fn flow_table_coarse_spread_regression() {
+    let s = spread_of("series2_vgm", 0.01, &["flow_table.drops=5"], None);
+    assert_spread("series2_vgm, dx 10 mm, 5 drops", s, 160.33);
+}
+
+/// The README's spreads at the report's resolution (docs/validation.md "The flow table in the
+/// quarter", session 16): the six cases at dx 3.75 mm and at 5 mm, each run to the end of the
+/// 15 drops (17 s), each spread within the regression band of the recorded value (1 % plus the
+/// 0.05 mm rounding): VGM 162.2, 209.9, 262.2 mm, Bingham 131.8, 162.5, 220.3 mm at 3.75 mm;
+/// 168.4, 217.2, 266.3, 135.1, 167.2, 226.4 mm at 5 mm. So the Table 1 comparison at 3.75 mm
+/// (168, 205, 208 mm): No.3 VGM +26.1 %, Bingham -21.5, -20.8, +5.9 %, each within one band;
+/// and between 5 and 3.75 mm the spread changes by under 3 % for No.3 VGM and the three Bingham
+/// cases (-1.5, -2.4, -2.9, -2.7 %; No.1 and No.2 VGM: `full_flow_table_vgm_at_2_5_mm`). About
+/// 55 minutes on 2 threads (425.7 s for series 1 VGM at 3.75 mm).
+#[test]
+#[ignore]
+fn full_flow_table_spreads() {
+    let measured = [168.0, 205.0, 208.0];
+    for (name, at5, at375, quoted_error) in [
+        ("series1_vgm", 168.4, 162.2, None),
+        ("series2_vgm", 217.2, 209.9, None),
+        ("series3_vgm", 266.3, 262.2, Some(0.261)),
+        ("series1_bingham", 135.1, 131.8, Some(-0.215)),
+        ("series2_bingham", 167.2, 162.5, Some(-0.208)),
+        ("series3_bingham", 226.4, 220.3, Some(0.059)),
+    ] {
+        let s5 = spread_of(name, 0.005, &[], None);
+        let s375 = spread_of(name, 0.00375, &[], None);
+        assert_spread(&format!("{name} at 5 mm"), s5, at5);
+        assert_spread(&format!("{name} at 3.75 mm"), s375, at375);
+        if let Some(quoted) = quoted_error {
+            let series = name.as_bytes()[6] - b'1';
+            let e = 1e3 * s375 / measured[series as usize] - 1.0;
+            assert!(
+                (e - quoted).abs() < REGRESSION_BAND * (1.0 + quoted) + 0.0005,
+                "{name}: {:+.1} % against Table 1, the README's {:+.1} %",
+                100.0 * e,
+                100.0 * quoted
+            );
+            let change = s375 / s5 - 1.0;
+            assert!(
+                change.abs() < 0.03,
+                "{name}: the spread changes by {:+.1} % from 5 to 3.75 mm",
+                100.0 * change
+            );
+        }
+    }
+}
+
+/// The README's VGM spreads of No.1 and No.2 at dx 2.5 mm, their finest spacing: 161.3 and
+/// 206.9 mm, each within the regression band; against Table 1 No.1 -4.0 % and No.2 +0.9 %, the
+/// latter inside the measured range (201-208 mm); and between 3.75 mm (162.2 and 209.9 mm,
+/// guarded by `full_flow_table_spreads`) and 2.5 mm under 3 % (-0.6 % and -1.4 %). About 90
+/// minutes on 2 threads (2451 s for series 2 VGM).
+#[test]
+#[ignore]
+fn full_flow_table_vgm_at_2_5_mm() {
+    for (name, at375, at25, measured, quoted) in [
+        ("series1_vgm", 162.2, 161.3, 168.0, -0.040),
+        ("series2_vgm", 209.9, 206.9, 205.0, 0.009),
+    ] {
+        let s = spread_of(name, 0.0025, &[], None);
+        assert_spread(&format!("{name} at 2.5 mm"), s, at25);
+        let e = 1e3 * s / measured - 1.0;
+        assert!(
+            (e - quoted).abs() < REGRESSION_BAND * (1.0 + quoted) + 0.0005,
+            "{name}: {:+.1} % against Table 1, the README's {:+.1} %",
+            100.0 * e,
+            100.0 * quoted
+        );
+        let change = 1e3 * s / at375 - 1.0;
+        assert!(
+            change.abs() < 0.03,
+            "{name}: the spread changes by {:+.1} % from 3.75 to 2.5 mm",
+            100.0 * change
+        );
+        if name == "series2_vgm" {
+            assert!(
+                (0.201..=0.208).contains(&s),
+                "No.2 VGM {:.1} mm outside Table 1's range 201-208 mm",
+                1e3 * s
+            );
+        }
+    }
+}

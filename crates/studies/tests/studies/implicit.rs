@@ -46,8 +46,11 @@ fn row_means(sim: &Simulation<2>, f: impl Fn(usize) -> f64) -> Vec<(f64, f64)> {
 }
 
 /// validation.md 2.2, Morris et al. (1997) start-up Poiseuille at L/40 with the implicit
-/// scheme: the same closed form and the same 4 % L2 tolerance at every probe time as
-/// `engine_validation::poiseuille_2d_coarse` (measured: 2.0, 1.6, 1.1, 0.6, 0.03 %).
+/// scheme: the closed form of `engine_validation::poiseuille_2d_coarse`, with the implicit
+/// scheme's own tolerance, 4 % L2 at every probe time, not the explicit scheme's 2 %: backward
+/// Euler at the Courant step (30 times the explicit viscous limit) carries a first-order time
+/// error, largest at the first probe time, while the start-up flow changes fastest (measured:
+/// 2.0, 1.6, 1.1, 0.6, 0.03 %; the explicit scheme 0.03-0.18 %).
 #[test]
 fn implicit_poiseuille_2d_coarse() {
     let mut case = implicit(load("poiseuille_2d.toml"));

@@ -30,7 +30,8 @@ fn last(dir: &Path, column: &str) -> f64 {
 
 /// validation.md 2.1: the hydrostatic tank (cases/hydrostatic_2d.toml at dx = 1 cm) with the
 /// implicit pressure: p = rho g depth within 3 % at every probe point 2h below the surface and
-/// above the floor at t = 0.5 and 1 s, kinetic energy decaying, mass exact (the tolerances of
+/// above the floor at t = 0.5 and 1 s, kinetic energy decaying, the volume `sum m/rho` within
+/// 1 % of its start (`common::worst_volume_drift`; the tolerances of
 /// `engine_validation::hydrostatic_2d_coarse`), at `c dt / h <= 2`: at least 5 times fewer
 /// steps than the explicit scheme (0.3 h / c = 1.97e-4 s, about 5070 steps to 1 s here).
 /// Measured: 0.8 % and 0.9 %, 780 steps. With the step set by the flow speed alone (363 steps)
@@ -61,7 +62,12 @@ fn hydrostatic_implicit_pressure(delta: f64, theta: f64) {
     case.sph.implicit.pressure_theta = theta;
     case.sph.density_diffusion = delta;
     let dir = out_dir(&format!("ip-hydro2d-{delta}-{theta}"));
-    run(&case, &dir, None);
+    let (_, volume) = common::run_with_volume(&case, &dir, None);
+    common::assert_volume_kept(
+        &format!("implicit pressure, delta {delta}, theta {theta}"),
+        &volume,
+        common::VOLUME_DRIFT_TOLERANCE,
+    );
     let h = 1.3 * case.dx_m;
     let samples = read_probe(&dir.join("probes/vertical.csv")).expect("probe");
     for t in [0.5, 1.0] {
@@ -98,15 +104,14 @@ fn hydrostatic_implicit_pressure(delta: f64, theta: f64) {
         };
         assert!(max_in(0.5, 1.0) <= max_in(0.0, 0.5), "{ke:?}");
     }
-    let mass = read_timeseries(&dir.join("timeseries.csv"), "mass_kg").expect("mass");
-    assert_eq!(mass.first().map(|m| m.1), mass.last().map(|m| m.1));
     let steps = last(&dir, "step");
     assert!(steps < 5070.0 / 5.0, "{steps} steps");
 }
 
 /// validation.md 2.2, Morris et al. (1997) start-up Poiseuille at L/40 with the implicit
-/// pressure and viscosity: the closed form within the 4 % L2 tolerance of
-/// `implicit::implicit_poiseuille_2d_coarse` at every probe time.
+/// pressure and viscosity: the closed form within the implicit scheme's 4 % L2 tolerance at
+/// every probe time (`implicit::implicit_poiseuille_2d_coarse` says why it is not the explicit
+/// scheme's 2 %).
 #[test]
 fn implicit_pressure_poiseuille_2d_coarse() {
     let mut case = implicit_pressure(load("poiseuille_2d.toml"));

@@ -1,13 +1,14 @@
 //! The L-flow test at coarse resolution (dx = 10 mm, 3 s, the shipped cases) for the default
 //! suite: the gate opens, the
-//! mortar flows into the channel, the flow distance grows after the gate clears, mass is
-//! conserved, no particle leaves the box, and the three series are ordered as in the paper
-//! (final distance No.1 < No.2 <= No.3 at equal time). The paper's resolution runs with
+//! mortar flows into the channel, the flow distance grows after the gate clears, the volume
+//! `sum m/rho` stays within 1 % of its start, no particle leaves the box, and the three
+//! series' distances are their recorded regression values. The paper's resolution runs in the
+//! long suite (`full_lflow_paper_resolution`, `full_lflow_series2_vgm_at_half_dx`) and with
 //! `rheosph lflow`.
 
 use crate::common;
 
-use common::{out_dir, run_file};
+use common::{assert_volume_kept, out_dir, run_file, run_file_with_volume, VOLUME_DRIFT_TOLERANCE};
 use rheosph_engine::case::{PressureScheme, Scheme};
 use rheosph_studies::case_file::CaseFile;
 use rheosph_studies::lflow::report::CASES;
@@ -36,14 +37,10 @@ fn coarse(name: &str, end_s: f64) -> CaseFile {
 fn check_run(name: &str, end_s: f64) -> Vec<(f64, f64)> {
     let case = coarse(name, end_s);
     let dir = out_dir(&format!("lflow-{name}"));
-    let s = run_file(&case, &dir, None);
+    let (s, volume) = run_file_with_volume(&case, &dir, None);
+    assert_volume_kept(name, &volume, VOLUME_DRIFT_TOLERANCE);
     let ts = dir.join("timeseries.csv");
     let dist = read_timeseries(&ts, "flow_distance_m").expect("flow distance");
-    let mass = read_timeseries(&ts, "mass_kg").expect("mass");
-    assert!(
-        mass.iter().all(|m| m.1 == mass[0].1),
-        "{name}: mass conserved exactly"
-    );
     // The gate starts at the floor: nothing is past it at t = 0.
     assert_eq!(dist[0].1, 0.0, "{name}: no flow before the gate opens");
     // Flow into the channel.
@@ -62,28 +59,52 @@ fn check_run(name: &str, end_s: f64) -> Vec<(f64, f64)> {
         "{name}: front beyond the end wall"
     );
     assert!(s.final_time_s >= end_s - 1e-9);
+    let _ = std::fs::remove_dir_all(&dir);
     dist
 }
 
-/// The coarse runs to 6 s, the shipped reading (a 1.6 mm slip layer, a smooth gate, no tension
-/// at the free surface): 0.023, 0.154 and 0.321 m past the gate at 6 s for No.1-3 (session 13;
-/// docs/lflow-reading-study.md).
+/// The relative band of a regression value: a change of the order of the neighbour sums alone
+/// (two flow-table runs that differ only in wall particles no fluid particle sees,
+/// docs/validation.md "The flow table in the quarter") moved a deposit's measure by 0.5 %; the
+/// band is twice that. 1 and 2 threads give the same bits, so the thread count adds nothing.
+pub const REGRESSION_BAND: f64 = 0.01;
+
+/// Asserts `got` within [`REGRESSION_BAND`] of the regression value `recorded`, naming it.
+pub fn assert_regression(what: &str, got: f64, recorded: f64) {
+    let e = got / recorded - 1.0;
+    assert!(
+        e.abs() < REGRESSION_BAND,
+        "{what}: {got:.5} against the recorded {recorded:.5} ({:+.2} %, band {:.0} %)",
+        100.0 * e,
+        100.0 * REGRESSION_BAND
+    );
+}
+
+/// The coarse runs to 6 s (dx 10 mm, the shipped reading: a 1.6 mm slip layer, a smooth gate,
+/// no tension at the free surface, the stop rule off). Regression values, recorded at commit
+/// 2f4b1b5 with the release test binary: the flow distances past the gate at 6 s. They are not
+/// the paper's distances (dx 10 mm is 3 times coarser than the paper's resolution; the README's
+/// figures at 3.2 mm are guarded by `full_lflow_paper_resolution`), but any change of the
+/// physics, the slip law or the gate moves them by more than the band.
 #[test]
-fn lflow_coarse_series_ordering() {
+fn lflow_coarse_series_regression() {
     let t = 6.0;
     let d: Vec<f64> = ["series1_vgm", "series2_vgm", "series3_vgm"]
         .iter()
         .map(|n| check_run(n, t).last().expect("rows").1)
         .collect();
     eprintln!("coarse flow distances at {t} s: {d:?}");
-    assert!(
-        d[0] < d[1] && d[1] <= d[2] + 0.01,
-        "ordering No.1 < No.2 <= No.3: {d:?}"
-    );
+    for (k, recorded) in LFLOW_COARSE_6S_M.iter().enumerate() {
+        assert_regression(&format!("series{} VGM at 6 s", k + 1), d[k], *recorded);
+    }
 }
 
+/// The regression values of [`lflow_coarse_series_regression`] (m), series 1-3 VGM.
+const LFLOW_COARSE_6S_M: [f64; 3] = [0.026_179_9, 0.159_234_0, 0.332_301_1];
+
 /// The L-flow geometry in 3D (coarse case shipped in cases/lflow_3d/): the mortar block is
-/// 10 x 25 x 10 particles, the gate moves, one step runs and conserves mass.
+/// 10 x 25 x 10 particles, the gate moves, three steps run and keep the volume `sum m/rho`
+/// within 1 % of its start.
 #[test]
 fn lflow_3d_sets_up_and_steps() {
     let file = Path::new("series1_vgm_3d.toml");
@@ -97,12 +118,19 @@ fn lflow_3d_sets_up_and_steps() {
         sim.setup.wall_motion.iter().any(|m| m.is_some()),
         "the gate moves"
     );
-    let m0: f64 = sim.setup.fluid.mass.iter().sum();
+    let volume = |sim: &rheosph_engine::solver::Simulation<3>| -> f64 {
+        let f = &sim.setup.fluid;
+        f.mass.iter().zip(&f.rho).map(|(m, r)| m / r).sum()
+    };
+    let v0 = volume(&sim);
     for _ in 0..3 {
         sim.step(case.end_time_s).expect("step");
     }
-    let m1: f64 = sim.setup.fluid.mass.iter().sum();
-    assert_eq!(m0, m1);
+    let v1 = volume(&sim);
+    assert!(
+        (v1 / v0 - 1.0).abs() < VOLUME_DRIFT_TOLERANCE,
+        "volume {v1} against {v0}"
+    );
     assert!(sim.time_s > 0.0);
 }
 
@@ -204,8 +232,8 @@ fn vgm_gate_release_implicit_matches_explicit() {
 /// cases ship it (implicit pressure by the trapezoidal rule at their `acoustic_courant`,
 /// two-level viscous CG, the `laplacian-transpose` operator) against the explicit scheme, for
 /// series 1 (which creeps on its pre-failure viscosity) and series 2 (which fails and flows);
-/// the front (`front_m`) within 3 % (the issue's tolerance) of the explicit front at every
-/// output time, and the flow distance too once it exceeds 5 dx. Measured (2026-12-14, as
+/// the front (`front_m`) within 1 % of the explicit front at every output time, and the flow
+/// distance too once it exceeds 5 dx (the README's claim; issue 5 asked for 3 %). Measured (2026-12-14, as
 /// shipped: `laplacian-transpose`, `c dt / h <= 2`): series 1 front within 0.34 %, flow
 /// distance at 5 s 0.0192 m explicit, 0.0197 m implicit; series 2 front within 0.62 %, flow
 /// distance within 0.89 %, 0.3516 m and 0.3508 m at 5 s. At `c dt / h <= 1`: series 1 front
@@ -242,9 +270,9 @@ fn full_lflow_implicit_matches_explicit() {
             "{name}: front within {worst:.4}, flow distance (> 0.05 m) within {worst_d:.4}; \
              flow distance at 5 s: explicit {de5:.4} m, implicit {di5:.4} m"
         );
-        assert!(worst < 0.03, "{name}: front differs by {worst:.4}");
+        assert!(worst < 0.01, "{name}: front differs by {worst:.4}");
         assert!(
-            worst_d < 0.03,
+            worst_d < 0.01,
             "{name}: flow distance differs by {worst_d:.4}"
         );
     }
@@ -323,7 +351,6 @@ fn lflow_report_end_to_end_coarse() {
         "| channel, gate to end wall | 0.9 m | assumed",
         "2.50 l, the paper's 2.5 l",
         "dx = 20.0 mm, 6.2 times coarser than the paper's 3.2 mm",
-        "No.2 outruns No.3",
         "do not converge with the spacing",
     ] {
         assert!(md.contains(text), "report lacks {text:?}");
@@ -373,4 +400,102 @@ fn lflow_report_end_to_end_coarse() {
         let bytes = std::fs::read(dir.join(p)).expect("png");
         assert!(bytes.starts_with(b"\x89PNG"), "{p} is a PNG");
     }
+}
+
+/// A shipped L-flow case as it ships (the paper's dx 3.2 mm, to 10 s, the stop rule on), at
+/// `dx_m` if given; returns (final flow distance (m), flow stop time (s), front at the end wall).
+fn shipped_run(name: &str, dx_m: Option<f64>) -> (f64, Option<f64>, bool) {
+    let text = CASES
+        .iter()
+        .find(|c| c.0 == name)
+        .map(|c| c.1)
+        .expect("case");
+    let mut cf = CaseFile::from_toml(text, Path::new(name)).expect("parse");
+    cf.case.output.vtk = false;
+    if let Some(dx) = dx_m {
+        cf.case.dx_m = dx;
+    }
+    let dir = out_dir(&format!("lflow-full-{name}"));
+    let s = run_file(&cf, &dir, None);
+    let front = read_timeseries(&dir.join("timeseries.csv"), "front_m").expect("front");
+    let end_wall = front.last().expect("rows").1 >= 0.1 + 0.03 + 0.9 - 2.0 * cf.case.dx_m;
+    let _ = std::fs::remove_dir_all(&dir);
+    eprintln!(
+        "{name}: {:.4} m, stop {:?} s, end wall {end_wall}",
+        s.final_flow_distance_m, s.flow_stop_time_s
+    );
+    (s.final_flow_distance_m, s.flow_stop_time_s, end_wall)
+}
+
+/// `got` (m) is the README's figure `figure` (m, printed to 1 mm) within the regression band
+/// (1 %) plus half the printed figure's last digit (0.5 mm).
+fn assert_figure(what: &str, got: f64, figure: f64) {
+    assert!(
+        (got - figure).abs() < REGRESSION_BAND * figure + 0.0005,
+        "{what}: {got:.4} m against the README's {figure} m"
+    );
+}
+
+/// The README's L-flow figures at the paper's resolution (dx 3.2 mm, the nine shipped cases to
+/// 10 s; docs/validation.md "The gate's lower end"): No.1 0.091 m (VGM and Bingham, creeping to
+/// 10 s without a flow stop), No.2 0.239 m (VGM, stop 9.35 s) and 0.186 m (Bingham), No.3 0.466
+/// and 0.462 m, without slip resistance 0.130 m, 0.771 m and the end wall; so VGM against
+/// Bingham +0 %, +28 %, +1 % and the slip resistance +42 % (No.1) and +223 % (No.2). Each
+/// distance within 1 % (the regression band) plus 0.5 mm (the figures' rounding), the stop
+/// within 0.1 s (two outputs). About 25 minutes on 2 threads (2093 s of run time on one).
+#[test]
+#[ignore]
+fn full_lflow_paper_resolution() {
+    let mut d = std::collections::HashMap::new();
+    for (name, figure) in [
+        ("series1_vgm", 0.091),
+        ("series2_vgm", 0.239),
+        ("series3_vgm", 0.466),
+        ("series1_bingham", 0.091),
+        ("series2_bingham", 0.186),
+        ("series3_bingham", 0.462),
+        ("series1_vgm_noslip", 0.130),
+        ("series2_vgm_noslip", 0.771),
+    ] {
+        let (dist, stop, end_wall) = shipped_run(name, None);
+        assert!(!end_wall, "{name} reached the end wall");
+        assert_figure(name, dist, figure);
+        d.insert(name, (dist, stop));
+    }
+    let (_, _, end_wall) = shipped_run("series3_vgm_noslip", None);
+    assert!(end_wall, "series3_vgm_noslip no longer reaches the end wall");
+    assert_eq!(d["series1_vgm"].1, None, "No.1 VGM creeps to 10 s");
+    assert_eq!(d["series1_bingham"].1, None, "No.1 Bingham creeps to 10 s");
+    let stop2 = d["series2_vgm"].1.expect("No.2 VGM stops");
+    assert!((stop2 - 9.35).abs() <= 0.1 + 1e-9, "No.2 VGM stops at {stop2} s");
+    // The ratios the README quotes, from the same runs (each within the two distances' bands).
+    let ratio = |a: &str, b: &str| d[a].0 / d[b].0 - 1.0;
+    for (a, b, quoted) in [
+        ("series1_vgm", "series1_bingham", 0.00),
+        ("series2_vgm", "series2_bingham", 0.28),
+        ("series3_vgm", "series3_bingham", 0.01),
+        ("series1_vgm_noslip", "series1_vgm", 0.42),
+        ("series2_vgm_noslip", "series2_vgm", 2.23),
+    ] {
+        let r = ratio(a, b);
+        assert!(
+            (r - quoted).abs() < 0.03 * (1.0 + quoted) + 0.005,
+            "{a} against {b}: {:+.1} %, the README's {:+.0} %",
+            100.0 * r,
+            100.0 * quoted
+        );
+    }
+}
+
+/// The README's convergence claim: series 2 VGM at half the paper's spacing (dx 1.6 mm) flows
+/// 0.239 m and stops at 8.95 s, as at 3.2 mm (0.239 m, 9.35 s; `full_lflow_paper_resolution`).
+/// The distance within 1 % plus 0.5 mm, the stop within 0.1 s. About an hour on 2 threads.
+#[test]
+#[ignore]
+fn full_lflow_series2_vgm_at_half_dx() {
+    let (dist, stop, end_wall) = shipped_run("series2_vgm", Some(0.0016));
+    assert!(!end_wall);
+    assert_figure("series2_vgm at dx 1.6 mm", dist, 0.239);
+    let stop = stop.expect("stops");
+    assert!((stop - 8.95).abs() <= 0.1 + 1e-9, "stops at {stop} s");
 }

@@ -34,10 +34,14 @@ fn assert_plug_width(r: &rheosph_studies::validation::rheology_cases::BinghamPoi
 
 /// validation.md 2.3: steady Bingham Poiseuille (Buckingham), coarse 2H/20 (the shipped case,
 /// 2H/40, runs in `full_bingham_poiseuille`). Plug half-width within 5 % (the issue's
-/// tolerance). Profile: the 3 % holds at full resolution (measured 1.95 % at 2H/40); the
-/// error converges at order 1.8 (6.7 % at 2H/20), so at 2H/20 the bound is 3 % x 2^1.8 = 10 %.
+/// tolerance). Profile: the bound is the analytic profile's own uncertainty at this resolution:
+/// the no-slip wall lies dx/2 beyond the last fluid row, and where between the two the ghost
+/// velocities' extrapolation puts the zero of the velocity is known to half that, dx/4; the
+/// bound is the L2 distance, over the same rows, between the Buckingham profile of the channel
+/// and that of a channel dx/4 wider (computed here: about 10 % at 2H/20). Measured 6.7 %.
 #[test]
 fn bingham_poiseuille_coarse() {
+    use rheosph_studies::validation::rheology_cases::bingham_poiseuille_exact;
     let mut case = load("poiseuille_bingham_2d.toml");
     case.dx_m *= 2.0;
     case.end_time_s = 0.04;
@@ -46,7 +50,24 @@ fn bingham_poiseuille_coarse() {
     eprintln!("{r:#?}");
     assert!(r.unsteadiness < 0.01, "steady: {:.3e}", r.unsteadiness);
     assert_plug_width(&r);
-    assert!(r.l2_error < 0.10, "profile L2 {:.4}", r.l2_error);
+    let block = &case.fluid[0];
+    let h = 0.5 * (block.max_m[1] - block.min_m[1]);
+    let g = 1000.0 * case.gravity_m_s2[0];
+    let (tau0, mu_p) = (
+        case.material.tau0_pa.expect("tau0"),
+        case.material.eta_b_pa_s.expect("eta_b"),
+    );
+    let (num, den) = r.profile.iter().fold((0.0, 0.0), |(n, d), &(y, _, ue)| {
+        let wider = bingham_poiseuille_exact(y, h + 0.25 * case.dx_m, g, mu_p, tau0);
+        (n + (wider - ue).powi(2), d + ue * ue)
+    });
+    let bound = (num / den).sqrt();
+    eprintln!("profile L2 {:.4}, bound {bound:.4}", r.l2_error);
+    assert!(
+        r.l2_error < bound,
+        "profile L2 {:.4} (bound {bound:.4})",
+        r.l2_error
+    );
 }
 
 /// Murata's law (Eq. 20): a layer driven by tau_drive = rho F_x H = 200 Pa on a wall with
@@ -196,13 +217,13 @@ fn couette_vgm_stress_decays_with_strain() {
 
 /// validation.md 2.5 (Coussot et al. 1996): an arrested Bingham heap, coarse (dx = 5 mm, 4
 /// particle rows in the final deposit). Source: x_f = (3A/2)^(2/3) (rho g / (2 tau0))^(1/3) =
-/// 0.302 m. Tolerance: the 10 % on x_f (measured -3.1 %, arrested at 6.05 s), and the
-/// heap must have stopped (front slower than 1 mm/s) before the end (20 s). The height profile needs the full
-/// resolution (`full_arrest_bingham`): at 5 mm one particle row is 25 % of the deposit.
-/// Without the shear-rate correction, shifting or the harmonic pair viscosity it stopped at
-/// 0.24-0.26 m (docs/validation.md "The arrest case").
+/// 0.302 m. Tolerance: the README's 5 % on x_f (measured -3.1 %, arrested at 6.05 s), and the
+/// heap must have stopped (front slower than 1 mm/s) before the end (20 s). The height profile
+/// is checked at full resolution only (`full_arrest_bingham`): at 5 mm one particle row is 25 %
+/// of the deposit. Without the shear-rate correction, shifting or the harmonic pair viscosity it
+/// stopped at 0.24-0.26 m (docs/validation.md "The arrest case").
 #[test]
-fn arrest_bingham_front_and_profile() {
+fn arrest_bingham_front_coarse() {
     let mut case = load("arrest_bingham_2d.toml");
     case.dx_m = 0.005;
     case.output.vtk = false;
@@ -212,7 +233,7 @@ fn arrest_bingham_front_and_profile() {
         r.x_f_m, r.x_f_exact_m, r.arrest_time_s, r.max_height_error
     );
     let e = (r.x_f_m - r.x_f_exact_m) / r.x_f_exact_m;
-    assert!(e.abs() < 0.1, "front {} vs {}", r.x_f_m, r.x_f_exact_m);
+    assert!(e.abs() < 0.05, "front {} vs {} ({:+.2} %)", r.x_f_m, r.x_f_exact_m, 100.0 * e);
     assert!(
         r.arrest_time_s < case.end_time_s,
         "not arrested by {} s (front speed {} m/s)",
@@ -234,9 +255,9 @@ fn full_bingham_poiseuille() {
     assert!(r.l2_error < 0.03, "profile L2 {:.4}", r.l2_error);
 }
 
-/// Full resolution of the arrest case (the shipped dx = 1.25 mm; about 10 minutes): x_f and
-/// h(x) over 0.05-0.8 x_f within 10 % (measured -2.0 % and 9.65 %, arrest at 12.55 s;
-/// docs/validation.md "The arrest case").
+/// Full resolution of the arrest case (the shipped dx = 1.25 mm; about 10 minutes): x_f within
+/// 5 % and h(x) over 0.05-0.8 x_f within 10 % (the README's; measured -2.0 % and 9.65 %, arrest
+/// at 12.55 s; docs/validation.md "The arrest case").
 #[test]
 #[ignore]
 fn full_arrest_bingham() {
@@ -247,7 +268,7 @@ fn full_arrest_bingham() {
         r.x_f_m, r.x_f_exact_m, r.max_height_error, r.arrest_time_s
     );
     let e = (r.x_f_m - r.x_f_exact_m) / r.x_f_exact_m;
-    assert!(e.abs() < 0.1, "front {} vs {}", r.x_f_m, r.x_f_exact_m);
+    assert!(e.abs() < 0.05, "front {} vs {}", r.x_f_m, r.x_f_exact_m);
     assert!(
         r.max_height_error < 0.1,
         "height error {:.3}",
@@ -270,72 +291,6 @@ fn full_slip_gate_couette() {
     let case = load("couette_vgm_2d.toml");
     let r = couette_vgm(&case).expect("run");
     assert!(r.max_rel_error < 0.02, "max error {:.4}", r.max_rel_error);
-}
-
-/// The explore tests' `MEAN` switch: `sph.viscosity_mean` from the environment
-/// (`arithmetic`, `harmonic` or `geometric`), the case's own when unset.
-fn mean_from_env(case: &mut rheosph_engine::case::Case) {
-    use rheosph_engine::forces::ViscosityMean;
-    if let Ok(v) = std::env::var("MEAN") {
-        case.sph.viscosity_mean = match v.as_str() {
-            "arithmetic" => ViscosityMean::Arithmetic,
-            "geometric" => ViscosityMean::Geometric,
-            "harmonic" => ViscosityMean::Harmonic,
-            other => panic!("MEAN = {other}: expected arithmetic, harmonic or geometric"),
-        };
-    }
-}
-
-/// Exploration of the arrest case, not a check: prints the front and profile for `ETA_B`,
-/// `BETA`, `TAU0`, `DX`, `END`, `MEAN` (sph.viscosity_mean), `SHIFT` (sph.shifting), `SRC`
-/// (1: shear-rate correction on, 0: off), `IMPLICIT` (implicit viscosity, explicit pressure),
-/// `ACOUSTIC` (implicit viscosity and pressure at that acoustic Courant number) and `PROJ` from
-/// the environment; the shipped case otherwise, at dx = 5 mm.
-/// `ETA_B=20 IMPLICIT=1 cargo test --release --test studies rheology_validation::explore_arrest -- --ignored --nocapture`
-#[test]
-#[ignore]
-fn explore_arrest() {
-    let mut case = load("arrest_bingham_2d.toml");
-    case.dx_m = 0.005;
-    if let Ok(v) = std::env::var("ETA_B") {
-        case.material.eta_b_pa_s = Some(v.parse().unwrap());
-    }
-    if let Ok(v) = std::env::var("BETA") {
-        case.material.beta_s = Some(v.parse().unwrap());
-    }
-    if let Ok(v) = std::env::var("TAU0") {
-        case.material.tau0_pa = Some(v.parse().unwrap());
-    }
-    if let Ok(v) = std::env::var("SHIFT") {
-        case.sph.shifting = v.parse().unwrap();
-    }
-    mean_from_env(&mut case);
-    if std::env::var("IMPLICIT").is_ok() {
-        case.sph.scheme = rheosph_engine::case::Scheme::Implicit;
-    }
-    if let Ok(v) = std::env::var("SRC") {
-        case.sph.shear_rate_correction = v == "1";
-    }
-    if let Ok(v) = std::env::var("ACOUSTIC") {
-        case.sph.scheme = rheosph_engine::case::Scheme::Implicit;
-        case.sph.implicit.pressure = rheosph_engine::case::PressureScheme::Implicit;
-        case.sph.implicit.acoustic_courant = v.parse().unwrap();
-    }
-    if std::env::var("PROJ").is_ok() {
-        case.sph.wall_pressure_projection = true;
-    }
-    if let Ok(v) = std::env::var("END") {
-        case.end_time_s = v.parse().unwrap();
-    }
-    if let Ok(v) = std::env::var("DX") {
-        case.dx_m = v.parse().unwrap();
-    }
-    let r = arrest(&case, 1e-3).expect("run");
-    let fr: Vec<_> = r.front.iter().step_by(10).collect();
-    eprintln!(
-        "x_f {} vs {}, height error {}, arrest {} s v {}\nfront {fr:?}\nprofile {:?}",
-        r.x_f_m, r.x_f_exact_m, r.max_height_error, r.arrest_time_s, r.front_speed_m_s, r.profile
-    );
 }
 
 /// The semi-analytical film speed against its two closed-form limits: a Newtonian film
@@ -439,50 +394,6 @@ fn shuffled_newtonian_film_needs_shifting() {
     assert!(
         e < -0.2,
         "without shifting the shuffled film was expected to be slow: {e:+.4}"
-    );
-}
-
-/// Exploration, not a check (docs/validation.md "Bingham film"): runs cases/bingham_film_2d.toml
-/// at `DX` (default 2.5 mm) to `END` (default 1 s) and prints the surface speed against
-/// [`bingham_film_surface_speed`]; also `BETA`, `TAU0`, `SHIFT` (sph.shifting), `JITTER` (shuffle
-/// by up to that many dx), `LAPL`, `STRESS` (viscous operator), `EXPL` (explicit scheme).
-/// `DX=0.00125 cargo test --release --test studies rheology_validation::explore_bingham_film -- --ignored --nocapture`
-#[test]
-#[ignore]
-fn explore_bingham_film() {
-    let mut case = load("bingham_film_2d.toml");
-    case.dx_m = std::env::var("DX").map_or(0.0025, |v| v.parse().expect("DX"));
-    if let Ok(v) = std::env::var("END") {
-        case.end_time_s = v.parse().expect("END");
-    }
-    if let Ok(v) = std::env::var("BETA") {
-        case.material.beta_s = Some(v.parse().expect("BETA"));
-    }
-    if let Ok(v) = std::env::var("TAU0") {
-        case.material.tau0_pa = Some(v.parse().expect("TAU0"));
-    }
-    if std::env::var("LAPL").is_ok() {
-        case.sph.viscous_operator = rheosph_engine::forces::ViscousOperator::Laplacian;
-    }
-    mean_from_env(&mut case);
-    if let Ok(v) = std::env::var("SHIFT") {
-        case.sph.shifting = v.parse().expect("SHIFT");
-    }
-    if std::env::var("STRESS").is_ok() {
-        case.sph.viscous_operator = rheosph_engine::forces::ViscousOperator::Stress;
-    }
-    if std::env::var("EXPL").is_ok() {
-        case.sph.scheme = rheosph_engine::case::Scheme::ExplicitWcsph;
-    }
-    let jitter = std::env::var("JITTER").map_or(0.0, |v| v.parse().expect("JITTER"));
-    let r = rheosph_studies::validation::rheology_cases::bingham_film_shuffled(&case, jitter)
-        .expect("run");
-    eprintln!(
-        "dx {} m: surface speed {:.4e} m/s, exact {:.4e} m/s ({:+.1} %)",
-        case.dx_m,
-        r.surface_speed_m_s,
-        r.exact_m_s,
-        100.0 * (r.surface_speed_m_s / r.exact_m_s - 1.0)
     );
 }
 

@@ -14,25 +14,10 @@ const ARREST_SPEED_M_S: f64 = 1e-3;
 /// and over a single 0.05 s interval a deposit spreading at 1.5 mm/s can show none.
 const ARREST_WINDOW_S: f64 = 0.25;
 
+/// Runs the shipped case `name` at `dx` to `end` (the case's when None) and measures the
+/// deposit; `verbose` prints the history.
 fn run(name: &str, dx: Option<f64>, end: Option<f64>, verbose: bool) -> Deposit {
     let mut case = load(name);
-    if verbose {
-        if let Some(v) = env_f64("ETA_B") {
-            case.material.eta_b_pa_s = Some(v);
-        }
-        if let Some(v) = env_f64("BETA") {
-            case.material.beta_s = Some(v);
-        }
-        if let Some(v) = env_f64("DD") {
-            case.sph.density_diffusion = v;
-        }
-        match std::env::var("TENSION").as_deref() {
-            Ok("clip") => case.sph.tension = rheosph_engine::case::Tension::Clip,
-            Ok("clip-surface") => case.sph.tension = rheosph_engine::case::Tension::ClipSurface,
-            Ok("allow") => case.sph.tension = rheosph_engine::case::Tension::Allow,
-            _ => {}
-        }
-    }
     if let Some(dx) = dx {
         case.dx_m = dx;
     }
@@ -40,13 +25,7 @@ fn run(name: &str, dx: Option<f64>, end: Option<f64>, verbose: bool) -> Deposit 
         case.end_time_s = end;
     }
     case.output.vtk = false;
-    // `MIN_TIME` (exploration only): no stop before this time (s), to see whether a stopped
-    // deposit creeps on.
-    let min_time = if verbose {
-        env_f64("MIN_TIME").unwrap_or(0.5)
-    } else {
-        0.5
-    };
+    let min_time = 0.5;
     let d = release(
         &case,
         &case_path(name),
@@ -105,23 +84,6 @@ fn assert_stopped_at_von_mises_slump(d: &Deposit, tolerance: f64) {
         d.slump_exact_von_mises(),
         100.0 * e
     );
-}
-
-fn env_f64(key: &str) -> Option<f64> {
-    std::env::var(key).ok().map(|v| v.parse().expect(key))
-}
-
-/// Exploration, not a check: runs `CASE` (default `slump_spread_3d.toml`) at `DX` to `END` and
-/// prints the history (`ETA_B`, `BETA`: the material's; `TENSION=clip`, `clip-surface` or `allow`: `sph.tension`; `DD`: `sph.density_diffusion`; `MIN_TIME`: no stop before it). `CASE=slump_pashias_3d.toml DX=5e-3 RAYON_NUM_THREADS=1 cargo test
-/// --release -p rheosph-studies --test studies slump::explore_slump -- --ignored --nocapture`
-#[test]
-#[ignore]
-fn explore_slump() {
-    let name = std::env::var("CASE").unwrap_or_else(|_| "slump_spread_3d.toml".into());
-    let d = run(&name, env_f64("DX"), env_f64("END"), true);
-    for (z, ratio) in &d.axis_layers {
-        eprintln!("axis column at z = {z:.4} m: {ratio:.3} of a full layer");
-    }
 }
 
 /// Coarse spread (dx = 4.5 mm, 512 particles in the quarter, about 30 s on one core): the run

@@ -14,9 +14,10 @@ use rheosph_engine::run::build;
 use rheosph_studies::validation::rheology_cases::{viscous_sheet, SheetSample};
 use std::path::Path;
 
-/// Largest relative error of the stretching rate against the closed form (the shipped
-/// operator measured 1.4-4.3 % at dx = 5 mm, 8 particles across the sheet).
-const TOLERANCE: f64 = 0.06;
+/// Largest relative error of the stretching rate against the closed form: 5 % (the README's
+/// claim; the shipped operator measured 1.4-4.3 % at dx = 5 mm, 8 particles across the sheet,
+/// the largest at 1 s, where the sheet is 34 mm, 7 particles, thick).
+const TOLERANCE: f64 = 0.05;
 
 fn worst(samples: &[SheetSample]) -> f64 {
     samples
@@ -40,7 +41,7 @@ fn transpose_stress_completes_the_deviatoric_stress() {
     check::<3>();
 }
 
-/// The shipped case (implicit, `laplacian-transpose`): within 6 % of `rho g h/(8 mu)` at every
+/// The shipped case (implicit, `laplacian-transpose`): within 5 % of `rho g h/(8 mu)` at every
 /// output over 1 s (the sheet thins from 40 to 34 mm).
 #[test]
 fn viscous_sheet_stretches_at_the_closed_form_rate() {
