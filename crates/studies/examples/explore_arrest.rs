@@ -83,4 +83,3 @@ fn main() {
         r.x_f_m, r.x_f_exact_m, r.max_height_error, r.arrest_time_s, r.front_speed_m_s, r.profile
     );
 }
-

@@ -75,4 +75,3 @@ fn main() {
         100.0 * (r.surface_speed_m_s / r.exact_m_s - 1.0)
     );
 }
-

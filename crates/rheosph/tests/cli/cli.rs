@@ -405,10 +405,7 @@ fn flowtable_writes_six_runs_and_the_report() {
             let j = std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
             let spread_mm = 1e3 * json_number(&j, "final_spread_m");
             let num = |x: f64| rheosph_studies::format::num(x, 3);
-            let row = format!(
-                "| No.{k} | {model} | {} | ",
-                num(spread_mm)
-            );
+            let row = format!("| No.{k} | {model} | {} | ", num(spread_mm));
             let line = md
                 .lines()
                 .find(|l| l.starts_with(&row))
@@ -465,7 +462,10 @@ fn json_number(json: &str, key: &str) -> f64 {
     let at = json
         .find(&format!("\"{key}\""))
         .unwrap_or_else(|| panic!("no {key} in {json}"));
-    let rest = json[at + key.len() + 2..].trim_start().trim_start_matches(':').trim_start();
+    let rest = json[at + key.len() + 2..]
+        .trim_start()
+        .trim_start_matches(':')
+        .trim_start();
     let end = rest
         .find(|c: char| !(c.is_ascii_digit() || "+-.eE".contains(c)))
         .unwrap_or(rest.len());

@@ -622,7 +622,11 @@ fn one_and_two_threads_give_identical_results() {
     // The volume sum m/rho of the same case, run in-process, within 1 % of its start (measured
     // 0.75 %).
     let drift = volume_drift(&case, &dir.join("volume"));
-    assert!(drift < 0.01, "volume sum m/rho drifts by {:.3} %", 100.0 * drift);
+    assert!(
+        drift < 0.01,
+        "volume sum m/rho drifts by {:.3} %",
+        100.0 * drift
+    );
 }
 
 /// The largest relative drift of the fluid's volume `sum m/rho` from its start over the output
@@ -721,7 +725,11 @@ velocity_m_s = [-0.3, 0.2]
     // u_rel / (2 c0) = 4 %, over at most half of the fluid at a time (measured 0.90 %, at the
     // first output after the impact).
     let drift = volume_drift(&case, &dir.join("volume"));
-    assert!(drift < 0.02, "volume sum m/rho drifts by {:.3} %", 100.0 * drift);
+    assert!(
+        drift < 0.02,
+        "volume sum m/rho drifts by {:.3} %",
+        100.0 * drift
+    );
     // The collision changes the velocities (the test is not trivially at rest).
     let ke = column(&ts, "kinetic_energy_J");
     assert!(ke.last().copied().unwrap_or(0.0) < 0.99 * ke[0], "{ke:?}");

@@ -2,7 +2,9 @@
 #![allow(dead_code)]
 
 use rheosph_engine::case::Case;
-use rheosph_engine::run::{run_case, Control, NoObserver, OnOutput, RunInput, RunOptions, RunSummary};
+use rheosph_engine::run::{
+    run_case, Control, NoObserver, OnOutput, RunInput, RunOptions, RunSummary,
+};
 use rheosph_studies::case_file::CaseFile;
 use std::path::{Path, PathBuf};
 

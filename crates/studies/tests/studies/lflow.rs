@@ -463,11 +463,17 @@ fn full_lflow_paper_resolution() {
         d.insert(name, (dist, stop));
     }
     let (_, _, end_wall) = shipped_run("series3_vgm_noslip", None);
-    assert!(end_wall, "series3_vgm_noslip no longer reaches the end wall");
+    assert!(
+        end_wall,
+        "series3_vgm_noslip no longer reaches the end wall"
+    );
     assert_eq!(d["series1_vgm"].1, None, "No.1 VGM creeps to 10 s");
     assert_eq!(d["series1_bingham"].1, None, "No.1 Bingham creeps to 10 s");
     let stop2 = d["series2_vgm"].1.expect("No.2 VGM stops");
-    assert!((stop2 - 9.35).abs() <= 0.1 + 1e-9, "No.2 VGM stops at {stop2} s");
+    assert!(
+        (stop2 - 9.35).abs() <= 0.1 + 1e-9,
+        "No.2 VGM stops at {stop2} s"
+    );
     // The ratios the README quotes, from the same runs (each within the two distances' bands).
     let ratio = |a: &str, b: &str| d[a].0 / d[b].0 - 1.0;
     for (a, b, quoted) in [

@@ -233,7 +233,13 @@ fn arrest_bingham_front_coarse() {
         r.x_f_m, r.x_f_exact_m, r.arrest_time_s, r.max_height_error
     );
     let e = (r.x_f_m - r.x_f_exact_m) / r.x_f_exact_m;
-    assert!(e.abs() < 0.05, "front {} vs {} ({:+.2} %)", r.x_f_m, r.x_f_exact_m, 100.0 * e);
+    assert!(
+        e.abs() < 0.05,
+        "front {} vs {} ({:+.2} %)",
+        r.x_f_m,
+        r.x_f_exact_m,
+        100.0 * e
+    );
     assert!(
         r.arrest_time_s < case.end_time_s,
         "not arrested by {} s (front speed {} m/s)",
