@@ -46,7 +46,7 @@ pub fn outcome(s: &RunSummary) -> String {
         return o;
     }
     let r = &s.last;
-    let axis = cf.as_ref().map_or("x", |cf| cf.case.flow_axis.as_str());
+    let axis = cf.as_ref().map_or("x", |cf| cf.case.flow_axis.name());
     format!(
         "front at {axis} = {} m ({} m from its start), largest speed {} m/s at {} s",
         metres(r.front_m),
