@@ -7,6 +7,7 @@ mod flow_table;
 mod implicit;
 mod implicit_pressure;
 mod lflow;
+mod own_mix;
 mod rheology_validation;
 mod slump;
 mod viscous_sheet;
