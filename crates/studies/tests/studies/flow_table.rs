@@ -6,6 +6,7 @@ use crate::common::{load_file, out_dir, run_file};
 use rheosph_engine::model::walls::WallShape;
 use rheosph_engine::setup::Setup;
 use rheosph_studies::case_file::{CaseFile, Override};
+use std::collections::BTreeMap;
 use std::path::Path;
 
 fn with(name: &str, sets: &[&str]) -> Result<CaseFile, String> {
@@ -243,10 +244,9 @@ fn coarse_flow_table_run_writes_the_spread() {
 /// spread (equivalent-area diameter) and the height at the axis agree within one particle
 /// spacing. A free-slip wall is a mirror only approximately (its particles carry the
 /// extrapolated pressure, not the mirrored fluid, and the mould's particles overlap the planes'
-/// where it crosses them), so the two are not identical. Measured (session 16, the table and
-/// mould cut to the quarter, gaps closed in the footprint): spread 117.3 mm in both, height
-/// 44.4 against 46.0 mm (session 15, before both: 113.5 against 110.0 mm, 43.8 against 46.0
-/// mm); the quarter ran 3.3 times faster.
+/// where it crosses them), so the two are not identical. Measured (the table and mould cut to
+/// the quarter, gaps closed in the footprint): spread 117.3 mm in both, height 44.4 against
+/// 46.0 mm; the quarter ran 3.3 times faster.
 #[test]
 fn flow_table_quarter_matches_the_whole_cone() {
     let dx = 0.0075;
@@ -282,6 +282,25 @@ fn flow_table_quarter_matches_the_whole_cone() {
 /// A shipped flow-table case (`flow_table/NAME.toml`) at `dx_m` with the extra `sets`, run to
 /// its end (the drops over, or at rest); returns its summary's `final_spread_m` (m).
 fn spread_of(name: &str, dx_m: f64, sets: &[&str], threads: Option<usize>) -> f64 {
+    final_of(&finals_of(name, dx_m, sets, threads), "final_spread_m")
+}
+
+/// One of a run's `final_*` study values (m).
+fn final_of(finals: &BTreeMap<String, Option<f64>>, key: &str) -> f64 {
+    finals
+        .get(key)
+        .copied()
+        .flatten()
+        .unwrap_or_else(|| panic!("{key}"))
+}
+
+/// The study's `final_*` values of a shipped flow-table case run as [`spread_of`] runs it.
+fn finals_of(
+    name: &str,
+    dx_m: f64,
+    sets: &[&str],
+    threads: Option<usize>,
+) -> BTreeMap<String, Option<f64>> {
     let mut all = vec![format!("dx_m={dx_m}")];
     all.extend(sets.iter().map(|s| s.to_string()));
     let all: Vec<&str> = all.iter().map(|s| s.as_str()).collect();
@@ -289,20 +308,14 @@ fn spread_of(name: &str, dx_m: f64, sets: &[&str], threads: Option<usize>) -> f6
     let dir = out_dir(&format!("flow-table-spread-{name}-{dx_m}"));
     let s = run_file(&cf, &dir, threads);
     let _ = std::fs::remove_dir_all(&dir);
-    let spread = s
-        .study_finals
-        .get("final_spread_m")
-        .copied()
-        .flatten()
-        .expect("final_spread_m");
     eprintln!(
         "{name} at dx {dx_m} m: spread {:.2} mm at {} s ({} steps, {:.1} s)",
-        1e3 * spread,
+        1e3 * final_of(&s.study_finals, "final_spread_m"),
         s.final_time_s,
         s.steps,
         s.wall_time_s
     );
-    spread
+    s.study_finals
 }
 
 /// The relative band of a regression value: a change of the order of the neighbour sums alone
@@ -325,19 +338,32 @@ fn assert_spread(what: &str, got: f64, recorded_mm: f64) {
 
 /// The coarse flow table for the default suite: series 2 VGM in the quarter at dx 10 mm, the
 /// lift and the first 5 of the drops (the run ends when they are over, at 7 s; 2995 steps).
-/// Regression value, recorded at commit 2f4b1b5 with the release test binary: 160.33 mm (not
-/// a prediction: dx 10 mm puts 2 particles through the final layer; the README's spreads at
-/// 3.75 and 2.5 mm are guarded by `full_flow_table_spreads` and `full_flow_table_vgm_at_2_5_mm`).
-/// Within [`REGRESSION_BAND`]: a change of the rheology, the slip law on the table or the drop
-/// height moves it by more.
+/// Regression values: the spread 160.33 mm (recorded at commit 2f4b1b5 with the release test
+/// binary), the area-equivalent diameter 154.72 mm and the height at the axis 28.33 mm
+/// (recorded at 5035974, where the spread was the same to 0.01 mm). Not a prediction: dx 10 mm
+/// puts 2 particles through the final layer; the README's spreads at 3.75 and 2.5 mm are
+/// guarded by `full_flow_table_spreads` and `full_flow_table_vgm_at_2_5_mm`. Each within
+/// [`REGRESSION_BAND`]. The extent alone is coarse: doubling the drop height moved it by
+/// -0.8 %, the area diameter by -4.4 % and the axis height by +3.6 %, so all three are held.
 #[test]
 fn flow_table_coarse_spread_regression() {
-    let s = spread_of("series2_vgm", 0.01, &["flow_table.drops=5"], None);
-    assert_spread("series2_vgm, dx 10 mm, 5 drops", s, 160.33);
+    let f = finals_of("series2_vgm", 0.01, &["flow_table.drops=5"], None);
+    let what = "series2_vgm, dx 10 mm, 5 drops";
+    assert_spread(what, final_of(&f, "final_spread_m"), 160.33);
+    assert_spread(
+        &format!("{what}, area diameter"),
+        final_of(&f, "final_spread_area_m"),
+        154.72,
+    );
+    assert_spread(
+        &format!("{what}, height at the axis"),
+        final_of(&f, "final_centre_height_m"),
+        28.33,
+    );
 }
 
 /// The README's spreads at the report's resolution (docs/validation.md "The flow table in the
-/// quarter", session 16): the six cases at dx 3.75 mm and at 5 mm, each run to the end of the
+/// quarter", recorded at 6077e7c): the six cases at dx 3.75 mm and at 5 mm, each run to the end of the
 /// 15 drops (17 s), each spread within the regression band of the recorded value (1 % plus the
 /// 0.05 mm rounding): VGM 162.2, 209.9, 262.2 mm, Bingham 131.8, 162.5, 220.3 mm at 3.75 mm;
 /// 168.4, 217.2, 266.3, 135.1, 167.2, 226.4 mm at 5 mm. So the Table 1 comparison at 3.75 mm

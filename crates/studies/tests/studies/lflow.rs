@@ -240,8 +240,8 @@ fn vgm_gate_release_implicit_matches_explicit() {
 /// shipped: `laplacian-transpose`, `c dt / h <= 2`): series 1 front within 0.34 %, flow
 /// distance at 5 s 0.0192 m explicit, 0.0197 m implicit; series 2 front within 0.62 %, flow
 /// distance within 0.89 %, 0.3516 m and 0.3508 m at 5 s. At `c dt / h <= 1`: series 1 front
-/// within 0.21 %, 0.0195 m at 5 s. With the Laplacian operator (session 5): 0.23 %,
-/// 0.2659 m in both. Backward Euler (session 4) over 0-3 s: 0.26 % at `c dt / h <= 0.5`, 2.2 %
+/// within 0.21 %, 0.0195 m at 5 s. With `sph.viscous_operator = "laplacian"`: 0.23 %,
+/// 0.2659 m in both. Backward Euler over 0-3 s: 0.26 % at `c dt / h <= 0.5`, 2.2 %
 /// at 1, 4.3 % with the step set by the flow speed (and 32 % at 8 s). The test takes about
 /// 8 minutes on 1 thread (the two explicit runs):
 /// `cargo test --release --test studies -- --ignored lflow::full_`.

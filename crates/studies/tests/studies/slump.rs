@@ -92,8 +92,8 @@ fn assert_stopped_at_von_mises_slump(d: &Deposit, tolerance: f64) {
 /// R = (225 rho g Omega^2/(128 pi^2 tau0))^(1/5) = 0.0905 m. The band: at 4.5 mm the centre of
 /// the deposit is 3 particles thick (h(0) = 13.6 mm), and half a particle row on its mean
 /// thickness (8/15 h(0) = 7.2 mm) moves R by dx/4 / 7.2 mm = 15 % (R^2 h_mean is the volume).
-/// Measured -2.99 %, stopped at 2.8 s (session 15: no tension at the free surface, the stop
-/// averaged over 0.25 s; -6.6 % at 2.6 s before).
+/// Measured -2.99 %, stopped at 2.8 s (no tension at the free surface, the stop averaged over
+/// 0.25 s).
 #[test]
 fn spread_coarse() {
     let d = run("slump_spread_3d.toml", Some(4.5e-3), None, false);
@@ -110,8 +110,8 @@ fn spread_coarse() {
 /// Full resolution of the spread (the shipped dx = 2.25 mm, 4267 particles in the quarter, the
 /// centre of the deposit 6 particles thick, h(0)/R = 0.15): R within 5 % of Roussel & Coussot
 /// (2005, J. Rheol. 49:705), R = (225 rho g Omega^2/(128 pi^2 tau0))^(1/5), the deposit stopped
-/// (1 mm/s over 0.25 s). Measured -4.39 %, stopped at 2.80 s, 26 minutes on one loaded core
-/// (session 15). `RAYON_NUM_THREADS=1 cargo test --release -p rheosph-studies --test studies
+/// (1 mm/s over 0.25 s). Measured -4.39 %, stopped at 2.80 s, 26 minutes on one loaded core.
+/// `RAYON_NUM_THREADS=1 cargo test --release -p rheosph-studies --test studies
 /// slump::full_slump_spread -- --ignored --nocapture` (docs/validation.md "Slump and spread").
 #[test]
 #[ignore]
@@ -136,7 +136,7 @@ fn full_slump_spread() {
 /// von Mises (Eq. 14's invariant), so a uniaxial stress yields at sqrt(3) tau0, not at the 2 tau0
 /// (Tresca) of the printed s' = 1 - 2 tau0' (1 - ln(2 tau0')) = 0.3388; with sqrt(3) in place
 /// of 2, s' = 0.3900 (`pashias_slump_for`, docs/validation.md "Slump and spread"). Measured
-/// 0.3923, +0.58 % (+15.8 % against the printed form), stopped at 2.55 s (session 15).
+/// 0.3923, +0.58 % (+15.8 % against the printed form), stopped at 2.55 s.
 /// `RAYON_NUM_THREADS=1 cargo test --release -p rheosph-studies --test studies
 /// slump::full_slump_pashias -- --ignored --nocapture`.
 #[test]
@@ -151,7 +151,7 @@ fn full_slump_pashias() {
 /// von Mises material, s' = 1 - sqrt(3) tau0' (1 - ln(sqrt(3) tau0')) = 0.3900. The band: the
 /// top is read as the top particle plus dx/2, within dx/2 = 4.2 % of H, 10.7 % of s'. The
 /// printed (Tresca) form, 0.3388, lies 13 % below the von Mises form, outside the band.
-/// Measured +1.06 %, stopped at 2.1 s (+0.5 % with the one-interval stop of session 14).
+/// Measured +1.06 %, stopped at 2.1 s (+0.5 % with a stop read over one output interval).
 #[test]
 fn slump_coarse() {
     let d = run("slump_pashias_3d.toml", Some(5e-3), None, false);
