@@ -86,12 +86,19 @@ pub struct RunSummary {
     /// Whether the flow velocity reached the stop speed at some output; false: the flow never
     /// flowed (and so never stopped).
     pub flowed: bool,
+    /// Whether the flow distance grew by more than two particle spacings from the first
+    /// output to the last (a slow creep that never reached the stop speed has `flowed` false
+    /// and `moved` true).
+    pub moved: bool,
     /// `flow_distance_m` at the end of the run (m).
     pub final_flow_distance_m: f64,
-    /// Why the run ended before its end time: the message of the stop rule that ended it
-    /// (an observer's [`Control::Stop`], e.g. the L-flow's "flow stopped at 2.5 s (flow
-    /// velocity below 0.015 m/s)"); None: it ran to the end time.
-    pub stop_reason: Option<String>,
+    /// Why the run ended, as a code: the [`StopReason::code`] of the stop rule that ended it
+    /// (an observer's [`Control::Stop`]: `flow_stop`, `end_wall`, `at_rest`, `end_of_drops`),
+    /// or [`END_TIME`] when it ran to its end time. Never empty.
+    pub stop_reason: String,
+    /// Why the run ended, in words: the stop rule's sentence (e.g. the L-flow's "flow stopped
+    /// at 2.5 s (flow velocity below 0.015 m/s)"), or "end time 10 s reached".
+    pub stop_message: String,
     /// The end time the run was given (s): the case's or `--end-time`.
     pub end_time_s: f64,
     /// The case as read ([`RunInput::as_given`]).
@@ -158,9 +165,34 @@ impl RunInput {
 pub enum Control {
     /// Go on.
     Continue,
-    /// End the run here (a stop rule was met); the reason is for messages.
-    Stop(String),
+    /// End the run here (a stop rule was met), and why (`summary.json`'s `stop_reason` and
+    /// `stop_message`).
+    Stop(StopReason),
 }
+
+/// Why a stop rule ended a run: a code for programs (`summary.json` `stop_reason`, e.g.
+/// `flow_stop`) and a sentence for people (`stop_message`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct StopReason {
+    /// A short code: `flow_stop`, `end_wall`, `at_rest`, `end_of_drops` for the shipped
+    /// studies' stop rules; [`END_TIME`] is what a run that reached its end time gets.
+    pub code: String,
+    /// The sentence, e.g. "flow stopped at 2.5 s (flow velocity below 0.015 m/s)".
+    pub message: String,
+}
+
+impl StopReason {
+    /// A reason with its code and sentence.
+    pub fn new(code: &str, message: impl Into<String>) -> Self {
+        StopReason {
+            code: code.to_string(),
+            message: message.into(),
+        }
+    }
+}
+
+/// The `stop_reason` of a run that ran to its end time.
+pub const END_TIME: &str = "end_time";
 
 /// The progress of a run, reported every [`PROGRESS_EVERY_STEPS`] steps.
 #[derive(Clone, Copy, Debug)]
@@ -730,10 +762,18 @@ fn summarize<const D: usize>(
     input: &RunInput,
     rec: &Recorder,
     end: f64,
-    stop_reason: Option<String>,
+    stop_reason: Option<StopReason>,
     timing: Timing,
 ) -> RunSummary {
     let case = &input.case;
+    let stop = stop_reason.unwrap_or_else(|| {
+        StopReason::new(
+            END_TIME,
+            format!("end time {} s reached", (sim.time_s * 1e6).round() / 1e6),
+        )
+    });
+    let first_d = rec.rows.first().map_or(0.0, |r| r.flow_distance_m);
+    let last_d = rec.rows.last().map_or(0.0, |r| r.flow_distance_m);
     let wall = timing.wall_s;
     let n = sim.n_fluid();
     RunSummary {
@@ -754,8 +794,10 @@ fn summarize<const D: usize>(
         last: rec.rows.last().cloned().unwrap_or_default(),
         flow_stop_time_s: rec.flow_stop_time_s,
         flowed: rec.flowed(input.flow.stop_speed_m_s),
-        final_flow_distance_m: rec.rows.last().map_or(0.0, |r| r.flow_distance_m),
-        stop_reason,
+        moved: last_d - first_d > 2.0 * sim.setup.dx,
+        final_flow_distance_m: last_d,
+        stop_reason: stop.code,
+        stop_message: stop.message,
         end_time_s: end,
         case: input.as_given.clone(),
         study_finals: study_finals(input, rec.rows.last()),
@@ -928,6 +970,67 @@ pub fn check_case(case: &Case, path: &Path) -> Result<CheckReport, RunError> {
         2 => go::<2>(case, path),
         _ => go::<3>(case, path),
     }
+}
+
+/// A short timed sample of a case's steps: what `rheosph check`'s wall-time estimate rests on.
+#[derive(Clone, Copy, Debug)]
+pub struct StepTiming {
+    /// Steps timed (after one untimed step that builds the neighbour lists).
+    pub steps: u64,
+    /// Threads they ran on.
+    pub threads: usize,
+    /// Mean wall time of one step (s).
+    pub seconds_per_step: f64,
+}
+
+impl StepTiming {
+    /// The wall time of `steps` such steps (s).
+    pub fn wall_s(&self, steps: f64) -> f64 {
+        self.seconds_per_step * steps
+    }
+}
+
+/// Builds a case as [`check_case`] does and times up to `steps` of its steps on `threads`
+/// threads (all cores if None), stopping early once `max_wall_s` of timing has passed (at
+/// least one step is timed). The sample starts at rest, where the implicit scheme needs the
+/// fewest iterations, so a flowing run's steps may cost more.
+pub fn time_steps(
+    case: &Case,
+    path: &Path,
+    threads: Option<usize>,
+    steps: u64,
+    max_wall_s: f64,
+) -> Result<StepTiming, RunError> {
+    let dim = dimension_of(case, path).map_err(RunError::Case)?;
+    fn go<const D: usize>(
+        case: &Case,
+        path: &Path,
+        steps: u64,
+        max_wall_s: f64,
+    ) -> Result<StepTiming, RunError> {
+        let mut sim = build::<D>(case, path)?;
+        let end = case.end_time_s;
+        sim.step(end).map_err(RunError::Diverged)?;
+        let t0 = Instant::now();
+        let mut n = 0u64;
+        while n < steps.max(1) && sim.time_s < end - 1e-12 {
+            sim.step(end).map_err(RunError::Diverged)?;
+            n += 1;
+            if t0.elapsed().as_secs_f64() > max_wall_s {
+                break;
+            }
+        }
+        Ok(StepTiming {
+            steps: n,
+            threads: rayon::current_num_threads(),
+            seconds_per_step: t0.elapsed().as_secs_f64() / n.max(1) as f64,
+        })
+    }
+    let pool = pool(threads)?;
+    pool.install(|| match dim {
+        2 => go::<2>(case, path, steps, max_wall_s),
+        _ => go::<3>(case, path, steps, max_wall_s),
+    })
 }
 
 #[cfg(test)]

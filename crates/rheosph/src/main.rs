@@ -5,8 +5,10 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rheosph_engine::run::{Ending, Progress, RunInput, RunObserver, RunOptions};
 use rheosph_studies::bench::{run_bench, run_lflow_bench, BenchOptions, LflowBenchOptions};
 use rheosph_studies::case_file::Override;
+use rheosph_studies::run_plot::write_timeseries_png;
 use rheosph_studies::runs::{
-    check_file_with, num, result_line, result_lines, resume_dir_with, run_file_with,
+    about_wall_time, check_file_with, num, result_line, result_lines, resume_dir_with,
+    run_file_with, time_file_with,
 };
 use rheosph_studies::study::{CommandContext, Registry};
 use rheosph_studies::validation::runner::{run_validate, ValidateOptions};
@@ -26,8 +28,9 @@ struct Cli {
     #[arg(long, global = true)]
     quiet: bool,
     /// Worker threads. `run` and `validate`: default all cores; `lflow`: threads of each run
-    /// (default: the cores divided by --jobs); `bench --implicit`: default 2. Not used by
-    /// `check`; refused by `bench` without --implicit (it times 1 and 2 threads).
+    /// (default: the cores divided by --jobs); `bench --implicit`: default 2; `check`: the
+    /// threads its timed sample of steps runs on (default all cores); refused by `bench`
+    /// without --implicit (it times 1 and 2 threads).
     #[arg(long, global = true, value_name = "N")]
     threads: Option<usize>,
     #[command(subcommand)]
@@ -44,8 +47,9 @@ enum Command {
     /// checkpoint was written; continue with --resume DIR).
     #[command(display_order = 0)]
     Run(RunArgs),
-    /// Validate a case and print particle counts, the first time step and its limit, and the
-    /// estimated number of steps, without running it.
+    /// Validate a case and print particle counts, the first time step and its limit, the
+    /// estimated number of steps, and the estimated wall time (from a few timed steps on
+    /// --threads threads), without running it.
     #[command(display_order = 1)]
     Check {
         /// The case file (TOML).
@@ -80,6 +84,14 @@ enum Command {
         /// With --implicit: explicit steps to time for the extrapolation.
         #[arg(long, default_value_t = rheosph_studies::bench::EXPLICIT_SAMPLE_STEPS)]
         explicit_steps: u64,
+    },
+    /// Redraw DIR/timeseries.png (flow distance or spread, velocity, kinetic energy against
+    /// time) from DIR/timeseries.csv, for any run folder (`rheosph run --out DIR`, a study's
+    /// runs/NAME/).
+    #[command(display_order = 3)]
+    Plot {
+        /// The run folder (holding timeseries.csv).
+        dir: PathBuf,
     },
     /// Run the validation cases of cases/ and compare them with their references; writes
     /// validation.md and one PNG per case, exits 1 if a check fails.
@@ -222,7 +234,17 @@ fn main() -> ExitCode {
     let (quiet, threads) = (cli.quiet, cli.threads);
     match cli.command {
         Command::Run(a) => run(a, quiet, threads),
-        Command::Check { case, set } => check(&case, &set, quiet),
+        Command::Check { case, set } => check(&case, &set, quiet, threads),
+        Command::Plot { dir } => match write_timeseries_png(&dir) {
+            Ok(p) => {
+                println!("{}", p.display());
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(2)
+            }
+        },
         Command::Bench {
             out,
             implicit: true,
@@ -304,12 +326,16 @@ fn run(a: RunArgs, quiet: bool, threads: Option<usize>) -> ExitCode {
     };
     match result {
         Ok(s) => {
+            let plot = write_timeseries_png(&out);
             if quiet {
                 println!("{}", result_line(&s, &out));
             } else {
                 for l in result_lines(&s, &out) {
                     println!("{l}");
                 }
+            }
+            if let Err(e) = plot {
+                eprintln!("warning: no timeseries.png: {e}");
             }
             ExitCode::SUCCESS
         }
@@ -320,8 +346,11 @@ fn run(a: RunArgs, quiet: bool, threads: Option<usize>) -> ExitCode {
     }
 }
 
+/// Steps `rheosph check` times for its wall-time estimate (at most 5 s of them).
+const CHECK_TIMED_STEPS: u64 = 5;
+
 /// `rheosph check`: the case validated and its cost estimated, in lines or one line.
-fn check(case: &Path, set: &[String], quiet: bool) -> ExitCode {
+fn check(case: &Path, set: &[String], quiet: bool, threads: Option<usize>) -> ExitCode {
     let sets = match overrides(set) {
         Ok(o) => o,
         Err(code) => return code,
@@ -334,9 +363,20 @@ fn check(case: &Path, set: &[String], quiet: bool) -> ExitCode {
         }
     };
     let (low, high) = r.estimated_steps_range;
+    let wall = match time_file_with(case, &sets, threads, CHECK_TIMED_STEPS) {
+        Ok(t) => format!(
+            "{} (from {} timed step{} on {} thread{})",
+            about_wall_time(t.wall_s(r.estimated_steps)),
+            t.steps,
+            if t.steps == 1 { "" } else { "s" },
+            t.threads,
+            if t.threads == 1 { "" } else { "s" }
+        ),
+        Err(e) => format!("unknown (the timed steps failed: {e})"),
+    };
     if quiet {
         println!(
-            "{}: {} fluid and {} wall particles, first time step {} s ({}), about {} steps to {} s",
+            "{}: {} fluid and {} wall particles, first time step {} s ({}), about {} steps to {} s, estimated wall time {wall}",
             case.display(),
             r.fluid_particles,
             r.wall_particles,
@@ -363,6 +403,7 @@ fn check(case: &Path, set: &[String], quiet: bool) -> ExitCode {
         high,
         num(r.flow_speed_m_s, 2)
     );
+    println!("estimated wall time: {wall}");
     if let Some(rule) = stop_rule {
         println!("the run may end earlier: it {rule} (lflow.stop_when_arrested or flow_table.stop_when_at_rest)");
     }

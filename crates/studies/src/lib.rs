@@ -11,6 +11,7 @@ pub mod flow_table;
 pub mod format;
 pub mod lflow;
 pub mod plot;
+pub mod run_plot;
 pub mod runs;
 pub mod study;
 pub mod validation;

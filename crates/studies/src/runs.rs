@@ -22,8 +22,8 @@ pub fn case_of(s: &RunSummary) -> Option<CaseFile> {
 /// case's study adds to it (the L-flow: whether the flow stopped, is still flowing or never
 /// flowed).
 pub fn ending(s: &RunSummary) -> String {
-    if let Some(why) = &s.stop_reason {
-        return why.clone();
+    if s.stop_reason != run::END_TIME {
+        return s.stop_message.clone();
     }
     let mut out = format!("end time {} s reached", num(s.final_time_s, 4));
     let cf = case_of(s);
@@ -61,6 +61,7 @@ pub fn outcome(s: &RunSummary) -> String {
 pub fn result_lines(s: &RunSummary, out_dir: &Path) -> Vec<String> {
     let files: Vec<&str> = [
         "timeseries.csv",
+        "timeseries.png",
         "summary.json",
         "particles.pvd",
         "walls.pvd",
@@ -219,6 +220,33 @@ pub fn check_file_with(
     Ok((run::check_case(&input.case, path)?, input.stop_rule))
 }
 
+/// Times up to `steps` steps of a case file (its study expanded, `--set` applied) on `threads`
+/// threads, for `rheosph check`'s wall-time estimate ([`run::time_steps`], at most 5 s of
+/// timing).
+pub fn time_file_with(
+    path: &Path,
+    overrides: &[Override],
+    threads: Option<usize>,
+    steps: u64,
+) -> Result<run::StepTiming, RunError> {
+    let cf = CaseFile::load_with_overrides(path, overrides).map_err(RunError::Case)?;
+    let input = cf.run_input(path).map_err(RunError::Case)?;
+    run::time_steps(&input.case, path, threads, steps, 5.0)
+}
+
+/// A wall time for people: "about 40 s", "about 12 min", "about 3.5 h".
+pub fn about_wall_time(s: f64) -> String {
+    if !s.is_finite() {
+        "unknown".into()
+    } else if s < 90.0 {
+        format!("about {} s", num(s.max(1.0), 2))
+    } else if s < 3.0 * 3600.0 {
+        format!("about {} min", (s / 60.0).round())
+    } else {
+        format!("about {} h", num(s / 3600.0, 2))
+    }
+}
+
 /// Expands and sets up a parsed case (as `rheosph check` does) without running it: how a
 /// study's command refuses a bad case before its first run starts. `file` names the case in
 /// messages.
@@ -251,6 +279,9 @@ mod tests {
         assert_eq!(num(0.0112934, 3), "0.0113");
         assert_eq!(num(-0.61234, 2), "-0.61");
         assert_eq!(num(8.3123e5, 3), "8.31e5");
+        assert_eq!(super::about_wall_time(12.3), "about 12 s");
+        assert_eq!(super::about_wall_time(754.0), "about 13 min");
+        assert_eq!(super::about_wall_time(5.0 * 3600.0), "about 5 h");
         assert_eq!(num(12345.0, 3), "12300");
         assert_eq!(num(99.96, 3), "100");
         assert_eq!(num(3.7020e-5, 3), "3.7e-5");

@@ -223,7 +223,14 @@ fn run_end_says_what_came_out() {
         "{out}"
     );
     let summary = std::fs::read_to_string(out_dir.join("summary.json")).expect("summary");
-    assert!(summary.contains("\"stop_reason\": null"), "{summary}");
+    assert!(
+        summary.contains("\"stop_reason\": \"end_time\""),
+        "{summary}"
+    );
+    assert!(
+        summary.contains("\"stop_message\": \"end time 0.05 s reached\""),
+        "{summary}"
+    );
     let _ = std::fs::remove_dir_all(&out_dir);
 }
 

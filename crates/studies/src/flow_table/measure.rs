@@ -33,7 +33,7 @@
 use super::geometry::{FlowTableMeasure, REST_WINDOW_S};
 use rheosph_engine::io::run_output::Row;
 use rheosph_engine::model::walls::motion::Motion;
-use rheosph_engine::run::{Control, Observation, RunObserver, Snapshot, StudyColumns};
+use rheosph_engine::run::{Control, Observation, RunObserver, Snapshot, StopReason, StudyColumns};
 use std::collections::BTreeSet;
 
 /// A particle counts in the footprint within this many dx above the table's top.
@@ -310,9 +310,13 @@ impl FlowTableStop {
         let m = &self.measure;
         if let Some(end) = m.measure_at_s {
             if t >= end - 1e-9 {
-                return Control::Stop(format!(
-                    "the drops are over at {} s: the spread is measured (JIS R 5201, EN 1015-3)",
-                    crate::format::num(t, 3)
+                return Control::Stop(StopReason::new(
+                    "end_of_drops",
+                    format!(
+                        "the drops are over at {} s: the spread is measured (JIS R 5201, EN \
+                         1015-3)",
+                        crate::format::num(t, 3)
+                    ),
                 ));
             }
         }
@@ -331,11 +335,14 @@ impl FlowTableStop {
         let w = t - t0;
         let limit = m.rest_speed_m_s * w;
         if (s - s0).abs() <= limit && (h - h0).abs() <= limit {
-            return Control::Stop(format!(
-                "the deposit is at rest at {} s (spread {} m, changing by less than {} m/s)",
-                crate::format::num(t, 3),
-                crate::format::num(s, 3),
-                crate::format::num(m.rest_speed_m_s, 3)
+            return Control::Stop(StopReason::new(
+                "at_rest",
+                format!(
+                    "the deposit is at rest at {} s (spread {} m, changing by less than {} m/s)",
+                    crate::format::num(t, 3),
+                    crate::format::num(s, 3),
+                    crate::format::num(m.rest_speed_m_s, 3)
+                ),
             ));
         }
         Control::Continue
@@ -563,8 +570,10 @@ mod tests {
             match (drops, ended) {
                 (true, Some((t, why))) => {
                     assert!(
-                        (t - 17.0).abs() < 1e-9 && why.contains("drops are over"),
-                        "{why}"
+                        (t - 17.0).abs() < 1e-9
+                            && why.code == "end_of_drops"
+                            && why.message.contains("drops are over"),
+                        "{why:?}"
                     )
                 }
                 (false, None) => {}
@@ -585,8 +594,8 @@ mod tests {
         let (t, why) = ended.expect("at rest");
         // Over [17.45, 17.65]: 0.05 s at 4 mm/s and 0.15 s at 1 mm/s, 0.35 mm < 0.4 mm.
         assert!(
-            (t - 17.65).abs() < 1e-9 && why.contains("at rest"),
-            "{t} {why}"
+            (t - 17.65).abs() < 1e-9 && why.code == "at_rest" && why.message.contains("at rest"),
+            "{t} {why:?}"
         );
     }
 

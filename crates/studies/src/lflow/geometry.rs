@@ -276,23 +276,29 @@ impl rheosph_engine::run::RunObserver for LflowStop {
         &mut self,
         obs: &rheosph_engine::run::Observation<'_>,
     ) -> rheosph_engine::run::Control {
-        use rheosph_engine::run::Control;
+        use rheosph_engine::run::{Control, StopReason};
         let m = &self.measure;
         if !m.stop_when_arrested {
             return Control::Continue;
         }
         let num = crate::format::num;
         if let Some(t) = obs.flow_stop_time_s {
-            return Control::Stop(format!(
-                "flow stopped at {} s (flow velocity below {} m/s)",
-                num(t, 3),
-                num(m.stop_speed_m_s, 3)
+            return Control::Stop(StopReason::new(
+                "flow_stop",
+                format!(
+                    "flow stopped at {} s (flow velocity below {} m/s)",
+                    num(t, 3),
+                    num(m.stop_speed_m_s, 3)
+                ),
             ));
         }
         if obs.row.flow_distance_m >= m.end_distance_m {
-            return Control::Stop(format!(
-                "the front reached the end wall of the channel at {} s",
-                num(obs.row.time_s, 3)
+            return Control::Stop(StopReason::new(
+                "end_wall",
+                format!(
+                    "the front reached the end wall of the channel at {} s",
+                    num(obs.row.time_s, 3)
+                ),
             ));
         }
         Control::Continue

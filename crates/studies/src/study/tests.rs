@@ -9,7 +9,7 @@ use crate::case_file::CaseFile;
 use crate::format::num;
 use rheosph_engine::case::{Case, FluidBlock};
 use rheosph_engine::run::{
-    Control, NoObserver, Observation, RunObserver, RunOptions, Snapshot, StudyColumns,
+    Control, NoObserver, Observation, RunObserver, RunOptions, Snapshot, StopReason, StudyColumns,
 };
 use std::path::Path;
 use std::sync::Arc;
@@ -52,9 +52,9 @@ struct StopAt(f64);
 impl RunObserver for StopAt {
     fn output(&mut self, obs: &Observation<'_>) -> Control {
         if obs.row.time_s >= self.0 - 1e-12 {
-            Control::Stop(format!(
-                "the column stopped at {} s",
-                num(obs.row.time_s, 3)
+            Control::Stop(StopReason::new(
+                "column_stop",
+                format!("the column stopped at {} s", num(obs.row.time_s, 3)),
             ))
         } else {
             Control::Continue
@@ -137,8 +137,8 @@ fn a_toy_study_registered_in_one_line_runs_through_the_runner() {
     let s = crate::runs::run_case_file(&cf, Path::new("column.toml"), &opts, &mut NoObserver)
         .expect("runs");
     assert_eq!(
-        s.stop_reason.as_deref(),
-        Some("the column stopped at 0.004 s")
+        (s.stop_reason.as_str(), s.stop_message.as_str()),
+        ("column_stop", "the column stopped at 0.004 s")
     );
     assert!((s.final_time_s - 0.004).abs() < 1e-12, "{}", s.final_time_s);
     // The column's top: 0.1 m at the start (the particles fill it at dx), and after 4 ms of

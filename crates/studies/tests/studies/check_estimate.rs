@@ -27,7 +27,7 @@ fn compare(tag: &str, name: &str, sets: &[&str], tolerance: f64, in_range: bool)
         .unwrap_or_else(|e| panic!("{e}"));
     let dir = out_dir(tag);
     let s = run_file(&cf, &dir, Some(2));
-    assert!(s.stop_reason.is_none(), "{name}: {:?}", s.stop_reason);
+    assert_eq!(s.stop_reason, "end_time", "{name}: {}", s.stop_message);
     let steps = s.steps as f64;
     let (low, high) = r.estimated_steps_range;
     let err = (r.estimated_steps - steps) / steps;

@@ -225,6 +225,13 @@ fn coarse_flow_table_run_writes_the_spread() {
     let json = std::fs::read_to_string(dir.join("summary.json")).expect("summary");
     let v: serde_json::Value = serde_json::from_str(&json).expect("json");
     let spread = v["final_spread_m"].as_f64().expect("final_spread_m");
+    assert_eq!(v["stop_reason"], "end_of_drops", "{json}");
+    assert!(
+        v["stop_message"]
+            .as_str()
+            .is_some_and(|m| m.starts_with("the drops are over at 0.5 s")),
+        "{json}"
+    );
     // The mould's bottom is 100 mm across: the mortar has spread at least that far.
     assert!((0.09..0.3).contains(&spread), "{spread}");
     assert!(
