@@ -4,6 +4,7 @@
 pub mod geometry;
 pub mod reading_study;
 pub mod report;
+pub mod statements;
 pub mod study;
 
 pub use study::Lflow;

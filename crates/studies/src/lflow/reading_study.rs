@@ -12,6 +12,7 @@
 use crate::case_file::CaseFile;
 use crate::lflow::geometry::LflowConfig;
 use crate::lflow::report::CASES;
+use crate::lflow::statements;
 use crate::runs::run_case_file;
 use crate::study::queue::run_jobs;
 use rheosph_engine::base::kernel::Kernel;
@@ -457,7 +458,7 @@ pub fn shipped_cases() -> Vec<(String, CaseFile)> {
         .collect()
 }
 
-/// One statement of the paper checked on one combination.
+/// One statement of the paper checked on one combination ([`statements::STATEMENTS`]).
 #[derive(Clone, Debug)]
 pub struct Statement {
     /// Short name (table column).
@@ -466,147 +467,22 @@ pub struct Statement {
     pub measured: String,
     /// Reproduced.
     pub pass: bool,
+    /// The verdict (reproduced, not, by construction, not decidable).
+    pub verdict: statements::Verdict,
 }
 
-/// Mean of the finite values of a column over the first and the last third of its finite
-/// samples.
-fn first_last_third(v: &[f64]) -> (f64, f64) {
-    let f: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
-    if f.len() < 3 {
-        return (f64::NAN, f64::NAN);
-    }
-    let k = f.len() / 3;
-    let m = |s: &[f64]| s.iter().sum::<f64>() / s.len() as f64;
-    (m(&f[..k]), m(&f[f.len() - k..]))
-}
-
-/// The paper's statements (issue 18, "What to build") on the nine runs of one combination.
+/// The paper's statements on the nine runs of one combination: [`statements::score`], the one
+/// definition the report and the README count with.
 pub fn score(runs: &BTreeMap<String, RunResult>) -> Vec<Statement> {
-    let get = |n: &str| runs.get(n);
-    let d = |n: &str| get(n).map_or(f64::NAN, |r| r.distance_m);
-    let mut out = Vec::new();
-    let all_stop = CASES.iter().all(|(n, _)| {
-        get(n).is_some_and(|r| r.error.is_none() && r.stop_s.is_some() && !r.reached_end)
-    });
-    let not_stopped: Vec<String> = CASES
-        .iter()
-        .filter(|(n, _)| !get(n).is_some_and(|r| r.stop_s.is_some() && !r.reached_end))
-        .map(|(n, _)| {
-            n.replace("series", "")
-                .replace("_vgm", "V")
-                .replace("_bingham", "B")
-                .replace("_noslip", "n")
+    statements::score(runs)
+        .into_iter()
+        .map(|s| Statement {
+            key: s.def.key,
+            measured: s.measured,
+            pass: s.verdict == statements::Verdict::Reproduced,
+            verdict: s.verdict,
         })
-        .collect();
-    out.push(Statement {
-        key: "all stop",
-        measured: if not_stopped.is_empty() {
-            "9/9".into()
-        } else {
-            format!("not: {}", not_stopped.join(","))
-        },
-        pass: all_stop,
-    });
-    let (d1, d2, d3) = (d("series1_vgm"), d("series2_vgm"), d("series3_vgm"));
-    let near = (d2 - d3).abs() / d3.max(d2);
-    out.push(Statement {
-        key: "1<2~3",
-        measured: format!("2 vs 3: {:.0} %", 100.0 * near),
-        pass: d1 < d2 && d1 < d3 && near <= 0.25,
-    });
-    out.push(Statement {
-        key: "No.1>=5cm",
-        measured: format!("{:.3} m", d1),
-        pass: d1 >= 0.05,
-    });
-    for k in 1..=2 {
-        let (v, b) = (
-            d(&format!("series{k}_vgm")),
-            d(&format!("series{k}_bingham")),
-        );
-        let r = v / b;
-        out.push(Statement {
-            key: if k == 1 { "V>B 1" } else { "V>B 2" },
-            measured: format!("{:+.0} %", 100.0 * (r - 1.0)),
-            pass: r > 1.0 && r <= 1.30,
-        });
-    }
-    let (v3, b3) = (d3, d("series3_bingham"));
-    out.push(Statement {
-        key: "V~B 3",
-        measured: format!("{:+.0} %", 100.0 * (v3 / b3 - 1.0)),
-        pass: ((v3 - b3) / b3).abs() <= 0.15,
-    });
-    for k in 1..=3 {
-        let (v, n) = (
-            d(&format!("series{k}_vgm")),
-            d(&format!("series{k}_vgm_noslip")),
-        );
-        let ch = (n - v) / v;
-        out.push(Statement {
-            key: ["slip 1", "slip 2", "slip 3"][k - 1],
-            measured: format!("{:+.0} %", 100.0 * ch),
-            pass: if k == 3 {
-                ch.abs() < 0.10
-            } else {
-                ch.abs() > 0.10
-            },
-        });
-    }
-    // tau_f* larger lower down (all three VGM runs at 1 s) and falling in time.
-    let mut low_ok = true;
-    let mut fall_ok = true;
-    let mut lows = Vec::new();
-    let mut falls = Vec::new();
-    for k in 1..=3 {
-        let r = get(&format!("series{k}_vgm"));
-        let (lo, hi) = r.map_or((f64::NAN, f64::NAN), |r| r.tau_low_high_pa);
-        low_ok &= lo.is_finite() && lo > hi;
-        lows.push(if lo.is_finite() {
-            format!("{:+.0}", lo - hi)
-        } else {
-            "-".into()
-        });
-        let col: Vec<f64> = r.map_or(Vec::new(), |r| r.means.iter().map(|m| m[1]).collect());
-        let (a, b) = first_last_third(&col);
-        fall_ok &= a.is_finite() && b < a;
-        falls.push(if a.is_finite() {
-            format!("{:+.0}", 100.0 * (b / a - 1.0))
-        } else {
-            "-".into()
-        });
-    }
-    out.push(Statement {
-        key: "tf* low",
-        measured: format!("{} Pa", lows.join("/")),
-        pass: low_ok,
-    });
-    out.push(Statement {
-        key: "tf* falls",
-        measured: format!("{} %", falls.join("/")),
-        pass: fall_ok,
-    });
-    // eta_t: No.1 falls (by > 1 %), No.2-3 nearly constant (within 1 %).
-    let mut et = Vec::new();
-    let mut et_ok = true;
-    for k in 1..=3 {
-        let col: Vec<f64> = get(&format!("series{k}_vgm"))
-            .map_or(Vec::new(), |r| r.means.iter().map(|m| m[2]).collect());
-        let (a, b) = first_last_third(&col);
-        let ch = b / a - 1.0;
-        et_ok &= ch.is_finite() && if k == 1 { ch < -0.01 } else { ch.abs() <= 0.01 };
-        et.push(if ch.is_finite() {
-            format!("{:+.1}", 100.0 * ch)
-        } else {
-            "-".into()
-        });
-    }
-    out.push(Statement {
-        key: "eta_t",
-        measured: format!("{} %", et.join("/")),
-        pass: et_ok,
-    });
-    out
+        .collect()
 }
 
 /// The results of a study.
@@ -714,9 +590,21 @@ pub fn tables_markdown(r: &StudyResult) -> String {
     let _ = writeln!(s, "|---|---|---|{}", "---|".repeat(keys.len()));
     for (k, (c, _, st)) in r.combos.iter().enumerate() {
         let passed = st.iter().filter(|x| x.pass).count();
+        let testable = st
+            .iter()
+            .filter(|x| x.verdict != statements::Verdict::ByConstruction)
+            .count();
         let cells: Vec<String> = st
             .iter()
-            .map(|x| format!("{} {}", if x.pass { "**P**" } else { "f" }, x.measured))
+            .map(|x| {
+                let v = match x.verdict {
+                    statements::Verdict::Reproduced => "**P**",
+                    statements::Verdict::NotReproduced => "f",
+                    statements::Verdict::ByConstruction => "c",
+                    statements::Verdict::Undecidable(_) => "?",
+                };
+                format!("{v} {}", x.measured)
+            })
             .collect();
         let _ = writeln!(
             s,
@@ -724,7 +612,7 @@ pub fn tables_markdown(r: &StudyResult) -> String {
             k + 1,
             c.label(),
             passed,
-            st.len(),
+            testable,
             cells.join(" | ")
         );
     }

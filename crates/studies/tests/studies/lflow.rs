@@ -283,7 +283,9 @@ fn full_lflow_implicit_matches_explicit() {
 
 /// Issue 4's one-command report, end to end at a very coarse resolution (dx = 20 mm, 1 s):
 /// `rheosph lflow` runs the nine cases and writes `report.md` with one table row per run, the
-/// 17 findings (each yes, no or not decidable, beside the paper's words) and the PNG plots it
+/// 13 statements of `lflow::statements` (each yes, no, not decidable or holding by
+/// construction, beside the paper's words; the count in the header is theirs; the "why"
+/// section derived from the runs: the slip effect as the table measures it) and the PNG plots it
 /// links, all present under their usual names. Issue 17 item 5: the report stands alone (the
 /// sections a concrete technologist needs, Tables 1-2, the geometry, the resolution warning of
 /// a coarse run, no pointers to files outside the report folder).
@@ -366,7 +368,7 @@ fn lflow_report_end_to_end_coarse() {
         .lines()
         .filter(|l| l.starts_with("| ") && !l.starts_with("| finding"))
         .collect();
-    assert_eq!(findings.len(), 17, "{findings:?}");
+    assert_eq!(findings.len(), 13, "{findings:?}");
     for l in &findings {
         assert_eq!(l.matches(" | ").count(), 4, "five columns: {l}");
         let paper = l.split(" | ").nth(1).expect("the paper's column");
@@ -375,10 +377,54 @@ fn lflow_report_end_to_end_coarse() {
             "the paper's words with their section: {l}"
         );
         assert!(
-            l.ends_with("| yes |") || l.ends_with("| **no** |") || l.contains("| not decidable: "),
+            l.ends_with("| yes |")
+                || l.ends_with("| **no** |")
+                || l.contains("| not decidable: ")
+                || l.ends_with("| holds by construction (not counted) |"),
             "verdict: {l}"
         );
     }
+    assert_eq!(
+        findings
+            .iter()
+            .filter(|l| l.ends_with("| holds by construction (not counted) |"))
+            .count(),
+        1,
+        "ηt of No.2-3 holds by construction"
+    );
+    // The count of the header is the table's.
+    let yes = findings.iter().filter(|l| l.ends_with("| yes |")).count();
+    assert!(
+        md.contains(&format!(
+            "{yes} of the paper's 12 testable statements reproduced"
+        )),
+        "header count"
+    );
+    // "Why": the slip effect as measured, from the runs' own distances.
+    let why = md
+        .split("## Why some findings are not reproduced")
+        .nth(1)
+        .expect("why section");
+    let why = &why[..why.find("\n## ").expect("next section")];
+    for k in 1..=3 {
+        let d = |n: &str| {
+            runs.iter()
+                .find(|r| r.name == n)
+                .map(|r| r.summary.final_flow_distance_m)
+                .expect("run")
+        };
+        let (v, n) = (
+            d(&format!("series{k}_vgm")),
+            d(&format!("series{k}_vgm_noslip")),
+        );
+        let want = format!("No.{k} {:+.0} %", 100.0 * (n - v) / v);
+        assert!(
+            why.contains(&want) || !((n - v) / v).is_finite(),
+            "{want} in {why}"
+        );
+    }
+    assert!(!why.contains("a few per cent at most"), "{why}");
+    assert!(why.contains("How the runs ended"), "{why}");
     // The figures under their usual names, each once, all PNG files.
     let pngs: Vec<&str> = md
         .lines()

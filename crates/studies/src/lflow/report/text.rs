@@ -2,7 +2,8 @@
 //! standing alone (it points to nothing outside the report folder).
 
 use super::figures::{label, Figure};
-use super::{parts, reached_end, vmax, Finding, LflowRun, Study, Verdict, PAPER_DX_M, PRESETS};
+use super::{parts, reached_end, vmax, LflowRun, Study, PAPER_DX_M, PRESETS};
+use crate::lflow::statements::{eta_t_reach, Count, Scored, Verdict};
 use rheosph_engine::model::walls::WallCondition;
 use std::fmt::Write as _;
 
@@ -27,7 +28,7 @@ fn sph_key(runs: &[LflowRun], key: &str) -> Option<String> {
 pub(super) fn report(
     study: &Study,
     runs: &[LflowRun],
-    findings: &[Finding],
+    findings: &[Scored],
     figures: &[Figure],
     wall_s: f64,
 ) -> String {
@@ -40,7 +41,7 @@ pub(super) fn report(
     resolution(&mut md, study, runs);
     results(&mut md, study, runs);
     findings_table(&mut md, findings);
-    why(&mut md);
+    why(&mut md, study, runs, findings);
     md.push_str("\n## Figures\n\n");
     for f in figures {
         let _ = writeln!(md, "{}\n\n![{}]({})\n", f.caption, f.file, f.file);
@@ -49,7 +50,7 @@ pub(super) fn report(
     md
 }
 
-fn header(md: &mut String, study: &Study, runs: &[LflowRun], findings: &[Finding], wall_s: f64) {
+fn header(md: &mut String, study: &Study, runs: &[LflowRun], findings: &[Scored], wall_s: f64) {
     let dx_mm = 1e3 * study.dx_m;
     md.push_str("# The L-flow test of fresh mortar: rheosph against Cao & Li (2017)\n\n");
     md.push_str(
@@ -78,10 +79,6 @@ fn header(md: &mut String, study: &Study, runs: &[LflowRun], findings: &[Finding
         .iter()
         .map(|r| r.summary.final_time_s)
         .fold(0.0, f64::max);
-    let count = |v: fn(&Verdict) -> bool| findings.iter().filter(|f| v(&f.verdict)).count();
-    let yes = count(|v| *v == Verdict::Yes);
-    let no = count(|v| *v == Verdict::No);
-    let und = findings.len() - yes - no;
     md.push_str("**In short.** ");
     let d = |n: &str| {
         runs.iter()
@@ -104,9 +101,8 @@ fn header(md: &mut String, study: &Study, runs: &[LflowRun], findings: &[Finding
     );
     let _ = writeln!(
         md,
-        "Of the paper's {} findings checked here, {yes} are reproduced, {no} are not and {und} \
-         cannot be decided from these runs (table \"The paper's findings\").\n",
-        findings.len()
+        "{} (table \"The paper's findings\").\n",
+        capitalise(&Count::of(findings).sentence())
     );
     let _ = writeln!(
         md,
@@ -242,11 +238,8 @@ fn methods(md: &mut String, study: &Study, runs: &[LflowRun]) {
     };
     let reading_text = if law == "pa-s-over-delta" {
         "This is the reading of Eq. 20 that the project's reading study of the paper's vague \
-         points found best: it is the only reading in which the slip resistance matters for No.1 \
-         and No.2 as Section 4.2 says; with a 1.6 mm layer, a smooth gate, density diffusion and \
-         no tension at the free surface it reproduces 6 of the paper's 12 statements at the \
-         paper's 3.2 mm (7 at dx = 10 mm; 5 for ηs in Pa s/m at 10 mm), and its flow \
-         distances converge when the spacing is halved."
+         points chose, scoring the readings with the same statements as the table \"The \
+         paper's findings\" below; what it gives here is in that table."
     } else {
         "The project's reading study of the paper's vague points found the as-printed reading \
          (Pa s over a slip layer) better."
@@ -308,8 +301,8 @@ fn methods(md: &mut String, study: &Study, runs: &[LflowRun]) {
          for No.1) an explicit step must stay below about 4e-7 s: millions of steps per second \
          of flow. rheosph instead solves the viscous forces, the wall slip and the pressure \
          implicitly in every step (scheme \"{scheme}\"; the pressure by the trapezoidal rule), \
-         which allows steps about 1100 times longer; on the coarse L-flow the front stays \
-         within 0.62 % of the explicit scheme's over 5 s.\n\n\
+         which allows steps about 1100 times longer; in the project's test of the coarse L-flow \
+         the front stayed within 0.62 % of the explicit scheme's over 5 s.\n\n\
          **What is measured.** Flow distance: from the gate's downstream face to the farthest \
          mortar within {:.0} particle spacings of the channel floor (the paper's tape line lies \
          on the floor). Flow velocity: its rate of change over the last 0.1 s. Flow stop: the \
@@ -423,8 +416,9 @@ fn resolution(md: &mut String, study: &Study, runs: &[LflowRun]) {
         md,
         "## Resolution and its known effect\n\n\
          This report: particle spacing dx = {dx_mm:.1} mm, {n} particles per mortar. The \
-         paper: 2376 particles, a spacing of about 3.2 mm. What the spacing does, as measured \
-         with rheosph:\n\n\
+         paper: 2376 particles, a spacing of about 3.2 mm. What the spacing does, as the \
+         project measured it in earlier runs of these cases (not the runs of this report; this \
+         report's own results are in Results and The paper's findings):\n\n\
          - **At the paper's 3.2 mm against half of it** (1.6 mm, four times the particles, \
          series 2 VGM): {convergence}\n\
          - **At coarse spacings** the distances are not even ordered reliably: at dx = 10 mm \
@@ -504,13 +498,14 @@ fn results(md: &mut String, study: &Study, runs: &[LflowRun]) {
     md.push('\n');
 }
 
-fn findings_table(md: &mut String, findings: &[Finding]) {
+fn findings_table(md: &mut String, findings: &[Scored]) {
     md.push_str(
         "## The paper's findings\n\n\
-         Each finding with the paper's own words (section in brackets), how it is checked \
-         here, what the runs gave and the verdict. Distances are the final flow distances, \
-         velocities the peak flow velocities; the thresholds (5, 10, 15 %) are this report's \
-         reading of \"matters\", \"close\" and \"near\".\n\n\
+         Each statement with the paper's own words (section in brackets), how it is measured \
+         here, what the runs gave and the verdict. Distances are the final flow distances; the \
+         thresholds (10, 15, 25, 30 %) are this report's reading of \"matters\", \"close\", \
+         \"near\" and \"slightly\". A statement that holds by construction of the model, \
+         whatever the runs do, is marked so and not counted as reproduced.\n\n\
          | finding | the paper says | checked here as | measured | reproduced |\n\
          |---|---|---|---|---|\n",
     );
@@ -518,13 +513,14 @@ fn findings_table(md: &mut String, findings: &[Finding]) {
         let _ = writeln!(
             md,
             "| {} | {} | {} | {} | {} |",
-            f.name,
-            f.paper,
-            f.check,
+            f.def.name,
+            f.def.paper,
+            f.def.measured_as,
             f.measured,
             match &f.verdict {
-                Verdict::Yes => "yes".to_string(),
-                Verdict::No => "**no**".to_string(),
+                Verdict::Reproduced => "yes".to_string(),
+                Verdict::NotReproduced => "**no**".to_string(),
+                Verdict::ByConstruction => "holds by construction (not counted)".to_string(),
                 Verdict::Undecidable(why) => format!("not decidable: {why}"),
             }
         );
@@ -532,26 +528,133 @@ fn findings_table(md: &mut String, findings: &[Finding]) {
     md.push('\n');
 }
 
-fn why(md: &mut String) {
+/// The first letter in upper case.
+fn capitalise(s: &str) -> String {
+    let mut c = s.chars();
+    c.next()
+        .map_or(String::new(), |f| f.to_uppercase().chain(c).collect())
+}
+
+/// A relative change in per cent, or "-".
+fn pct(a: f64, b: f64) -> String {
+    let c = (b - a) / a;
+    if c.is_finite() {
+        format!("{:+.0} %", 100.0 * c)
+    } else {
+        "-".into()
+    }
+}
+
+/// "Why some findings are not reproduced", from this report's runs and verdicts only: the
+/// statements not reproduced with what was measured, how each run ended, the measured effect
+/// of the slip resistance, and the VGM runs without Fig. 12 means.
+fn why(md: &mut String, study: &Study, runs: &[LflowRun], findings: &[Scored]) {
     md.push_str(
         "## Why some findings are not reproduced\n\n\
-         What is known, from rheosph's own tests of the model at the paper's resolution:\n\n\
-         - **No.1 hardly fails.** Its shear stresses stay mostly below the failure limit, so it \
-         does not yield and flow out as the paper's No.1 does: it creeps out under the gate on \
-         the viscosity before failure (Eq. 19, about 7700 Pa s), a centimetre or so by the time \
-         the gate is open, and keeps creeping slowly. Its Fig. 12 means are then empty or rest \
-         on a few particles.\n\
-         - **No.2 and No.3 fail and then spread like viscous sheets.** A layer of this volume \
-         spreads on a level floor faster than the stop speed of 0.015 m/s unless its viscosity \
-         is above about 4500 Pa s. With Eq. 19's line as the only resistance once failure ends, \
-         they do not stop on the channel within 10 s, where the paper's mortars stopped near \
-         0.6 m. The paper's own program must have held unfailed mortar more rigidly than that \
-         line; it does not say how.\n\
-         - **The slip resistance is small.** Table 2's slip yield stresses (0.2-2 Pa), with ηs \
-         read as a stress per slip velocity, resist little, so removing them changes the \
-         distances by a few per cent at most.\n\
-         - **ηt can hardly change.** ηt = η/cos θ lies between η and η/cos θf, 4.0 % apart for \
-         No.1, 0.7 % for No.2 and 0.2 % for No.3; see the notes in the findings table.\n\n",
+         What these runs show (every number below is from the tables above):\n\n",
+    );
+    let failing: Vec<&Scored> = findings
+        .iter()
+        .filter(|f| f.verdict == Verdict::NotReproduced)
+        .collect();
+    if failing.is_empty() {
+        md.push_str("- **Every testable statement is reproduced or not decidable here.**\n");
+    }
+    for f in &failing {
+        let _ = writeln!(
+            md,
+            "- **{}**: not reproduced; measured {}.",
+            f.def.name, f.measured
+        );
+    }
+    for f in findings {
+        if let Verdict::Undecidable(why) = &f.verdict {
+            let _ = writeln!(md, "- **{}**: not decidable: {why}.", f.def.name);
+        }
+    }
+    // How each run ended.
+    let stop = study.geometry.stop_speed_m_s;
+    let (mut stopped, mut end_wall, mut flowing, mut creep) = (vec![], vec![], vec![], vec![]);
+    for r in runs {
+        let s = &r.summary;
+        if reached_end(r) {
+            end_wall.push(format!("{} ({:.2} s)", r.name, s.final_time_s));
+        } else if let Some(t) = s.flow_stop_time_s {
+            stopped.push(format!("{} at {t:.2} s", r.name));
+        } else if s.flowed {
+            flowing.push(r.name.clone());
+        } else {
+            creep.push(format!("{} ({:.3} m)", r.name, s.final_flow_distance_m));
+        }
+    }
+    let t_end = runs
+        .iter()
+        .map(|r| r.summary.final_time_s)
+        .fold(0.0, f64::max);
+    let list = |v: &[String]| {
+        if v.is_empty() {
+            "none".to_string()
+        } else {
+            v.join(", ")
+        }
+    };
+    let _ = writeln!(
+        md,
+        "- **How the runs ended** (the paper's mortars all stopped): stopped (flow velocity \
+         below {stop} m/s) {}; reached the end wall {}; still flowing faster than {stop} m/s at \
+         the end time (up to {t_end:.2} s) {}; never as fast as {stop} m/s, so without a stop \
+         (final distance) {}.",
+        list(&stopped),
+        list(&end_wall),
+        list(&flowing),
+        list(&creep)
+    );
+    // The slip resistance as measured.
+    let d = |n: &str| {
+        runs.iter()
+            .find(|r| r.name == n)
+            .map_or(f64::NAN, |r| r.summary.final_flow_distance_m)
+    };
+    let slip: Vec<String> = (1..=3)
+        .map(|k| {
+            format!(
+                "No.{k} {}",
+                pct(
+                    d(&format!("series{k}_vgm")),
+                    d(&format!("series{k}_vgm_noslip"))
+                )
+            )
+        })
+        .collect();
+    let _ = writeln!(
+        md,
+        "- **The slip resistance, as measured**: removing it (frictionless walls) changes the \
+         VGM final distances by {} (the paper: it matters for No.1 and No.2, not for No.3).",
+        slip.join(", ")
+    );
+    // VGM runs without Fig. 12 means.
+    let no_means: Vec<&str> = runs
+        .iter()
+        .filter(|r| r.name.ends_with("_vgm") && !r.series.iter().any(|s| s[3].is_finite()))
+        .map(|r| r.name.as_str())
+        .collect();
+    if !no_means.is_empty() {
+        let _ = writeln!(
+            md,
+            "- **No Fig. 12 means**: in {} no failed particle moved faster than {stop} m/s at any \
+             output (the mortar did not fail, or flowed only on Eq. 19's line before failure), \
+             so the τf* and ηt statements have nothing to read there.",
+            no_means.join(", ")
+        );
+    }
+    let reach: Vec<String> = (1..=3)
+        .map(|k| format!("{:.1} %", 100.0 * eta_t_reach(k)))
+        .collect();
+    let _ = writeln!(
+        md,
+        "- **ηt can hardly change** (a property of Eq. 17, not a result): ηt = η/cos θ lies \
+         between η and η/cos θf, {} apart for No.1, No.2 and No.3 (Table 2's θf).\n",
+        reach.join(", ")
     );
 }
 
