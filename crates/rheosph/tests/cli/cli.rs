@@ -423,6 +423,15 @@ fn flowtable_writes_six_runs_and_the_report() {
     }
     assert!(out_dir.join("spread.png").exists());
     assert!(out_dir.join("top_series1_vgm.png").exists());
+    // At 10 mm the report warns that the spreads are not results; the spread plot's caption
+    // names the measured-spread lines and says what the curves show, run by run.
+    assert!(
+        md.contains("Resolution of this report: particle spacing dx = 10 mm"),
+        "{md}"
+    );
+    assert!(!md.contains("a step at each drop"), "{md}");
+    assert!(md.contains("Table 1's measured spread"), "{md}");
+    assert!(md.contains("- No.2 Bingham: "), "{md}");
     let _ = std::fs::remove_dir_all(&out_dir);
 }
 

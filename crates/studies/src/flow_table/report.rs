@@ -7,10 +7,11 @@
 //! spreads: the material parameters are the presets of Table 2.
 
 use crate::case_file::CaseFile;
+use crate::flow_table::geometry::FlowTableConfig;
 use crate::flow_table::measure::{Deposit, FlowTableColumns, Measured};
 use crate::format::num;
-use crate::plot::{FieldPlot, LinePlot, Series, Style, PALETTE};
-use crate::runs::{ending, run_case_file};
+use crate::plot::{FieldPlot, LinePlot, Overlay, Series, Style, PALETTE};
+use crate::runs::{case_of, ending, run_case_file};
 use crate::study::queue::run_jobs;
 use rheosph_engine::io::atomic::write_atomic;
 use rheosph_engine::run::{Control, OnOutput, RunError, RunOptions, RunSummary, Snapshot};
@@ -354,6 +355,9 @@ pub fn write_report(
         },
         num(dx * 1e3, 3)
     );
+    if let Some(w) = resolution_warning(dx) {
+        let _ = writeln!(md, "{w}\n");
+    }
     let _ = writeln!(md, "## Predicted and measured spreads\n");
     let _ = writeln!(
         md,
@@ -393,33 +397,57 @@ pub fn write_report(
     }
     let _ = writeln!(md);
     let fig = "spread.png";
-    let mut p = LinePlot::new(
-        "Spread against time (the mould is lifted, then the table dropped)",
-        "time (s)",
-        "spread (mm)",
-    );
-    for r in runs {
-        let (k, model) = parts(&r.name);
-        let st = if model == "VGM" {
-            Style::Line
-        } else {
-            Style::Dashed
-        };
-        let pts = r.series.iter().map(|s| (s[0], 1e3 * s[1])).collect();
-        p.add(
-            Series::new(&format!("No.{k} {model}"), pts, st)
-                .with_color(PALETTE[k.saturating_sub(1) % 3]),
-        );
-    }
+    let p = spread_plot(runs);
     p.save_png(&dir.join(fig), 1000, 600)
         .map_err(|e| format!("{fig}: {e}"))?;
     let _ = writeln!(md, "## Spread against time\n");
+    let drops_at = runs
+        .iter()
+        .filter_map(|r| r.summary.as_ref())
+        .filter_map(case_of)
+        .find_map(|cf| {
+            cf.studies
+                .get::<FlowTableConfig>()
+                .filter(|f| f.drops > 0)
+                .map(|f| f.drops_start())
+        });
     let _ = writeln!(
         md,
-        "![spread against time]({fig})\n\nThe spread of every run (VGM solid, Bingham dashed; \
-         No.1 blue, No.2 orange, No.3 green): the slump after the lift, then a step at each \
-         drop.\n"
+        "![spread against time]({fig})\n\nThe spread of every run at every output (VGM solid, \
+         Bingham dashed; No.1 blue, No.2 orange, No.3 green), with Table 1's measured spread \
+         of each mortar as a dashed horizontal line of its colour. What the curves show, run by \
+         run:\n"
     );
+    for r in runs {
+        let (k, model) = parts(&r.name);
+        let at = |t: f64| {
+            r.series
+                .iter()
+                .rev()
+                .find(|s| s[0] <= t + 1e-9 && s[1].is_finite())
+                .map(|s| (s[0], s[1]))
+        };
+        let last = r
+            .series
+            .iter()
+            .rev()
+            .find(|s| s[1].is_finite())
+            .map(|s| (s[0], s[1]));
+        let text = match (drops_at.and_then(at), last) {
+            (Some((t0, s0)), Some((t1, s1))) if t1 > t0 + 1e-9 => format!(
+                "{} mm when the drops begin ({} s), {} mm at {} s ({:+} mm over the drops)",
+                num(1e3 * s0, 3),
+                num(t0, 3),
+                num(1e3 * s1, 3),
+                num(t1, 3),
+                num(1e3 * (s1 - s0), 2)
+            ),
+            (_, Some((t1, s1))) => format!("{} mm at {} s", num(1e3 * s1, 3), num(t1, 3)),
+            _ => "no spread measured".to_string(),
+        };
+        let _ = writeln!(md, "- No.{k} {model}: {text}.");
+    }
+    let _ = writeln!(md);
     let _ = writeln!(md, "## The final deposits, seen from above\n");
     for r in runs {
         let file = format!("top_{}.png", r.name);
@@ -479,6 +507,76 @@ pub fn write_report(
         .map_err(|e| format!("{}: {e}", dir.join("report.md").display()))
 }
 
+/// `spread.png`: the spread of every run against time (VGM solid, Bingham dashed, a colour per
+/// mortar) and Table 1's measured spread of each mortar run, a dashed horizontal line of its
+/// colour.
+pub fn spread_plot(runs: &[FlowTableRun]) -> LinePlot {
+    let mut p = LinePlot::new(
+        "Spread against time (the mould is lifted, then the table dropped)",
+        "time (s)",
+        "spread (mm)",
+    );
+    let t_max = runs
+        .iter()
+        .filter_map(|r| r.series.last().map(|s| s[0]))
+        .fold(0.0, f64::max);
+    for r in runs {
+        let (k, model) = parts(&r.name);
+        let st = if model == "VGM" {
+            Style::Line
+        } else {
+            Style::Dashed
+        };
+        let pts = r.series.iter().map(|s| (s[0], 1e3 * s[1])).collect();
+        p.add(
+            Series::new(&format!("No.{k} {model}"), pts, st)
+                .with_color(PALETTE[k.saturating_sub(1) % 3]),
+        );
+    }
+    let mut measured_shown = Vec::new();
+    for r in runs {
+        let (k, _) = parts(&r.name);
+        if measured_shown.contains(&k) || t_max <= 0.0 {
+            continue;
+        }
+        if let Some((mean, _, _)) = MEASURED_M.get(k.wrapping_sub(1)) {
+            measured_shown.push(k);
+            p.overlays.push(
+                Overlay::line(
+                    vec![(0.0, 1e3 * mean), (t_max, 1e3 * mean)],
+                    PALETTE[(k - 1) % 3],
+                    true,
+                )
+                .with_label(&format!("No.{k} measured (Table 1)")),
+            );
+        }
+    }
+    p
+}
+
+/// The coarsest spacing at which the report's spreads are taken as results (m): the cases'
+/// 5 mm. Above it the spreads change by more than 3 % with the spacing.
+pub const RESOLVED_DX_M: f64 = 0.005;
+
+/// The warning at the top of a report run at a spacing coarser than [`RESOLVED_DX_M`], with
+/// the measured effect of the spacing (docs/validation.md, "The flow table of Table 1": from
+/// 7.5 to 5 mm the spreads changed by up to 5.6 %, No.2 Bingham 177.2 to 167.2 mm, where the
+/// two finest spacings differ by under 3 %); None at 5 mm and finer.
+pub fn resolution_warning(dx_m: f64) -> Option<String> {
+    (dx_m > RESOLVED_DX_M * (1.0 + 1e-9)).then(|| {
+        format!(
+            "> **Resolution of this report: particle spacing dx = {} mm, coarser than the \
+             cases' 5 mm.** In the project's convergence runs (docs/validation.md, \"The flow \
+             table of Table 1\") the spreads changed by up to 5.6 % from 7.5 to 5 mm (No.2 \
+             Bingham 177.2 to 167.2 mm, No.2 VGM 207.2 to 217.2 mm), against under 3 % between \
+             the two finest spacings (3.75 and 2.5 mm). At this spacing the spreads show that \
+             the study runs; compare them with Table 1 only at 5 mm or finer (`rheosph \
+             flowtable` without `--dx`, or `--dx 0.00375`).",
+            num(1e3 * dx_m, 3)
+        )
+    })
+}
+
 /// `rheosph flowtable --bench`: one run (the first case of the options) into
 /// `out_dir/bench/NAME/`, timed; the lines to print: particles, steps, simulated and wall
 /// time, particle-steps per second, threads.
@@ -517,4 +615,47 @@ pub fn bench(opts: &FlowTableOptions) -> Result<Vec<String>, String> {
         ),
         format!("outputs: {}", dir.display()),
     ])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Table 1's measured spread is a horizontal line in `spread.png`, one per mortar run, in
+    /// the mortar's colour, across the runs' time.
+    #[test]
+    fn spread_plot_has_the_measured_spread_as_a_line() {
+        let run = |name: &str| FlowTableRun {
+            name: name.into(),
+            summary: None,
+            failure: None,
+            dx_m: 0.01,
+            last_time_s: 2.0,
+            series: vec![[0.0, 0.1, 0.1, 0.06], [2.0, 0.15, 0.15, 0.04]],
+            last: Snapshot::default(),
+            table_z_m: 0.0,
+            quarter: true,
+        };
+        let p = spread_plot(&[
+            run("series2_vgm"),
+            run("series2_bingham"),
+            run("series3_vgm"),
+        ]);
+        assert_eq!(p.series.len(), 3);
+        let lines: Vec<_> = p.overlays.iter().map(|o| (&o.label, &o.points)).collect();
+        assert_eq!(lines.len(), 2, "one line per mortar: {lines:?}");
+        assert_eq!(lines[0].0, "No.2 measured (Table 1)");
+        assert_eq!(lines[0].1, &vec![(0.0, 205.0), (2.0, 205.0)]);
+        assert_eq!(lines[1].1[0].1, 208.0);
+    }
+
+    /// Coarser than the cases' 5 mm the report warns, with the measured change (5.6 % from
+    /// 7.5 to 5 mm); at 5 mm and finer it does not.
+    #[test]
+    fn coarse_reports_warn_with_the_measured_change() {
+        let w = resolution_warning(0.0075).expect("a warning at 7.5 mm");
+        assert!(w.contains("dx = 7.5 mm") && w.contains("5.6 %"), "{w}");
+        assert!(resolution_warning(0.005).is_none());
+        assert!(resolution_warning(0.00375).is_none());
+    }
 }
