@@ -48,6 +48,10 @@ STEPS = 120
 # summary.json keys that differ from run to run of the same build (timings, paths).
 VOLATILE = r"(^|\.)(wall_time_s|particle_steps_per_s|particle_force_evaluations_per_s|elapsed_s)$|path|out_dir"
 SAMPLE = 37
+# summary.json keys added since a recording may have been made (key: when), reported as notes.
+ADDED_KEYS = {"moved": "2026-12-24", "stop_message": "2026-12-24"}
+# stop_reason's codes (2026-12-24; before, the stop rule's sentence or null at the end time).
+STOP_CODES = {"flow_stop", "end_wall", "at_rest", "end_of_drops", "end_time"}
 
 
 def cases():
@@ -280,6 +284,18 @@ class Cmp:
         if "summary.json" in a and "summary.json" in b:
             sa, sb = a["summary.json"], b["summary.json"]
             for k in sorted(set(sa) | set(sb)):
+                if k in ADDED_KEYS and k not in sa:
+                    self.notes.append(f"{where}: summary key {k} new (added {ADDED_KEYS[k]})")
+                    continue
+                if k == "stop_reason" and sb.get(k) in STOP_CODES and sa.get(k) not in STOP_CODES:
+                    # Recorded before stop_reason became a code: the sentence (or null, the end
+                    # time) against the code and stop_message now.
+                    was, now = sa.get(k), sb.get("stop_message")
+                    if (was is None) != (sb[k] == "end_time"):
+                        self.fails.append(f"{where}: stop {was!r} -> {sb[k]!r}")
+                    elif was is not None and was != now:
+                        self.notes.append(f"{where}: stop text {was!r} -> {now!r}")
+                    continue
                 if k not in sa or k not in sb:
                     self.fails.append(f"{where}: summary key {k} only {'recorded' if k in sa else 'now'}")
                 else:
