@@ -472,9 +472,12 @@ fn check_options(opts: &RunOptions) -> Result<(), RunError> {
     Ok(())
 }
 
-/// The files and folders a run writes into its output folder (what `overwrite` removes).
-pub const RUN_OUTPUTS: [&str; 9] = [
+/// The files and folders a run writes into its output folder (what `overwrite` removes;
+/// `timeseries.png` is drawn by the program after the run, and removed with the rest so that a
+/// run that fails leaves no plot of the run before).
+pub const RUN_OUTPUTS: [&str; 10] = [
     "timeseries.csv",
+    "timeseries.png",
     "summary.json",
     "particles.pvd",
     "walls.pvd",

@@ -70,7 +70,7 @@ pub const STATEMENTS: [Definition; 13] = [
         key: "1<2~3",
         name: "Final distance No.1 < No.2 ≈ No.3 (VGM)",
         paper: ORDER,
-        measured_as: "VGM distances d1 < d2, d1 < d3 and |d2 - d3| / max(d2, d3) <= 25 %",
+        measured_as: "VGM distances d1 < d2, d1 < d3 and abs(d2 - d3) / max(d2, d3) <= 25 %",
         by_construction: false,
     },
     Definition {
@@ -103,7 +103,7 @@ pub const STATEMENTS: [Definition; 13] = [
         paper: "\"in case of series No. 3, the numerical results using either of the VGM and \
                 Bingham models are very close to the experimental results\" (4.2); \"Using the \
                 VGM model and the Bingham model got close numerical results\" (5)",
-        measured_as: "|d_VGM / d_Bingham - 1| <= 15 %",
+        measured_as: "abs(d_VGM / d_Bingham - 1) <= 15 %",
         by_construction: false,
     },
     Definition {
@@ -403,8 +403,8 @@ impl Count {
         self.reproduced + self.not_reproduced + self.undecidable
     }
 
-    /// "6 of the paper's 12 testable statements reproduced, 5 not, 1 not decidable (and 1 that
-    /// holds by construction, not counted)".
+    /// "6 of the paper's 12 testable statements reproduced, 5 not, 1 not decidable; 1 more
+    /// holds by construction and is not counted".
     pub fn sentence(&self) -> String {
         let mut s = format!(
             "{} of the paper's {} testable statements reproduced, {} not",
@@ -417,8 +417,18 @@ impl Count {
         }
         if self.by_construction > 0 {
             s.push_str(&format!(
-                " (and {} that holds by construction, not counted)",
-                self.by_construction
+                "; {} more {} by construction and {} not counted",
+                self.by_construction,
+                if self.by_construction == 1 {
+                    "holds"
+                } else {
+                    "hold"
+                },
+                if self.by_construction == 1 {
+                    "is"
+                } else {
+                    "are"
+                }
             ));
         }
         s
@@ -489,11 +499,45 @@ mod tests {
         }
         let c = Count::of(&s);
         assert_eq!((c.testable(), c.by_construction), (12, 1));
-        assert!(c.sentence().contains("holds by construction, not counted"));
+        assert!(
+            c.sentence()
+                .ends_with("; 1 more holds by construction and is not counted"),
+            "{}",
+            c.sentence()
+        );
         runs.remove("series3_bingham");
         let s = score(&runs);
         assert!(matches!(v(&s, "V~B 3"), Verdict::Undecidable(w) if w.contains("not run")));
         assert_eq!(Count::of(&s).testable(), 12);
+    }
+
+    /// The README and the docs quote the count of [`STATEMENTS`]: 12 testable, 1 by
+    /// construction.
+    #[test]
+    fn readme_and_docs_quote_this_count() {
+        let testable = STATEMENTS.iter().filter(|d| !d.by_construction).count();
+        let by_construction = STATEMENTS.len() - testable;
+        assert_eq!((testable, by_construction), (12, 1));
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        for (file, want) in [
+            (
+                "README.md",
+                format!(
+                    "of the paper's {testable} testable statements (a 13th holds by construction"
+                ),
+            ),
+            (
+                "docs/validation.md",
+                format!("of the {testable} testable statements (a 13th holds by construction"),
+            ),
+            (
+                "docs/lflow-reading-study.md",
+                format!("The statements ({testable} testable, {by_construction} by construction)"),
+            ),
+        ] {
+            let text = std::fs::read_to_string(root.join(file)).expect(file);
+            assert!(text.contains(&want), "{file} does not say {want:?}");
+        }
     }
 
     /// ηt = η/cos θ: at most 4.0, 0.7 and 0.2 % of change (Table 2's θf).

@@ -601,9 +601,9 @@ fn why(md: &mut String, study: &Study, runs: &[LflowRun], findings: &[Scored]) {
     let _ = writeln!(
         md,
         "- **How the runs ended** (the paper's mortars all stopped): stopped (flow velocity \
-         below {stop} m/s) {}; reached the end wall {}; still flowing faster than {stop} m/s at \
-         the end time (up to {t_end:.2} s) {}; never as fast as {stop} m/s, so without a stop \
-         (final distance) {}.",
+         below {stop} m/s) {}; reached the end wall {}; flowed but had not stopped by the end \
+         time (up to {t_end:.2} s) {}; never as fast as {stop} m/s, so without a stop (final \
+         distance) {}.",
         list(&stopped),
         list(&end_wall),
         list(&flowing),
