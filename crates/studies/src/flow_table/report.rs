@@ -10,7 +10,7 @@ use crate::case_file::CaseFile;
 use crate::flow_table::geometry::FlowTableConfig;
 use crate::flow_table::measure::{Deposit, FlowTableColumns, Measured};
 use crate::format::num;
-use crate::plot::{FieldPlot, LinePlot, Overlay, Series, Style, PALETTE};
+use crate::plot::{FieldPlot, LinePlot, Series, Style, PALETTE};
 use crate::runs::{case_of, ending, run_case_file};
 use crate::study::queue::run_jobs;
 use rheosph_engine::io::atomic::write_atomic;
@@ -415,7 +415,7 @@ pub fn write_report(
         md,
         "![spread against time]({fig})\n\nThe spread of every run at every output (VGM solid, \
          Bingham dashed; No.1 blue, No.2 orange, No.3 green), with Table 1's measured spread \
-         of each mortar as a dashed horizontal line of its colour. What the curves show, run by \
+         of each mortar as a dotted horizontal line of its colour. What the curves show, run by \
          run:\n"
     );
     for r in runs {
@@ -508,7 +508,7 @@ pub fn write_report(
 }
 
 /// `spread.png`: the spread of every run against time (VGM solid, Bingham dashed, a colour per
-/// mortar) and Table 1's measured spread of each mortar run, a dashed horizontal line of its
+/// mortar) and Table 1's measured spread of each mortar run, a dotted horizontal line of its
 /// colour.
 pub fn spread_plot(runs: &[FlowTableRun]) -> LinePlot {
     let mut p = LinePlot::new(
@@ -541,13 +541,13 @@ pub fn spread_plot(runs: &[FlowTableRun]) -> LinePlot {
         }
         if let Some((mean, _, _)) = MEASURED_M.get(k.wrapping_sub(1)) {
             measured_shown.push(k);
-            p.overlays.push(
-                Overlay::line(
+            p.add(
+                Series::new(
+                    &format!("No.{k} measured (Table 1)"),
                     vec![(0.0, 1e3 * mean), (t_max, 1e3 * mean)],
-                    PALETTE[(k - 1) % 3],
-                    true,
+                    Style::Dotted,
                 )
-                .with_label(&format!("No.{k} measured (Table 1)")),
+                .with_color(PALETTE[(k - 1) % 3]),
             );
         }
     }
@@ -569,7 +569,8 @@ pub fn resolution_warning(dx_m: f64) -> Option<String> {
              cases' 5 mm.** In the project's convergence runs (docs/validation.md, \"The flow \
              table of Table 1\") the spreads changed by up to 5.6 % from 7.5 to 5 mm (No.2 \
              Bingham 177.2 to 167.2 mm, No.2 VGM 207.2 to 217.2 mm), against under 3 % between \
-             the two finest spacings (3.75 and 2.5 mm). At this spacing the spreads show that \
+             the two finest spacings run (3.75 and 2.5 mm for No.1 and No.2 VGM, 5 and 3.75 mm for \
+             the others). At this spacing the spreads show that \
              the study runs; compare them with Table 1 only at 5 mm or finer (`rheosph \
              flowtable` without `--dx`, or `--dx 0.00375`).",
             num(1e3 * dx_m, 3)
@@ -641,8 +642,13 @@ mod tests {
             run("series2_bingham"),
             run("series3_vgm"),
         ]);
-        assert_eq!(p.series.len(), 3);
-        let lines: Vec<_> = p.overlays.iter().map(|o| (&o.label, &o.points)).collect();
+        assert_eq!(p.series.len(), 5);
+        let lines: Vec<_> = p
+            .series
+            .iter()
+            .filter(|s| s.style == Style::Dotted)
+            .map(|s| (&s.label, &s.points))
+            .collect();
         assert_eq!(lines.len(), 2, "one line per mortar: {lines:?}");
         assert_eq!(lines[0].0, "No.2 measured (Table 1)");
         assert_eq!(lines[0].1, &vec![(0.0, 205.0), (2.0, 205.0)]);
