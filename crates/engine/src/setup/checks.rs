@@ -211,6 +211,38 @@ pub fn mem_available_bytes() -> Option<f64> {
     Some(kib * 1024.0)
 }
 
+/// The fluid particle count alone (before any wall is built) against the hard `u32` limit
+/// and the available memory: a dx far too small for the blocks is refused with this one
+/// problem, before the walls and the lattice are made at it.
+pub fn memory_fluid<const D: usize>(case: &Case, n_fluid: f64) -> Option<Problem> {
+    let dx = case.dx_m;
+    if n_fluid > u32::MAX as f64 {
+        return Some((
+            "dx_m".into(),
+            format!(
+                "= {dx}: gives about {n_fluid:.3e} fluid particles, over the {:.3e} particle ids \
+                 this build can hold: use a larger dx_m or smaller [[fluid]] blocks",
+                u32::MAX as f64
+            ),
+        ));
+    }
+    let need = n_fluid * fluid_bytes_per_particle::<D>(case.h_over_dx, case.sph.skin_over_h);
+    let avail = mem_available_bytes()?;
+    (need > avail).then(|| {
+        let gib = |b: f64| b / (1024.0 * 1024.0 * 1024.0);
+        (
+            "dx_m".into(),
+            format!(
+                "= {dx}: gives about {n_fluid:.3e} fluid particles, which need about {:.2} GiB \
+                 of memory (the wall particles not counted), but only {:.2} GiB are available \
+                 (MemAvailable in /proc/meminfo): use a larger dx_m or smaller [[fluid]] blocks",
+                gib(need),
+                gib(avail)
+            ),
+        )
+    })
+}
+
 /// The particle count against the hard `u32` limit and the available memory.
 pub fn memory<const D: usize>(case: &Case, n_fluid: f64, n_walls: f64) -> Option<Problem> {
     let dx = case.dx_m;

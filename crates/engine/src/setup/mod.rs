@@ -115,6 +115,7 @@ impl<const D: usize> Setup<D> {
             None => Some(Vector::<D>::zeros()),
         };
         let material = case.material.build();
+        let material_ok = material.is_ok();
         let (rheology, rho0, slip_preset) = match material {
             Ok(m) => (Some(m.0), m.1, m.2),
             Err(errs) => {
@@ -141,7 +142,27 @@ impl<const D: usize> Setup<D> {
                 "is empty: give at least one [[fluid]] block (an empty domain cannot run)",
             );
         }
+        // One message per cause: a bad dx_m makes every check that counts or places
+        // particles meaningless (the lattice, the sound speed from the fluid's height, the
+        // domain's cells), so the problems of the single keys are all that is reported.
+        if !(dx > 0.0 && dx.is_finite()) {
+            return Err(CaseError {
+                file: file.to_path_buf(),
+                problems: problems.list,
+            });
+        }
         let (blocks, block_boxes) = fluid_blocks::<D>(case, dx, &mut problems);
+        // Far too many fluid particles for the ids or the memory: the walls, the lattice and
+        // the domain at this dx are not built, and their checks would only repeat the cause.
+        if let Some((k, m)) =
+            checks::memory_fluid::<D>(case, checks::estimate_fluid_particles::<D>(case))
+        {
+            problems.push(&k, m);
+            return Err(CaseError {
+                file: file.to_path_buf(),
+                problems: problems.list,
+            });
+        }
         let base_dir = file.parent().unwrap_or(Path::new(""));
         let shape_fills = fluid_shape_fills::<D>(case, dx, lattice_origin, base_dir, &mut problems);
         let g = gravity.unwrap_or_else(Vector::<D>::zeros);
@@ -174,7 +195,10 @@ impl<const D: usize> Setup<D> {
             }
             None => {
                 let c = 10.0 * u.max((2.0 * gnorm * fluid_height_m).sqrt());
-                if c.is_nan() || c <= 0.0 {
+                // Not derivable because gravity or every block is already refused: that
+                // problem is the cause, reported once.
+                let follows = gravity.is_none() || (blocks.is_empty() && !case.fluid.is_empty());
+                if (c.is_nan() || c <= 0.0) && !follows {
                     problems.push(
                         "sph.sound_speed_m_s",
                         "is missing and cannot be derived (no gravity head and no sph.expected_speed_m_s): give one of them",
@@ -195,7 +219,8 @@ impl<const D: usize> Setup<D> {
             .wall_layers
             .unwrap_or(((2.0 * h / dx) - 1e-9).ceil() as usize);
         let (wall_conditions, wall_motion) =
-            wall_conditions_and_motion::<D>(case, file, slip_preset, &mut problems);
+            wall_conditions_and_motion::<D>(case, file, slip_preset, material_ok, &mut problems);
+        let before_walls = problems.list.len();
         let walls = wall_particles::<D>(
             case,
             dx,
@@ -204,6 +229,7 @@ impl<const D: usize> Setup<D> {
             base_dir,
             &mut problems,
         );
+        let walls_built = problems.list.len() == before_walls;
         // Fluid particles on the lattice.
         let eos = Tait::new(rho0, c0.max(1e-12));
         let eos = if case.sph.tension == crate::case::Tension::Clip {
@@ -220,6 +246,7 @@ impl<const D: usize> Setup<D> {
             // The shapes' particles are counted with the walls for the memory check.
             n_walls: walls.len() + shape_fills.iter().map(|s| s.nodes.len()).sum::<usize>(),
         };
+        let before_fill = problems.list.len();
         let mut fluid = fill_blocks::<D>(
             case,
             &blocks,
@@ -236,8 +263,19 @@ impl<const D: usize> Setup<D> {
             rheology.as_ref(),
             &mut fluid,
         );
-        if !blocks.is_empty() && fluid.is_empty() && dx > 0.0 {
+        // An empty fluid because the fill was refused (memory) is that problem, not this one.
+        let filled = problems.list.len() == before_fill;
+        if !blocks.is_empty() && fluid.is_empty() && dx > 0.0 && filled {
             problems.push("fluid", "holds no lattice node: blocks are smaller than dx");
+        }
+        // The domain and its checks need the walls: where they could not be built, the
+        // domain's problems would follow from theirs.
+        if !walls_built {
+            let _ = probes::<D>(case, &mut problems);
+            return Err(CaseError {
+                file: file.to_path_buf(),
+                problems: problems.list,
+            });
         }
         // Domain.
         let domain = domain_of::<D>(case, &fluid, &walls, &wall_motion, h, &mut problems);
@@ -622,6 +660,7 @@ fn wall_conditions_and_motion<const D: usize>(
     case: &Case,
     file: &Path,
     slip_preset: Option<SlipPreset>,
+    material_ok: bool,
     problems: &mut Problems,
 ) -> (Vec<WallCondition>, Vec<Option<Motion<D>>>) {
     let mut wall_conditions = Vec::new();
@@ -633,6 +672,9 @@ fn wall_conditions_and_motion<const D: usize>(
         let condition = match w.condition {
             WallCondition::MurataMaterial => match slip_preset {
                 Some(sp) => sp.condition(),
+                // A material that is refused has no slip parameters because of its own
+                // problem, already reported.
+                None if !material_ok => WallCondition::FreeSlip,
                 None => {
                     problems.push(
                         &format!("walls[{k}].condition"),
