@@ -284,7 +284,7 @@ pub trait StudyColumns: Send + Sync + std::fmt::Debug {
 }
 
 /// The particles at one output time, dimension-free, for reports and plots.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct Snapshot {
     /// Simulated time (s).
     pub time_s: f64,

@@ -45,8 +45,9 @@ pub struct RunOptions {
     pub checkpoint_every_s: Option<f64>,
 }
 
-/// What a finished run reports (also `summary.json`).
-#[derive(Clone, Debug, serde::Serialize)]
+/// What a finished run reports (also `summary.json`, which reads back as one: a NaN written
+/// as `null` reads as NaN).
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct RunSummary {
     /// Case name.
     pub case_name: String,
@@ -63,18 +64,24 @@ pub struct RunSummary {
     /// Neighbour-list rebuilds.
     pub neighbour_rebuilds: u64,
     /// Wall-clock time of the time loop (s).
+    #[serde(deserialize_with = "crate::io::nan_null::f64")]
     pub wall_time_s: f64,
     /// Particle-steps per second.
+    #[serde(deserialize_with = "crate::io::nan_null::f64")]
     pub particle_steps_per_s: f64,
     /// Particle force evaluations per second.
+    #[serde(deserialize_with = "crate::io::nan_null::f64")]
     pub particle_force_evaluations_per_s: f64,
     /// Threads.
     pub threads: usize,
     /// Sound speed c0 (m/s).
+    #[serde(deserialize_with = "crate::io::nan_null::f64")]
     pub sound_speed_m_s: f64,
     /// Smoothing length h (m).
+    #[serde(deserialize_with = "crate::io::nan_null::f64")]
     pub h_m: f64,
     /// Final simulated time (s).
+    #[serde(deserialize_with = "crate::io::nan_null::f64")]
     pub final_time_s: f64,
     /// The last time-series row.
     pub last: Row,
@@ -87,12 +94,14 @@ pub struct RunSummary {
     /// flowed (and so never stopped).
     pub flowed: bool,
     /// `flow_distance_m` at the end of the run (m).
+    #[serde(deserialize_with = "crate::io::nan_null::f64")]
     pub final_flow_distance_m: f64,
     /// Why the run ended before its end time: the message of the stop rule that ended it
     /// (an observer's [`Control::Stop`], e.g. the L-flow's "flow stopped at 2.5 s (flow
     /// velocity below 0.015 m/s)"); None: it ran to the end time.
     pub stop_reason: Option<String>,
     /// The end time the run was given (s): the case's or `--end-time`.
+    #[serde(deserialize_with = "crate::io::nan_null::f64")]
     pub end_time_s: f64,
     /// The case as read ([`RunInput::as_given`]).
     pub case: serde_json::Value,
@@ -102,12 +111,12 @@ pub struct RunSummary {
     pub study_finals: std::collections::BTreeMap<String, Option<f64>>,
     /// The fluid taken out of the run when it left the domain (`health.leaving_domain =
     /// "remove"` only; absent otherwise).
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub removed: Option<RemovedFluid>,
 }
 
 /// The fluid a run took out when it left the domain (`summary.json`'s `removed`).
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RemovedFluid {
     /// Particles removed.
     pub particles: usize,
@@ -453,11 +462,18 @@ pub const RUN_OUTPUTS: [&str; 9] = [
     checkpoint::FOLDER,
 ];
 
-/// Refuses an existing non-empty output folder unless `overwrite`; with it, removes the
-/// outputs of an earlier run ([`RUN_OUTPUTS`]).
-pub fn prepare_out_dir(dir: &Path, overwrite: bool) -> Result<(), RunError> {
+/// The rule of every command that writes a folder (`run`, `lflow`, `flowtable`, `bench`,
+/// `validate`): an existing non-empty output folder is refused (a usage error, exit 2) unless
+/// `overwrite`. `resume` is how the command continues in such a folder, for the message
+/// (`run`: "--resume DIR to continue the run in it"; None: it cannot). Ok(true): the folder
+/// exists and is not empty (and `overwrite` allows it).
+pub fn refuse_non_empty(
+    dir: &Path,
+    overwrite: bool,
+    resume: Option<&str>,
+) -> Result<bool, RunError> {
     if !dir.exists() {
-        return Ok(());
+        return Ok(false);
     }
     if !dir.is_dir() {
         return Err(RunError::Usage(format!(
@@ -466,16 +482,23 @@ pub fn prepare_out_dir(dir: &Path, overwrite: bool) -> Result<(), RunError> {
         )));
     }
     let non_empty = std::fs::read_dir(dir)?.next().is_some();
-    if !non_empty {
-        return Ok(());
-    }
-    if !overwrite {
+    if non_empty && !overwrite {
+        let resume = resume.map_or(String::new(), |r| format!("{r}, "));
         return Err(RunError::Usage(format!(
             "--out {}: the output folder exists and is not empty; give --overwrite to replace \
-             its outputs, --resume {} to continue the run in it, or another folder",
+             its outputs, {resume}or another folder",
             dir.display(),
-            dir.display()
         )));
+    }
+    Ok(non_empty)
+}
+
+/// Refuses an existing non-empty output folder unless `overwrite` ([`refuse_non_empty`]);
+/// with it, removes the outputs of an earlier run ([`RUN_OUTPUTS`]).
+pub fn prepare_out_dir(dir: &Path, overwrite: bool) -> Result<(), RunError> {
+    let resume = format!("--resume {} to continue the run in it", dir.display());
+    if !refuse_non_empty(dir, overwrite, Some(&resume))? {
+        return Ok(());
     }
     for name in RUN_OUTPUTS {
         let p = dir.join(name);
@@ -493,6 +516,12 @@ pub fn build<const D: usize>(case: &Case, file: &Path) -> Result<Simulation<D>, 
     for d in case.deprecations() {
         eprintln!("warning: {}: {d}", file.display());
     }
+    build_quiet(case, file)
+}
+
+/// [`build`] without the deprecation warnings (for an estimate made before a run that
+/// prints them).
+fn build_quiet<const D: usize>(case: &Case, file: &Path) -> Result<Simulation<D>, RunError> {
     let setup = Setup::<D>::new(case, file).map_err(RunError::Case)?;
     Simulation::new(setup).map_err(|e| {
         RunError::Case(CaseError {
@@ -820,6 +849,12 @@ pub struct CheckReport {
     pub sound_speed_m_s: f64,
     /// Material model.
     pub model: String,
+    /// Gravity (m/s^2), `dimension` components.
+    pub gravity_m_s2: Vec<f64>,
+    /// The material's reference density rho0 (kg/m^3).
+    pub density_kg_m3: f64,
+    /// The largest speed of a moving wall (m/s; 0 without moving walls).
+    pub max_wall_speed_m_s: f64,
 }
 
 /// Validates a case file (engine keys only) and estimates its cost without running it.
@@ -901,9 +936,18 @@ fn flow_speed<const D: usize>(sim: &Simulation<D>) -> f64 {
 
 /// Validates a parsed case and estimates its cost without running it.
 pub fn check_case(case: &Case, path: &Path) -> Result<CheckReport, RunError> {
+    for d in case.deprecations() {
+        eprintln!("warning: {}: {d}", path.display());
+    }
+    estimate_case(case, path)
+}
+
+/// [`check_case`] without the deprecation warnings: the estimate `rheosph run` makes before
+/// it starts (the run prints them).
+pub fn estimate_case(case: &Case, path: &Path) -> Result<CheckReport, RunError> {
     let dim = dimension_of(case, path).map_err(RunError::Case)?;
     fn go<const D: usize>(case: &Case, path: &Path) -> Result<CheckReport, RunError> {
-        let sim = build::<D>(case, path)?;
+        let sim = build_quiet::<D>(case, path)?;
         let (dt, lim) = sim.next_dt();
         let u = flow_speed(&sim);
         let (dt_moving, _) = sim.dt_at_speed(u);
@@ -922,6 +966,15 @@ pub fn check_case(case: &Case, path: &Path) -> Result<CheckReport, RunError> {
             end_time_s: end,
             sound_speed_m_s: sim.setup.eos.c0_m_s,
             model: sim.setup.rheology.name().into(),
+            gravity_m_s2: sim.setup.gravity.iter().copied().collect(),
+            density_kg_m3: sim.setup.eos.rho0_kg_m3,
+            max_wall_speed_m_s: sim
+                .setup
+                .wall_motion
+                .iter()
+                .flatten()
+                .map(|m| m.max_speed())
+                .fold(0.0, f64::max),
         })
     }
     match dim {

@@ -19,47 +19,61 @@ use std::path::{Path, PathBuf};
 #[derive(Clone, Debug, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct Row {
     /// Simulated time (s).
+    #[serde(deserialize_with = "super::nan_null::f64")]
     pub time_s: f64,
     /// Step count.
     pub step: u64,
     /// The time step of the scheme at this time (s) (before any shortening to land on an
     /// output time).
+    #[serde(deserialize_with = "super::nan_null::f64")]
     pub dt_s: f64,
     /// The limit that sets it: force, courant or viscous.
     pub dt_limit: String,
     /// Kinetic energy (J; J/m in 2D).
+    #[serde(deserialize_with = "super::nan_null::f64")]
     pub kinetic_energy_j: f64,
     /// Largest speed (m/s).
+    #[serde(deserialize_with = "super::nan_null::f64")]
     pub max_speed_m_s: f64,
     /// Total mass (kg; kg/m in 2D).
+    #[serde(deserialize_with = "super::nan_null::f64")]
     pub mass_kg: f64,
     /// Front along the flow axis (m).
+    #[serde(deserialize_with = "super::nan_null::f64")]
     pub front_m: f64,
     /// Flow distance (m): L-flow cases, the front on the channel floor from the gate's
     /// downstream face (`measure::flow_distance`); other cases, `front_m` minus its initial value.
+    #[serde(deserialize_with = "super::nan_null::f64")]
     pub flow_distance_m: f64,
     /// Rate of change of `flow_distance_m` (m/s), backward difference over the last
     /// [`FLOW_VELOCITY_WINDOW_S`] (or one output interval if longer).
+    #[serde(deserialize_with = "super::nan_null::f64")]
     pub flow_velocity_m_s: f64,
     /// Mean tau_f* (Pa) over failed particles moving faster than the flow-stop speed (Fig. 12);
     /// for the other models over every particle moving faster than it. NaN when no particle
     /// qualifies (a flow at rest, a VGM material that has not failed): `timeseries.csv` then
     /// has an empty field, `summary.json` `null`.
+    #[serde(deserialize_with = "super::nan_null::f64")]
     pub mean_tau_f_star_pa: f64,
     /// Mean eta_t (Pa s) over the same particles (Fig. 12); NaN, written as an empty field,
     /// when there are none.
+    #[serde(deserialize_with = "super::nan_null::f64")]
     pub mean_eta_t_pa_s: f64,
     /// Total momentum, `dimension` components (kg m/s; per metre of depth in 2D).
+    #[serde(deserialize_with = "super::nan_null::vec")]
     pub momentum_kg_m_s: Vec<f64>,
     /// Potential energy in the body force relative to the initial state,
     /// `-sum_i m_i g . (x_i - x_i(0))` (J; J/m in 2D).
+    #[serde(deserialize_with = "super::nan_null::f64")]
     pub potential_energy_j: f64,
     /// Kinetic plus potential energy (J; J/m in 2D); what it loses is dissipated (viscosity,
     /// artificial viscosity, wall friction) or stored in the compression of the fluid.
+    #[serde(deserialize_with = "super::nan_null::f64")]
     pub total_energy_j: f64,
     /// Implicit scheme, last step: CG iterations of the viscosity solve (0: explicit).
     pub viscosity_iterations: u64,
     /// Implicit scheme, last step: relative residual of the viscosity solve (0: explicit).
+    #[serde(deserialize_with = "super::nan_null::f64")]
     pub viscosity_residual: f64,
     /// Implicit scheme, last step: Picard passes (viscous solves) (0: explicit).
     pub picard_passes: u64,
@@ -68,10 +82,12 @@ pub struct Row {
     pub pressure_iterations: u64,
     /// Implicit pressure, last step: RMS residual of the density equation over rho0.
     #[serde(default)]
+    #[serde(deserialize_with = "super::nan_null::f64")]
     pub pressure_residual: f64,
     /// The values of a study's columns ([`crate::measure::StudyColumns`]), in their order (empty:
     /// none); NaN is written as an empty field.
     #[serde(default)]
+    #[serde(deserialize_with = "super::nan_null::vec")]
     pub extra: Vec<f64>,
 }
 
