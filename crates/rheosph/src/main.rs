@@ -4,10 +4,11 @@ use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use rheosph_engine::run::{Ending, Progress, RunInput, RunObserver, RunOptions};
 use rheosph_studies::bench::{run_bench, run_lflow_bench, BenchOptions, LflowBenchOptions};
+use rheosph_studies::case_file::CaseFile;
 use rheosph_studies::case_file::Override;
-use rheosph_studies::runs::{
-    check_file_with, num, result_line, result_lines, resume_dir_with, run_file_with,
-};
+use rheosph_studies::runs::{check_file_with, num, result_line, result_lines, resume_dir_with};
+use rheosph_studies::runs::{preflight, run_case_file, FORCE_STEPS};
+use rheosph_studies::study::args;
 use rheosph_studies::study::{CommandContext, Registry};
 use rheosph_studies::validation::runner::{run_validate, ValidateOptions};
 use std::path::{Path, PathBuf};
@@ -28,7 +29,7 @@ struct Cli {
     /// Worker threads. `run` and `validate`: default all cores; `lflow`: threads of each run
     /// (default: the cores divided by --jobs); `bench --implicit`: default 2. Not used by
     /// `check`; refused by `bench` without --implicit (it times 1 and 2 threads).
-    #[arg(long, global = true, value_name = "N")]
+    #[arg(long, global = true, value_name = "N", allow_negative_numbers = true, value_parser = args::count)]
     threads: Option<usize>,
     #[command(subcommand)]
     command: Command,
@@ -58,9 +59,13 @@ enum Command {
     /// bench.md and bench.json.
     #[command(display_order = 2)]
     Bench {
-        /// Output folder.
+        /// Output folder; must not exist or be empty, unless --overwrite (so a second
+        /// `rheosph bench` into the default folder needs --overwrite).
         #[arg(long, default_value = "bench-out")]
         out: PathBuf,
+        /// Replace the outputs of an earlier benchmark in the output folder.
+        #[arg(long)]
+        overwrite: bool,
         /// Run (a) to 0.03 s only, fewer steps, no 320k run.
         #[arg(long)]
         quick: bool,
@@ -74,20 +79,24 @@ enum Command {
         /// time from a timed sample; writes bench_lflow.md and bench_lflow.json.
         #[arg(long)]
         implicit: bool,
-        /// With --implicit: cap of simulated time (s) (default: the case's 10 s).
-        #[arg(long)]
+        /// With --implicit: cap of simulated time (s, > 0) (default: the case's 10 s).
+        #[arg(long, allow_negative_numbers = true, value_parser = args::positive_s)]
         max_time: Option<f64>,
-        /// With --implicit: explicit steps to time for the extrapolation.
-        #[arg(long, default_value_t = rheosph_studies::bench::EXPLICIT_SAMPLE_STEPS)]
+        /// With --implicit: explicit steps to time for the extrapolation (>= 1).
+        #[arg(long, default_value_t = rheosph_studies::bench::EXPLICIT_SAMPLE_STEPS, allow_negative_numbers = true, value_parser = args::count_u64)]
         explicit_steps: u64,
     },
     /// Run the validation cases of cases/ and compare them with their references; writes
     /// validation.md and one PNG per case, exits 1 if a check fails.
     #[command(display_order = 4)]
     Validate {
-        /// Output folder.
+        /// Output folder; must not exist or be empty, unless --overwrite (so a second
+        /// `rheosph validate` into the default folder needs --overwrite).
         #[arg(long, default_value = "validate-out")]
         out: PathBuf,
+        /// Replace the outputs of an earlier validation in the output folder.
+        #[arg(long)]
+        overwrite: bool,
         /// Coarse variants (dx x 2) for a smoke run.
         #[arg(long)]
         quick: bool,
@@ -109,14 +118,17 @@ struct RunArgs {
     overwrite: bool,
     /// Write a checkpoint to OUT/checkpoint/latest.bin every SECONDS of simulated time
     /// (and at the end of the run).
-    #[arg(long, value_name = "SECONDS")]
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true, value_parser = args::positive_s)]
     checkpoint_every: Option<f64>,
     /// Continue the run in DIR from its latest checkpoint, appending to its outputs.
     #[arg(long, value_name = "DIR")]
     resume: Option<PathBuf>,
-    /// Override the end time of the case (s).
-    #[arg(long)]
+    /// Override the end time of the case (s, > 0).
+    #[arg(long, allow_negative_numbers = true, value_parser = args::positive_s)]
     end_time: Option<f64>,
+    /// Start even when the estimated steps are over 1e9 (refused without it).
+    #[arg(long)]
+    force: bool,
     #[arg(long = "set", value_name = "KEY=VALUE", help = rheosph_studies::set_help!())]
     set: Vec<String>,
 }
@@ -220,6 +232,13 @@ fn main() -> ExitCode {
         Err(e) => e.exit(),
     };
     let (quiet, threads) = (cli.quiet, cli.threads);
+    if let Command::Bench { out, overwrite, .. } | Command::Validate { out, overwrite, .. } =
+        &cli.command
+    {
+        if refused(out, *overwrite) {
+            return ExitCode::from(2);
+        }
+    }
     match cli.command {
         Command::Run(a) => run(a, quiet, threads),
         Command::Check { case, set } => check(&case, &set, quiet),
@@ -250,7 +269,7 @@ fn main() -> ExitCode {
                 repeat: repeat as usize,
             }))
         }
-        Command::Validate { out, quick } => {
+        Command::Validate { out, quick, .. } => {
             let mut opts = ValidateOptions::new(out, quick);
             opts.threads = threads;
             match run_validate(&opts) {
@@ -261,6 +280,19 @@ fn main() -> ExitCode {
                     ExitCode::FAILURE
                 }
             }
+        }
+    }
+}
+
+/// The output folder of `bench` or `validate` against the rule of every command that
+/// writes a folder (refused when not empty, unless --overwrite); true (the message printed)
+/// when refused.
+fn refused(out: &Path, overwrite: bool) -> bool {
+    match rheosph_engine::run::refuse_non_empty(out, overwrite, None) {
+        Ok(_) => false,
+        Err(e) => {
+            eprintln!("error: {e}");
+            true
         }
     }
 }
@@ -296,7 +328,10 @@ fn run(a: RunArgs, quiet: bool, threads: Option<usize>) -> ExitCode {
     let mut bar = Bar::new(quiet);
     let result = match (&a.resume, &a.case) {
         (Some(dir), case) => resume_dir_with(dir, case.as_deref(), &sets, &opts, &mut bar),
-        (None, Some(case)) => run_file_with(case, &sets, &opts, &mut bar),
+        (None, Some(case)) => match checked_case(case, &sets, &opts, a.force) {
+            Ok(cf) => run_case_file(&cf, case, &opts, &mut bar),
+            Err(e) => Err(e),
+        },
         (None, None) => {
             eprintln!("error: give a case file, or --resume DIR");
             return ExitCode::from(2);
@@ -320,6 +355,43 @@ fn run(a: RunArgs, quiet: bool, threads: Option<usize>) -> ExitCode {
     }
 }
 
+/// The case file of a fresh `rheosph run`, read and estimated before anything is written:
+/// its warnings printed, and refused past [`FORCE_STEPS`] estimated steps without `--force`.
+fn checked_case(
+    case: &Path,
+    sets: &[Override],
+    opts: &RunOptions,
+    force: bool,
+) -> Result<CaseFile, rheosph_engine::run::RunError> {
+    use rheosph_engine::run::RunError;
+    let cf = CaseFile::load_with_overrides(case, sets).map_err(RunError::Case)?;
+    let (r, _) = preflight(&cf, case, opts.end_time_s)?;
+    let refused = r.estimated_steps > FORCE_STEPS && !force;
+    // Refused for its steps: the refusal says so, once.
+    let steps = if refused {
+        None
+    } else {
+        rheosph_studies::runs::steps_warning(&r)
+    };
+    for w in steps
+        .into_iter()
+        .chain(rheosph_studies::runs::value_warnings(&cf, &r))
+    {
+        eprintln!("warning: {}: {w}", case.display());
+    }
+    if refused {
+        return Err(RunError::Usage(format!(
+            "{}: about {} steps estimated to the end time {} s, over {}: give --force to run \
+             it anyway, or a shorter end time or a larger dx_m (rheosph check gives the estimate)",
+            case.display(),
+            num(r.estimated_steps, 2),
+            num(r.end_time_s, 4),
+            num(FORCE_STEPS, 1)
+        )));
+    }
+    Ok(cf)
+}
+
 /// `rheosph check`: the case validated and its cost estimated, in lines or one line.
 fn check(case: &Path, set: &[String], quiet: bool) -> ExitCode {
     let sets = match overrides(set) {
@@ -333,6 +405,11 @@ fn check(case: &Path, set: &[String], quiet: bool) -> ExitCode {
             return ExitCode::from(e.exit_code() as u8);
         }
     };
+    if let Ok(cf) = CaseFile::load_with_overrides(case, &sets) {
+        for w in rheosph_studies::runs::warnings(&cf, &r) {
+            eprintln!("warning: {}: {w}", case.display());
+        }
+    }
     let (low, high) = r.estimated_steps_range;
     if quiet {
         println!(

@@ -770,6 +770,8 @@ mod tests {
             jobs: 1,
             threads_per_job: 1,
             only: Vec::new(),
+            folder: Default::default(),
+            checkpoint_every_s: None,
         };
         let o = set(&["lflow.channel_length_m=0.65", "sph.density_diffusion=0.2"]);
         let list = with_overrides(&o, || crate::lflow::report::cases(&opts)).expect("cases");

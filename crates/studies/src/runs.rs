@@ -127,6 +127,28 @@ pub fn run_case_file(
     run::run(&input, opts, &mut with_stop_rules(&mut stop, observer))
 }
 
+/// Continues the run of a parsed case file in `dir` from its checkpoint `ck` (read from
+/// `ck_path`), with `observer` beside the study's stop rules (see [`run::resume`]).
+pub fn resume_case_file(
+    cf: &CaseFile,
+    file: &Path,
+    dir: &Path,
+    (ck_path, ck): (&Path, rheosph_engine::io::checkpoint::Checkpoint),
+    opts: &RunOptions,
+    observer: &mut dyn RunObserver,
+) -> Result<RunSummary, RunError> {
+    let input = cf.run_input(file).map_err(RunError::Case)?;
+    let mut stop = stop_rules(cf);
+    run::resume(
+        dir,
+        ck_path,
+        ck,
+        &input,
+        opts,
+        &mut with_stop_rules(&mut stop, observer),
+    )
+}
+
 /// Loads a case file and runs it.
 pub fn run_file(
     path: &Path,
@@ -223,10 +245,146 @@ pub fn check_file_with(
 /// study's command refuses a bad case before its first run starts. `file` names the case in
 /// messages.
 pub fn check_set_up(cf: &CaseFile, file: &str) -> Result<(), String> {
+    check_set_up_report(cf, file, None).map(|_| ())
+}
+
+/// [`check_set_up`] with the estimate (for the end time `end_time_s`, default the case's)
+/// and its warnings ([`warnings`]).
+pub fn check_set_up_report(
+    cf: &CaseFile,
+    file: &str,
+    end_time_s: Option<f64>,
+) -> Result<(CheckReport, Vec<String>), String> {
     let file = PathBuf::from(file);
-    let input = cf.run_input(&file).map_err(|e| e.to_string())?;
-    run::check_case(&input.case, &file).map_err(|e| e.to_string())?;
-    Ok(())
+    preflight(cf, &file, end_time_s).map_err(|e| e.to_string())
+}
+
+/// The estimate `rheosph run` makes before it starts a case (as `rheosph check`, for the end
+/// time `end_time_s`, default the case's, and without the deprecation warnings the run
+/// prints), and the warnings of the case.
+pub fn preflight(
+    cf: &CaseFile,
+    file: &Path,
+    end_time_s: Option<f64>,
+) -> Result<(CheckReport, Vec<String>), RunError> {
+    let input = cf.run_input(file).map_err(RunError::Case)?;
+    let mut case = input.case.clone();
+    if let Some(t) = end_time_s {
+        // The run's end time (`--end-time`); an output interval past it only lands on the end.
+        case.end_time_s = t;
+        case.output_interval_s = case.output_interval_s.min(t);
+    }
+    let report = run::estimate_case(&case, file)?;
+    let warnings = warnings(cf, &report);
+    Ok((report, warnings))
+}
+
+/// The steps over which `check` and `run` warn that a run will be long.
+pub const WARN_STEPS: f64 = 1.0e8;
+
+/// The steps over which `run` refuses to start without `--force`.
+pub const FORCE_STEPS: f64 = 1.0e9;
+
+/// The range of densities of a mortar, a concrete or their constituents the checks take as
+/// plausible (kg/m^3); outside it, a warning.
+pub const DENSITY_RANGE_KG_M3: (f64, f64) = (500.0, 5000.0);
+
+/// The wall speed above which the checks warn (m/s).
+pub const WARN_WALL_SPEED_M_S: f64 = 10.0;
+
+/// The values of a case that the checks allow but that are implausible, each a sentence
+/// naming its key and value: an estimated step count over [`WARN_STEPS`], a material density
+/// outside [`DENSITY_RANGE_KG_M3`], what the case's study finds ([`Section::warnings`]:
+/// gravity not pointing down as its geometry has it, its walls faster than
+/// [`WARN_WALL_SPEED_M_S`]), and for a case without a study a wall faster than that.
+pub fn warnings(cf: &CaseFile, r: &CheckReport) -> Vec<String> {
+    let mut out: Vec<String> = steps_warning(r).into_iter().collect();
+    out.extend(value_warnings(cf, r));
+    out
+}
+
+/// The warning of an estimate over [`WARN_STEPS`] (None: not over).
+pub fn steps_warning(r: &CheckReport) -> Option<String> {
+    (r.estimated_steps > WARN_STEPS).then(|| {
+        format!(
+            "about {} steps estimated to the end time {} s, over {}: such a run takes days or \
+             longer (check end_time_s and dx_m){}",
+            num(r.estimated_steps, 2),
+            num(r.end_time_s, 4),
+            num(WARN_STEPS, 1),
+            if r.estimated_steps > FORCE_STEPS {
+                format!(
+                    "; `rheosph run` refuses to start it without --force (over {})",
+                    num(FORCE_STEPS, 1)
+                )
+            } else {
+                String::new()
+            }
+        )
+    })
+}
+
+/// The warnings of [`warnings`] but the estimate's: the values of the case.
+pub fn value_warnings(cf: &CaseFile, r: &CheckReport) -> Vec<String> {
+    let mut out = Vec::new();
+    let (lo, hi) = DENSITY_RANGE_KG_M3;
+    let rho = r.density_kg_m3;
+    if !(lo..=hi).contains(&rho) {
+        out.push(format!(
+            "material.density_kg_m3 = {}: outside {lo}-{hi} kg/m3 (mortar and concrete: about \
+             2000-2400 kg/m3, water 1000); is the unit kg/m3?",
+            num(rho, 3)
+        ));
+    }
+    match cf.studies.running() {
+        Some(study) => out.extend(study.warnings(&cf.case)),
+        None => {
+            if r.max_wall_speed_m_s > WARN_WALL_SPEED_M_S {
+                out.push(format!(
+                    "a wall moves at up to {} m/s, above {} m/s (walls[].motion)",
+                    num(r.max_wall_speed_m_s, 3),
+                    num(WARN_WALL_SPEED_M_S, 2)
+                ));
+            }
+        }
+    }
+    out
+}
+
+/// The warning of a study whose geometry has "down" along `-axis` (`1`: -y, the L-flow; `2`:
+/// -z, the flow table), when the case's gravity does not point that way (None: it does).
+pub fn gravity_not_down(gravity_m_s2: &[f64], axis: usize, study: &str) -> Option<String> {
+    let g: f64 = gravity_m_s2.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let along = gravity_m_s2.get(axis).copied().unwrap_or(0.0);
+    let names = ["x", "y", "z"];
+    let shown: Vec<String> = gravity_m_s2.iter().map(|x| num(*x, 3)).collect();
+    let down = g > 0.0 && along < 0.0 && (-along - g).abs() <= 1e-6 * g;
+    (!down).then(|| {
+        format!(
+            "gravity_m_s2 = [{}]: does not point down; the {study} has down along -{} (e.g. \
+             gravity_m_s2 = {})",
+            shown.join(", "),
+            names[axis],
+            if gravity_m_s2.len() == 2 {
+                "[0.0, -9.81]"
+            } else if axis == 1 {
+                "[0.0, -9.81, 0.0]"
+            } else {
+                "[0.0, 0.0, -9.81]"
+            }
+        )
+    })
+}
+
+/// The warning for a study's wall speed key above [`WARN_WALL_SPEED_M_S`] (None: not above).
+pub fn wall_too_fast(key: &str, speed_m_s: f64, usual: &str) -> Option<String> {
+    (speed_m_s > WARN_WALL_SPEED_M_S).then(|| {
+        format!(
+            "{key} = {}: above {} m/s ({usual})",
+            num(speed_m_s, 3),
+            num(WARN_WALL_SPEED_M_S, 2)
+        )
+    })
 }
 
 #[cfg(test)]

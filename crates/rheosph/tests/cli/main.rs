@@ -1,4 +1,5 @@
 //! Tests of the `rheosph` program: the command line, exit codes, interruption and resume.
 mod cli;
 mod docs_links;
+mod front_door;
 mod robustness;

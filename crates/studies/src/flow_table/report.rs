@@ -10,12 +10,16 @@ use crate::case_file::CaseFile;
 use crate::flow_table::measure::{Deposit, FlowTableColumns, Measured};
 use crate::format::num;
 use crate::plot::{FieldPlot, LinePlot, Series, Style, PALETTE};
-use crate::runs::{ending, run_case_file};
+use crate::runs::ending;
+use crate::study::folder::{
+    execute, plan, start_words, FolderMode, Plan, ReportSnapshots, SNAPSHOTS_FILE,
+};
 use crate::study::queue::run_jobs;
 use rheosph_engine::io::atomic::write_atomic;
-use rheosph_engine::run::{Control, OnOutput, RunError, RunOptions, RunSummary, Snapshot};
+use rheosph_engine::run::{Control, OnOutput, RunError, RunSummary, Snapshot};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
 /// The six cases: (name, TOML text).
 pub const CASES: [(&str, &str); 6] = [
@@ -67,6 +71,12 @@ pub struct FlowTableOptions {
     pub threads_per_job: usize,
     /// Only these cases (names); empty: all six.
     pub only: Vec<String>,
+    /// `--overwrite` and `--resume` (default: neither; the folder is checked by the command,
+    /// [`crate::study::folder::check_folder`]).
+    pub folder: FolderMode,
+    /// Checkpoint interval of every run (s of simulated time; None: no checkpoints, and
+    /// nothing to resume from). `rheosph flowtable`: one a second by default.
+    pub checkpoint_every_s: Option<f64>,
 }
 
 /// One finished run, or one that diverged (its outputs up to the last good state).
@@ -123,6 +133,11 @@ pub fn parts(name: &str) -> (usize, &'static str) {
 
 /// The cases with the options applied.
 pub fn cases(opts: &FlowTableOptions) -> Result<Vec<(String, CaseFile)>, String> {
+    let names: Vec<&str> = CASES.iter().map(|c| c.0).collect();
+    let unknown = crate::study::args::unknown_names("--only", "case", &opts.only, &names);
+    if !unknown.is_empty() {
+        return Err(unknown.join("\n"));
+    }
     let mut out = Vec::new();
     for (name, text) in CASES {
         if !opts.only.is_empty() && !opts.only.iter().any(|o| o == name) {
@@ -153,45 +168,76 @@ pub fn cases(opts: &FlowTableOptions) -> Result<Vec<(String, CaseFile)>, String>
 
 /// Runs one case into `dir`, recording its spread and its final particles. A run that diverges
 /// is kept (its outputs up to the last good state, [`FlowTableRun::failure`] saying why); a bad
-/// case or output folder is an error.
+/// case or output folder is an error. No checkpoints (`flowtable --bench` times it).
 pub fn run_one(
     name: &str,
     cf: &CaseFile,
     dir: &Path,
     threads: usize,
 ) -> Result<FlowTableRun, String> {
-    let _ = std::fs::remove_dir_all(dir);
-    let ro = RunOptions {
-        out_dir: dir.to_path_buf(),
-        threads: Some(threads.max(1)),
-        end_time_s: None,
-        overwrite: true,
-        checkpoint_every_s: None,
+    run_planned(name, cf, dir, threads, Plan::Fresh, None)
+}
+
+/// The case file a run of the study names in messages.
+fn file_of(name: &str) -> PathBuf {
+    PathBuf::from(format!("cases/flow_table/{name}.toml"))
+}
+
+/// [`run_one`] as `plan` says (started, resumed from its checkpoint or kept as it finished),
+/// with a checkpoint every `checkpoint_every_s` (None: none); the final particles are kept in
+/// the run folder's [`SNAPSHOTS_FILE`].
+pub fn run_planned(
+    name: &str,
+    cf: &CaseFile,
+    dir: &Path,
+    threads: usize,
+    plan: Plan,
+    checkpoint_every_s: Option<f64>,
+) -> Result<FlowTableRun, String> {
+    let mut last: Option<Snapshot> = match &plan {
+        Plan::Done { .. } => ReportSnapshots::read(dir).last,
+        _ => None,
     };
-    let mut series = Vec::new();
-    let mut last: Option<(Snapshot, f64)> = None;
-    let result = run_case_file(
+    let done = execute(
+        plan,
         cf,
-        Path::new(&format!("cases/flow_table/{name}.toml")),
-        &ro,
+        &file_of(name),
+        dir,
+        threads,
+        checkpoint_every_s,
         &mut OnOutput(|o: &rheosph_engine::run::Observation<'_>| {
-            let m = FlowTableColumns::of_row(o.row).unwrap_or(Measured {
-                deposit: NO_DEPOSIT,
-                table_z_m: f64::NAN,
-            });
-            let d = m.deposit;
-            series.push([o.row.time_s, d.spread_m, d.spread_area_m, d.centre_height_m]);
-            last = Some((o.snapshot(), m.table_z_m));
+            last = Some(o.snapshot());
             Control::Continue
         }),
     );
-    let (summary, failure) = match result {
+    let (summary, failure) = match done.result {
         Ok(s) => (Some(s), None),
         Err(RunError::Diverged(d)) => (None, Some(d.to_string())),
         Err(e) => return Err(format!("{name}: {e}")),
     };
+    if checkpoint_every_s.is_some() {
+        ReportSnapshots {
+            timed: Vec::new(),
+            last: last.clone(),
+        }
+        .write(dir)?;
+    }
+    let measured = |r: &rheosph_engine::io::run_output::Row| {
+        FlowTableColumns::of_row(r).unwrap_or(Measured {
+            deposit: NO_DEPOSIT,
+            table_z_m: f64::NAN,
+        })
+    };
+    let series: Vec<[f64; 4]> = done
+        .rows
+        .iter()
+        .map(|r| {
+            let d = measured(r).deposit;
+            [r.time_s, d.spread_m, d.spread_area_m, d.centre_height_m]
+        })
+        .collect();
     let last_time_s = series.last().map_or(0.0, |s| s[0]);
-    let (last, table_z_m) = last.unwrap_or_default();
+    let table_z_m = done.rows.last().map_or(f64::NAN, |r| measured(r).table_z_m);
     Ok(FlowTableRun {
         name: name.to_string(),
         summary,
@@ -199,7 +245,7 @@ pub fn run_one(
         dx_m: cf.case.dx_m,
         last_time_s,
         series,
-        last,
+        last: last.unwrap_or_default(),
         table_z_m,
         quarter: cf
             .studies
@@ -208,24 +254,56 @@ pub fn run_one(
     })
 }
 
+/// What is done with each case's run ([`plan`]): all started, or with `--resume` the
+/// finished ones kept and the interrupted ones resumed. A folder holding a run of another
+/// case is refused (a usage error).
+pub fn plans(opts: &FlowTableOptions) -> Result<Vec<(String, CaseFile, Plan)>, RunError> {
+    let list = cases(opts).map_err(RunError::Usage)?;
+    let mut out = Vec::new();
+    for (name, cf) in list {
+        let dir = opts.out_dir.join("runs").join(&name);
+        let p = plan(&dir, &name, &cf, opts.folder.resume, &[SNAPSHOTS_FILE])?;
+        out.push((name, cf, p));
+    }
+    Ok(out)
+}
+
 /// Runs the cases (several at a time, on the study job queue) and writes the report.
 pub fn run_flowtable(opts: &FlowTableOptions) -> Result<Vec<FlowTableRun>, String> {
-    let list = cases(opts)?;
+    let list: Vec<(String, CaseFile, Mutex<Option<Plan>>)> = plans(opts)
+        .map_err(|e| e.to_string())?
+        .into_iter()
+        .map(|(n, c, p)| (n, c, Mutex::new(Some(p))))
+        .collect();
     std::fs::create_dir_all(opts.out_dir.join("runs"))
         .map_err(|e| format!("{}: {e}", opts.out_dir.display()))?;
     let t0 = std::time::Instant::now();
     let results = run_jobs(
         &list,
         opts.jobs,
-        |_, (name, cf)| {
+        |_, (name, cf, p)| {
             let started = std::time::Instant::now();
             let dir = opts.out_dir.join("runs").join(name);
-            run_one(name, cf, &dir, opts.threads_per_job).map(|run| (run, started.elapsed()))
+            let p = p
+                .lock()
+                .ok()
+                .and_then(|mut g| g.take())
+                .unwrap_or(Plan::Fresh);
+            let (kept, from) = (matches!(p, Plan::Done { .. }), p.resumed_from_s());
+            run_planned(
+                name,
+                cf,
+                &dir,
+                opts.threads_per_job,
+                p,
+                opts.checkpoint_every_s,
+            )
+            .map(|run| (run, started.elapsed(), start_words(from, kept)))
         },
         |_, _, _, r| {
-            if let Ok((run, took)) = r {
+            if let Ok((run, took, how)) = r {
                 eprintln!(
-                    "flowtable: {} done in {:.1} s: spread {} mm; {}",
+                    "flowtable: {} done in {:.1} s{how}: spread {} mm; {}",
                     run.name,
                     took.as_secs_f64(),
                     num(1e3 * final_spread(run), 3),

@@ -4,10 +4,13 @@
 
 use super::geometry::FlowTableConfig;
 use super::measure::{FlowTableColumns, FlowTableStop};
-use super::report::{bench, cases, run_flowtable, FlowTableOptions};
+use super::report::{bench, cases, plans, run_flowtable, FlowTableOptions, CASES};
 use crate::case_file::with_overrides;
 use crate::format::num;
-use crate::lflow::study::{jobs_and_threads, metres, overrides};
+use crate::lflow::study::{
+    check_cases, jobs_and_threads, metres, overrides, refuse_unknown, StudyFolderArgs,
+};
+use crate::study::folder::check_folder;
 use crate::study::{CommandContext, ParamError, Study};
 use rheosph_engine::case::Case;
 use rheosph_engine::run::{RunObserver, RunSummary, StudyColumns};
@@ -58,6 +61,25 @@ impl Study for FlowTable {
         })
     }
 
+    fn warnings(&self, config: &FlowTableConfig, case: &Case) -> Vec<String> {
+        // Gravity off -z is refused by the section's checks (`check`).
+        let _ = case;
+        let mut out = Vec::new();
+        out.extend(crate::runs::wall_too_fast(
+            "flow_table.lift_speed_m_s",
+            config.lift_speed_m_s,
+            "the mould is lifted at 0.05 m/s",
+        ));
+        if config.drop_rise_s > 0.0 {
+            out.extend(crate::runs::wall_too_fast(
+                "the table's rise, flow_table.drop_height_m / flow_table.drop_rise_s",
+                config.drop_height_m / config.drop_rise_s,
+                "the cam raises it 12.5 mm in 0.2 s",
+            ));
+        }
+        out
+    }
+
     fn command(&self) -> Option<clap::Command> {
         use clap::CommandFactory;
         Some(FlowtableArgs::command())
@@ -79,27 +101,29 @@ impl Study for FlowTable {
 #[derive(clap::Parser, Debug)]
 #[command(name = "flowtable", display_order = 3)]
 struct FlowtableArgs {
-    /// Report folder.
+    /// Report folder; must not exist or be empty, unless --overwrite or --resume.
     #[arg(long, default_value = "flowtable-report")]
     out: PathBuf,
-    /// Override dx of every case (m); default: the cases' 5 mm.
-    #[arg(long)]
+    /// Override dx of every case (m, > 0); default: the cases' 5 mm.
+    #[arg(long, allow_negative_numbers = true, value_parser = crate::study::args::positive_m)]
     dx: Option<f64>,
-    /// Override the end time of every case (s).
-    #[arg(long)]
+    /// Override the end time of every case (s, > 0).
+    #[arg(long, allow_negative_numbers = true, value_parser = crate::study::args::positive_s)]
     end_time: Option<f64>,
-    /// Runs at a time (default: the number of cores).
-    #[arg(long)]
+    /// Runs at a time (>= 1; default: the number of cores).
+    #[arg(long, allow_negative_numbers = true, value_parser = crate::study::args::count)]
     jobs: Option<usize>,
-    /// Only these cases (repeatable), e.g. --only series1_vgm.
+    /// Only these cases (repeatable), e.g. --only series1_vgm; every name must be a case.
     #[arg(long)]
     only: Vec<String>,
     #[arg(long = "set", value_name = "KEY=VALUE", help = concat!(crate::set_help!(), ". Applied to all six cases, before --dx and --end-time, e.g. --set flow_table.drops=0"))]
     set: Vec<String>,
-    /// Instead: time one run (series1_vgm, or the first --only) and print its
-    /// particle-steps per second and time to solution; no report.
+    /// Instead: time one run (series1_vgm, or the first --only) into DIR/bench/NAME/ and
+    /// print its particle-steps per second and time to solution; no report.
     #[arg(long)]
     bench: bool,
+    #[command(flatten)]
+    folder: StudyFolderArgs,
 }
 
 impl FlowtableArgs {
@@ -108,6 +132,10 @@ impl FlowtableArgs {
             Ok(o) => o,
             Err(code) => return code,
         };
+        let names: Vec<&str> = CASES.iter().map(|c| c.0).collect();
+        if let Err(code) = refuse_unknown(&self.only, &names) {
+            return code;
+        }
         let (jobs, threads_per_job) = jobs_and_threads(self.jobs, ctx.threads);
         let opts = FlowTableOptions {
             out_dir: self.out.clone(),
@@ -116,8 +144,28 @@ impl FlowtableArgs {
             jobs,
             threads_per_job,
             only: self.only,
+            folder: self.folder.mode(),
+            checkpoint_every_s: Some(self.folder.checkpoint_every_s()),
         };
-        if let Err(e) = with_overrides(&sets, || check_cases(&opts)) {
+        // `--bench` writes DIR/bench/NAME/; the report DIR itself.
+        let written = if self.bench {
+            self.out.join("bench")
+        } else {
+            self.out.clone()
+        };
+        if let Err(e) = check_folder(&written, opts.folder) {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+        let checked = with_overrides(&sets, || {
+            let list = cases(&opts)?;
+            check_cases("flow_table", &list, self.folder.force())?;
+            if !self.bench {
+                plans(&opts).map_err(|e| e.to_string())?;
+            }
+            Ok::<_, String>(())
+        });
+        if let Err(e) = checked {
             eprintln!("error: {e}");
             return ExitCode::from(2);
         }
@@ -165,12 +213,4 @@ impl FlowtableArgs {
             }
         }
     }
-}
-
-/// Reads and sets up the flow-table cases (as `rheosph check` does) without running them.
-fn check_cases(opts: &FlowTableOptions) -> Result<(), String> {
-    for (name, cf) in cases(opts)? {
-        crate::runs::check_set_up(&cf, &format!("cases/flow_table/{name}.toml"))?;
-    }
-    Ok(())
 }

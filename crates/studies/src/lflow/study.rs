@@ -3,9 +3,12 @@
 //! (the nine runs and the report).
 
 use super::geometry::{LflowConfig, LflowStop};
-use super::report::{cases, run_lflow, LflowOptions};
+use super::report::{cases, plans, run_lflow, LflowOptions, CASES};
 use crate::case_file::{with_overrides, Override};
 use crate::format::num;
+use crate::runs::FORCE_STEPS;
+use crate::study::args::unknown_names;
+use crate::study::folder::{check_folder, FolderMode};
 use crate::study::{CommandContext, ParamError, Study};
 use rheosph_engine::case::Case;
 use rheosph_engine::measure::{FlowMeasure, FlowOrigin};
@@ -103,6 +106,21 @@ impl Study for Lflow {
         ))
     }
 
+    fn warnings(&self, config: &LflowConfig, case: &Case) -> Vec<String> {
+        let mut out = Vec::new();
+        out.extend(crate::runs::gravity_not_down(
+            &case.gravity_m_s2,
+            1,
+            "L-flow",
+        ));
+        out.extend(crate::runs::wall_too_fast(
+            "lflow.gate_speed_m_s",
+            config.gate_speed_m_s,
+            "the paper's gate rises at 0.1 m/s",
+        ));
+        out
+    }
+
     fn command(&self) -> Option<clap::Command> {
         use clap::CommandFactory;
         Some(LflowArgs::command())
@@ -123,23 +141,63 @@ impl Study for Lflow {
 #[derive(clap::Parser, Debug)]
 #[command(name = "lflow", display_order = 5, alias = "paper")]
 struct LflowArgs {
-    /// Report folder.
+    /// Report folder; must not exist or be empty, unless --overwrite or --resume.
     #[arg(long, default_value = "report")]
     out: PathBuf,
-    /// Override dx of every case (m); default: the paper's 3.2 mm.
-    #[arg(long)]
+    /// Override dx of every case (m, > 0); default: the paper's 3.2 mm.
+    #[arg(long, allow_negative_numbers = true, value_parser = crate::study::args::positive_m)]
     dx: Option<f64>,
-    /// Override the end time of every case (s).
-    #[arg(long)]
+    /// Override the end time of every case (s, > 0).
+    #[arg(long, allow_negative_numbers = true, value_parser = crate::study::args::positive_s)]
     end_time: Option<f64>,
-    /// Runs at a time (default: the number of cores).
-    #[arg(long)]
+    /// Runs at a time (>= 1; default: the number of cores).
+    #[arg(long, allow_negative_numbers = true, value_parser = crate::study::args::count)]
     jobs: Option<usize>,
-    /// Only these cases (repeatable), e.g. --only series1_vgm.
+    /// Only these cases (repeatable), e.g. --only series1_vgm; every name must be a case.
     #[arg(long)]
     only: Vec<String>,
     #[arg(long = "set", value_name = "KEY=VALUE", help = concat!(crate::set_help!(), ". Applied to all nine cases, before --dx and --end-time"))]
     set: Vec<String>,
+    #[command(flatten)]
+    folder: StudyFolderArgs,
+}
+
+/// The flags of a study command about its folder and its runs' checkpoints.
+#[derive(clap::Args, Debug)]
+pub(crate) struct StudyFolderArgs {
+    /// Replace the outputs of an earlier study in the output folder (every run again).
+    #[arg(long, conflicts_with = "resume")]
+    overwrite: bool,
+    /// Continue the study in the output folder: keep the runs that finished (a complete
+    /// summary.json), resume the interrupted ones from their checkpoints, start the others;
+    /// the options must be those of the first session.
+    #[arg(long)]
+    resume: bool,
+    /// Write a checkpoint of every run every SECONDS of simulated time (and at its end), what
+    /// --resume continues from.
+    #[arg(long, value_name = "SECONDS", default_value_t = crate::study::folder::CHECKPOINT_EVERY_S, allow_negative_numbers = true, value_parser = crate::study::args::positive_s)]
+    checkpoint_every: f64,
+    /// Start even when a run's estimated steps are over 1e9.
+    #[arg(long)]
+    force: bool,
+}
+
+impl StudyFolderArgs {
+    /// `--overwrite` and `--resume`.
+    pub(crate) fn mode(&self) -> FolderMode {
+        FolderMode {
+            overwrite: self.overwrite,
+            resume: self.resume,
+        }
+    }
+    /// `--checkpoint-every`.
+    pub(crate) fn checkpoint_every_s(&self) -> f64 {
+        self.checkpoint_every
+    }
+    /// `--force`.
+    pub(crate) fn force(&self) -> bool {
+        self.force
+    }
 }
 
 /// The `--set` overrides, or the exit status 2 with the message printed.
@@ -164,6 +222,10 @@ impl LflowArgs {
             Ok(o) => o,
             Err(code) => return code,
         };
+        let names: Vec<&str> = CASES.iter().map(|c| c.0).collect();
+        if let Err(code) = refuse_unknown(&self.only, &names) {
+            return code;
+        }
         let (jobs, threads_per_job) = jobs_and_threads(self.jobs, ctx.threads);
         let opts = LflowOptions {
             out_dir: self.out.clone(),
@@ -172,10 +234,23 @@ impl LflowArgs {
             jobs,
             threads_per_job,
             only: self.only,
+            folder: self.folder.mode(),
+            checkpoint_every_s: Some(self.folder.checkpoint_every_s()),
         };
+        if let Err(e) = check_folder(&opts.out_dir, opts.folder) {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
         // Every case is read and set up before the first run starts, so that a bad --set
-        // (or --dx) is refused at once, with exit status 2.
-        if let Err(e) = with_overrides(&sets, || check_cases(&opts)) {
+        // (or --dx) is refused at once, with exit status 2; so is a folder holding runs of
+        // another case for --resume.
+        let checked = with_overrides(&sets, || {
+            let list = cases(&opts)?;
+            let checked = check_cases("lflow", &list, self.folder.force())?;
+            plans(&opts).map_err(|e| e.to_string())?;
+            Ok::<_, String>(checked)
+        });
+        if let Err(e) = checked {
             eprintln!("error: {e}");
             return ExitCode::from(2);
         }
@@ -192,10 +267,51 @@ impl LflowArgs {
     }
 }
 
-/// Reads and sets up the study's cases (as `rheosph check` does) without running them.
-fn check_cases(opts: &LflowOptions) -> Result<(), String> {
-    for (name, cf) in cases(opts)? {
-        crate::runs::check_set_up(&cf, &format!("cases/lflow/{name}.toml"))?;
+/// `--only` against the study's case names: every unknown name is refused (exit 2), each
+/// with the nearest case named.
+pub(crate) fn refuse_unknown(only: &[String], names: &[&str]) -> Result<(), ExitCode> {
+    let problems = unknown_names("--only", "case", only, names);
+    if problems.is_empty() {
+        return Ok(());
+    }
+    for p in problems {
+        eprintln!("error: {p}");
+    }
+    Err(ExitCode::from(2))
+}
+
+/// Reads and sets up a study's cases (as `rheosph check` does) without running them: the
+/// first problem refuses the study; each case's warnings are printed, and an estimate over
+/// [`FORCE_STEPS`] refuses it unless `force`. `study` is the folder of `cases/` they come from.
+pub(crate) fn check_cases(
+    study: &str,
+    list: &[(String, crate::case_file::CaseFile)],
+    force: bool,
+) -> Result<(), String> {
+    for (name, cf) in list {
+        let file = format!("cases/{study}/{name}.toml");
+        let (report, _) = crate::runs::check_set_up_report(cf, &file, None)?;
+        let refused = report.estimated_steps > FORCE_STEPS && !force;
+        let steps = if refused {
+            None
+        } else {
+            crate::runs::steps_warning(&report)
+        };
+        for w in steps
+            .into_iter()
+            .chain(crate::runs::value_warnings(cf, &report))
+        {
+            eprintln!("warning: {file}: {w}");
+        }
+        if refused {
+            return Err(format!(
+                "{file}: about {} steps estimated to the end time {} s, over {}: give --force \
+                 to run it anyway, or a shorter --end-time or a larger --dx",
+                num(report.estimated_steps, 2),
+                num(report.end_time_s, 4),
+                num(FORCE_STEPS, 1)
+            ));
+        }
     }
     Ok(())
 }

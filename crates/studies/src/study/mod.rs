@@ -21,6 +21,8 @@
 //! example builds ([`Registry::with`]) reads, runs and checks case files with its studies in
 //! the same way.
 
+pub mod args;
+pub mod folder;
 pub mod queue;
 #[cfg(test)]
 mod tests;
@@ -113,6 +115,14 @@ pub trait Study: Copy + Debug + Send + Sync + 'static {
         None
     }
 
+    /// Values the checks allow but that are implausible for this test (gravity not pointing
+    /// down as the study's geometry has it, a wall moving faster than 10 m/s): each a
+    /// sentence naming its key and value, printed as a warning by `rheosph check` and
+    /// `rheosph run` (default: none).
+    fn warnings(&self, _config: &Self::Config, _case: &Case) -> Vec<String> {
+        Vec::new()
+    }
+
     /// The study's own subcommand with its flags (None: it has none). The program adds the
     /// global flags (`--quiet`, `--threads`).
     fn command(&self) -> Option<clap::Command> {
@@ -198,6 +208,8 @@ pub trait Section: Debug + Send + Sync {
     fn ending(&self, summary: &RunSummary) -> Option<String>;
     /// [`Study::outcome`].
     fn outcome(&self, summary: &RunSummary) -> Option<String>;
+    /// [`Study::warnings`].
+    fn warnings(&self, case: &Case) -> Vec<String>;
     /// The keys as JSON (the case as given).
     fn to_json(&self) -> serde_json::Value;
     /// The keys, for [`StudySections::get`].
@@ -249,6 +261,9 @@ impl<S: Study> Section for Given<S> {
     }
     fn outcome(&self, summary: &RunSummary) -> Option<String> {
         self.study.outcome(&self.config, summary)
+    }
+    fn warnings(&self, case: &Case) -> Vec<String> {
+        self.study.warnings(&self.config, case)
     }
     fn to_json(&self) -> serde_json::Value {
         serde_json::to_value(&self.config).unwrap_or_default()

@@ -298,6 +298,8 @@ fn lflow_report_end_to_end_coarse() {
         jobs: 2,
         threads_per_job: 1,
         only: Vec::new(),
+        folder: Default::default(),
+        checkpoint_every_s: None,
     })
     .expect("report");
     assert_eq!(runs.len(), 9);

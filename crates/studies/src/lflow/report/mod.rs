@@ -9,12 +9,17 @@
 
 use crate::case_file::CaseFile;
 use crate::lflow::geometry::LflowConfig;
-use crate::runs::{case_of, run_case_file};
+use crate::runs::case_of;
+use crate::study::folder::{
+    execute, plan, start_words, FolderMode, Plan, ReportSnapshots, SNAPSHOTS_FILE,
+};
 use crate::study::queue::run_jobs;
 use rheosph_engine::io::atomic::write_atomic;
 use rheosph_engine::model::rheology::Preset;
-use rheosph_engine::run::{Control, OnOutput, RunOptions, RunSummary, Snapshot};
+use rheosph_engine::run::RunError;
+use rheosph_engine::run::{Control, OnOutput, RunSummary, Snapshot};
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
 mod figures;
 mod text;
@@ -80,6 +85,13 @@ pub struct LflowOptions {
     pub threads_per_job: usize,
     /// Only these cases (names); empty: all nine.
     pub only: Vec<String>,
+    /// `--overwrite` and `--resume` (default: neither; the folder is checked by the command,
+    /// [`crate::study::folder::check_folder`]).
+    pub folder: FolderMode,
+    /// Checkpoint interval of every run (s of simulated time; None: no checkpoints, and
+    /// nothing to resume from). `rheosph lflow`: [`crate::study::folder::CHECKPOINT_EVERY_S`] by
+    /// default.
+    pub checkpoint_every_s: Option<f64>,
 }
 
 /// One finished run.
@@ -97,6 +109,11 @@ pub struct LflowRun {
 
 /// The cases with the options applied.
 pub fn cases(opts: &LflowOptions) -> Result<Vec<(String, CaseFile)>, String> {
+    let names: Vec<&str> = CASES.iter().map(|c| c.0).collect();
+    let unknown = crate::study::args::unknown_names("--only", "case", &opts.only, &names);
+    if !unknown.is_empty() {
+        return Err(unknown.join("\n"));
+    }
     let mut out = Vec::new();
     for (name, text) in CASES {
         if !opts.only.is_empty() && !opts.only.iter().any(|o| o == name) {
@@ -119,24 +136,53 @@ pub fn cases(opts: &LflowOptions) -> Result<Vec<(String, CaseFile)>, String> {
     Ok(out)
 }
 
+/// The case file a run of the study names in messages.
+fn file_of(name: &str) -> PathBuf {
+    PathBuf::from(format!("cases/lflow/{name}.toml"))
+}
+
+/// What is done with each case's run ([`plan`]): all started, or with `--resume` the
+/// finished ones kept and the interrupted ones resumed. A folder holding a run of another
+/// case is refused (a usage error).
+pub fn plans(opts: &LflowOptions) -> Result<Vec<(String, CaseFile, Plan)>, RunError> {
+    let list = cases(opts).map_err(RunError::Usage)?;
+    let mut out = Vec::new();
+    for (name, cf) in list {
+        let dir = opts.out_dir.join("runs").join(&name);
+        let p = plan(&dir, &name, &cf, opts.folder.resume, &[SNAPSHOTS_FILE])?;
+        out.push((name, cf, p));
+    }
+    Ok(out)
+}
+
 /// Runs the cases (several at a time, on the study job queue) and writes the report.
 pub fn run_lflow(opts: &LflowOptions) -> Result<Vec<LflowRun>, String> {
-    let list = cases(opts)?;
+    let list: Vec<(String, CaseFile, Mutex<Option<Plan>>)> = plans(opts)
+        .map_err(|e| e.to_string())?
+        .into_iter()
+        .map(|(n, c, p)| (n, c, Mutex::new(Some(p))))
+        .collect();
     std::fs::create_dir_all(opts.out_dir.join("runs"))
         .map_err(|e| format!("{}: {e}", opts.out_dir.display()))?;
     let t0 = std::time::Instant::now();
     let results = run_jobs(
         &list,
         opts.jobs,
-        |_, (name, case)| {
+        |_, (name, case, p)| {
             let started = std::time::Instant::now();
-            run_one(opts, name, case).map(|r| (r, started.elapsed()))
+            let p = p
+                .lock()
+                .ok()
+                .and_then(|mut g| g.take())
+                .unwrap_or(Plan::Fresh);
+            let (kept, from) = (matches!(p, Plan::Done { .. }), p.resumed_from_s());
+            run_one(opts, name, case, p).map(|r| (r, started.elapsed(), start_words(from, kept)))
         },
         |done, n, _, r| {
-            let Ok((run, took)) = r else { return };
+            let Ok((run, took, how)) = r else { return };
             let summary = &run.summary;
             eprintln!(
-                "lflow: {} done ({done}/{n}) in {:.1} s: flow distance {:.3} m, stop {}",
+                "lflow: {} done ({done}/{n}) in {:.1} s{how}: flow distance {:.3} m, stop {}",
                 run.name,
                 took.as_secs_f64(),
                 summary.final_flow_distance_m,
@@ -157,44 +203,71 @@ pub fn run_lflow(opts: &LflowOptions) -> Result<Vec<LflowRun>, String> {
     Ok(runs)
 }
 
-/// Runs one case into `DIR/runs/NAME/`, recording its series and snapshots.
-fn run_one(opts: &LflowOptions, name: &str, case: &CaseFile) -> Result<LflowRun, String> {
+/// Runs one case into `DIR/runs/NAME/` as `plan` says (started, resumed or kept),
+/// recording its series and snapshots (kept in the run folder's [`SNAPSHOTS_FILE`]).
+fn run_one(
+    opts: &LflowOptions,
+    name: &str,
+    case: &CaseFile,
+    plan: Plan,
+) -> Result<LflowRun, String> {
     let dir = opts.out_dir.join("runs").join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    let ro = RunOptions {
-        out_dir: dir,
-        threads: Some(opts.threads_per_job.max(1)),
-        end_time_s: None,
-        overwrite: true,
-        checkpoint_every_s: None,
+    let earlier = match &plan {
+        Plan::Fresh => ReportSnapshots::default(),
+        Plan::Resume { checkpoint, .. } => ReportSnapshots::read(&dir).up_to(checkpoint.sim.time_s),
+        Plan::Done { .. } => ReportSnapshots::read(&dir),
     };
-    let mut series = Vec::new();
-    let mut snaps: Vec<Snapshot> = Vec::new();
-    let mut last: Option<Snapshot> = None;
-    let mut next_snap = 0usize;
-    let summary = run_case_file(
+    let mut snaps: Vec<Snapshot> = earlier.timed;
+    let mut last: Option<Snapshot> = earlier.last;
+    let mut next_snap = snaps.len();
+    let mut write_error = None;
+    let done = execute(
+        plan,
         case,
-        Path::new(&format!("cases/lflow/{name}.toml")),
-        &ro,
+        &file_of(name),
+        &dir,
+        opts.threads_per_job,
+        opts.checkpoint_every_s,
         &mut OnOutput(|o: &rheosph_engine::run::Observation<'_>| {
-            let r = o.row;
-            series.push([
+            if next_snap < SNAPSHOT_TIMES_S.len()
+                && o.row.time_s >= SNAPSHOT_TIMES_S[next_snap] - 1e-9
+            {
+                snaps.push(o.snapshot());
+                next_snap += 1;
+                let kept = ReportSnapshots {
+                    timed: snaps.clone(),
+                    last: None,
+                };
+                if let Err(e) = kept.write(&dir) {
+                    write_error = Some(e);
+                }
+            }
+            last = Some(o.snapshot());
+            Control::Continue
+        }),
+    );
+    let summary = done.result.map_err(|e| format!("{name}: {e}"))?;
+    if let Some(e) = write_error {
+        return Err(e);
+    }
+    let kept = ReportSnapshots {
+        timed: snaps.clone(),
+        last: last.clone(),
+    };
+    kept.write(&dir)?;
+    let series = done
+        .rows
+        .iter()
+        .map(|r| {
+            [
                 r.time_s,
                 r.flow_distance_m,
                 r.flow_velocity_m_s,
                 r.mean_tau_f_star_pa,
                 r.mean_eta_t_pa_s,
-            ]);
-            if next_snap < SNAPSHOT_TIMES_S.len() && r.time_s >= SNAPSHOT_TIMES_S[next_snap] - 1e-9
-            {
-                snaps.push(o.snapshot());
-                next_snap += 1;
-            }
-            last = Some(o.snapshot());
-            Control::Continue
-        }),
-    )
-    .map_err(|e| format!("{name}: {e}"))?;
+            ]
+        })
+        .collect();
     snaps.extend(last);
     Ok(LflowRun {
         name: name.to_string(),
