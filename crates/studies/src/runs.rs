@@ -4,7 +4,7 @@
 
 use crate::case_file::{CaseFile, Override};
 use crate::lflow::study::metres;
-use crate::study::{Registry, Section};
+use crate::study::Registry;
 use rheosph_engine::run::{
     self, CheckReport, Observers, RunError, RunObserver, RunOptions, RunSummary,
 };
@@ -98,7 +98,7 @@ fn stop_rules(cf: &CaseFile) -> Vec<Box<dyn RunObserver>> {
     cf.studies
         .0
         .iter()
-        .filter_map(|s: &Box<dyn Section>| s.stop_rule(&cf.case))
+        .filter_map(|s| s.stop_rule(&cf.case))
         .collect()
 }
 
@@ -294,7 +294,7 @@ pub const WARN_WALL_SPEED_M_S: f64 = 10.0;
 
 /// The values of a case that the checks allow but that are implausible, each a sentence
 /// naming its key and value: an estimated step count over [`WARN_STEPS`], a material density
-/// outside [`DENSITY_RANGE_KG_M3`], what the case's study finds ([`Section::warnings`]:
+/// outside [`DENSITY_RANGE_KG_M3`], what the case's study finds ([`crate::study::Section::warnings`]:
 /// gravity not pointing down as its geometry has it, its walls faster than
 /// [`WARN_WALL_SPEED_M_S`]), and for a case without a study a wall faster than that.
 pub fn warnings(cf: &CaseFile, r: &CheckReport) -> Vec<String> {

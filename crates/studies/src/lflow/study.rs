@@ -246,9 +246,9 @@ impl LflowArgs {
         // another case for --resume.
         let checked = with_overrides(&sets, || {
             let list = cases(&opts)?;
-            let checked = check_cases("lflow", &list, self.folder.force())?;
+            check_cases("lflow", &list, self.folder.force())?;
             plans(&opts).map_err(|e| e.to_string())?;
-            Ok::<_, String>(checked)
+            Ok::<_, String>(())
         });
         if let Err(e) = checked {
             eprintln!("error: {e}");
