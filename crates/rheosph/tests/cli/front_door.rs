@@ -473,3 +473,61 @@ fn one_message_per_cause() {
     assert!(e.contains("key `dx_m` = 0: must be > 0 m"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `flowtable --resume` of a run interrupted after its checkpoint at 0.2 s draws the same
+/// report: its table and its figures byte for byte (the final deposit from the particles kept
+/// in `report_snapshots.bin`, the spread from the checkpoint's rows).
+#[test]
+fn a_resumed_flowtable_draws_the_same_report() {
+    let dir = scratch("ft-resume");
+    let out = dir.join("ft");
+    let go = |resume: bool| {
+        let mut c = bin();
+        c.current_dir(&dir).args([
+            "flowtable",
+            "--quiet",
+            "--threads",
+            "1",
+            "--only",
+            "series1_vgm",
+            "--dx",
+            "0.01",
+            "--end-time",
+            "0.3",
+            "--checkpoint-every",
+            "0.1",
+            "--out",
+        ]);
+        c.arg(&out);
+        if resume {
+            c.arg("--resume");
+        }
+        c.output().expect("run")
+    };
+    let o = go(false);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let read = |f: &str| std::fs::read(out.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+    let (top, spread) = (read("top_series1_vgm.png"), read("spread.png"));
+    let table = |md: Vec<u8>| -> Vec<String> {
+        String::from_utf8_lossy(&md)
+            .lines()
+            .filter(|l| l.starts_with("| No."))
+            .map(str::to_string)
+            .collect()
+    };
+    let rows = table(read("report.md"));
+    assert_eq!(rows.len(), 1, "{rows:?}");
+    let run = out.join("runs/series1_vgm");
+    std::fs::remove_file(run.join("summary.json")).expect("rm");
+    std::fs::rename(
+        run.join("checkpoint/previous.bin"),
+        run.join("checkpoint/latest.bin"),
+    )
+    .expect("mv");
+    let o = go(true);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert!(stderr(&o).contains("(resumed at 0.2 s)"), "{}", stderr(&o));
+    assert_eq!(table(read("report.md")), rows);
+    assert!(read("top_series1_vgm.png") == top && read("spread.png") == spread);
+    let _ = std::fs::remove_dir_all(&dir);
+}
