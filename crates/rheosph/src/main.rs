@@ -224,6 +224,9 @@ fn main() -> ExitCode {
     };
     if let Some((name, args)) = matches.subcommand() {
         if let Some(study) = registry.command_of(name) {
+            if let Err(e) = install_interrupt_handler() {
+                eprintln!("warning: {e}; Ctrl-C will stop the study without checkpoints");
+            }
             return study.run_command(args, ctx);
         }
     }

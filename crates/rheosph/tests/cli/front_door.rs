@@ -531,3 +531,75 @@ fn a_resumed_flowtable_draws_the_same_report() {
     assert!(read("top_series1_vgm.png") == top && read("spread.png") == spread);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// SIGTERM in the middle of a study: the running run writes its checkpoint, the queued one
+/// does not start, the command exits 130 saying to --resume; resumed, both runs end in
+/// exactly the time series of an uninterrupted study.
+#[test]
+fn an_interrupted_study_resumes_to_the_same_runs() {
+    use std::process::Stdio;
+    use std::time::{Duration, Instant};
+    let dir = scratch("study-signal");
+    let cmd = |out: &str, resume: bool| {
+        let mut c = bin();
+        c.current_dir(&dir).args([
+            "lflow",
+            "--quiet",
+            "--threads",
+            "1",
+            "--jobs",
+            "1",
+            "--only",
+            "series2_vgm",
+            "--only",
+            "series3_vgm",
+            "--dx",
+            "0.02",
+            "--end-time",
+            "2",
+            "--checkpoint-every",
+            "0.25",
+            "--out",
+            out,
+        ]);
+        if resume {
+            c.arg("--resume");
+        }
+        c
+    };
+    let child = cmd("cut", false)
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    let first = dir.join("cut/runs/series2_vgm/timeseries.csv");
+    let t0 = Instant::now();
+    while std::fs::read_to_string(&first).map_or(0, |t| t.lines().count()) < 3 {
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "the study did not start"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let st = Command::new("kill")
+        .arg("-TERM")
+        .arg(child.id().to_string())
+        .status()
+        .expect("kill");
+    assert!(st.success());
+    let o = child.wait_with_output().expect("wait");
+    let e = stderr(&o);
+    assert_eq!(code(&o), 130, "{e}");
+    assert!(e.contains("interrupted") && e.contains("--resume"), "{e}");
+    let o = cmd("cut", true).output().expect("resume");
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let o = cmd("whole", false).output().expect("reference");
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    for n in ["series2_vgm", "series3_vgm"] {
+        let ts = |d: &str| {
+            std::fs::read(dir.join(d).join("runs").join(n).join("timeseries.csv"))
+                .unwrap_or_else(|e| panic!("{d}/{n}: {e}"))
+        };
+        assert!(ts("cut") == ts("whole"), "{n}: the resumed series differs");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -185,7 +185,11 @@ impl FlowtableArgs {
                 }
             };
         }
-        match with_overrides(&sets, || run_flowtable(&opts)) {
+        let result = with_overrides(&sets, || run_flowtable(&opts));
+        if crate::study::folder::interrupted() {
+            return crate::study::folder::interrupted_exit("flowtable");
+        }
+        match result {
             Ok(runs) => {
                 println!("report: {}", self.out.join("report.md").display());
                 let diverged: Vec<&str> = runs

@@ -254,7 +254,11 @@ impl LflowArgs {
             eprintln!("error: {e}");
             return ExitCode::from(2);
         }
-        match with_overrides(&sets, || run_lflow(&opts)) {
+        let result = with_overrides(&sets, || run_lflow(&opts));
+        if crate::study::folder::interrupted() {
+            return crate::study::folder::interrupted_exit("lflow");
+        }
+        match result {
             Ok(_) => {
                 println!("report: {}", self.out.join("report.md").display());
                 ExitCode::SUCCESS

@@ -7,7 +7,9 @@
 //! end; checkpoints never change the steps), so that a study interrupted (Ctrl-C, a closed
 //! terminal, a crash) and run again with `--resume` goes on from where each run was: a run
 //! with a complete `summary.json` (and its final checkpoint and snapshot file) is kept, an
-//! interrupted one is resumed from its latest checkpoint, the others start.
+//! interrupted one is resumed from its latest checkpoint, the others start. Interrupted
+//! (Ctrl-C, SIGTERM), the running runs write a checkpoint and stop, the queued ones do not
+//! start, and the command exits 130.
 
 use crate::case_file::CaseFile;
 use crate::runs::{resume_case_file, run_case_file};
@@ -173,6 +175,15 @@ pub fn execute(
         checkpoint_every_s,
     };
     let mut rows = Rows(Vec::new());
+    if interrupted() && !matches!(plan, Plan::Done { .. }) {
+        return Executed {
+            result: Err(RunError::Usage(format!(
+                "{}: not started (interrupted)",
+                dir.display()
+            ))),
+            rows: Vec::new(),
+        };
+    }
     match plan {
         Plan::Done { summary, rows } => Executed {
             result: Ok(*summary),
@@ -233,6 +244,21 @@ impl ReportSnapshots {
         self.last = None;
         self
     }
+}
+
+/// Whether the study was interrupted (Ctrl-C, SIGTERM or SIGHUP, when the program installed
+/// its handler): the running runs wrote a checkpoint and stopped, the others did not start.
+pub fn interrupted() -> bool {
+    rheosph_engine::interrupt::requested()
+}
+
+/// The message and exit status (130) of an interrupted study command `command` (`lflow`).
+pub fn interrupted_exit(command: &str) -> std::process::ExitCode {
+    eprintln!(
+        "error: interrupted; the running runs wrote their checkpoints: continue with the same \
+         `rheosph {command}` options and --resume"
+    );
+    std::process::ExitCode::from(rheosph_engine::run::EXIT_INTERRUPTED as u8)
 }
 
 /// How a study run started, for its line: "" (fresh), " (resumed at T s)", " (kept from the
