@@ -1,5 +1,6 @@
 //! Tests of the `rheosph` program: the command line, exit codes, interruption and resume.
 mod cli;
 mod docs_links;
+mod front_door;
 mod outputs;
 mod robustness;
