@@ -254,8 +254,8 @@ pub fn failed_means<const D: usize>(sim: &Simulation<D>, speed_m_s: f64) -> (f64
     let f = &s.fluid;
     let (mut st, mut se, mut n) = (0.0, 0.0, 0usize);
     for i in 0..f.len() {
-        let failed =
-            f.state[i].failed || !matches!(s.rheology, crate::model::rheology::Rheology::Vgm(_));
+        // a model without a failure state counts every moving particle
+        let failed = s.rheology.failed(&f.state[i]).unwrap_or(true);
         if !failed || f.v[i].norm() <= speed_m_s {
             continue;
         }
@@ -296,7 +296,8 @@ pub struct Snapshot {
     pub tau_f_star_pa: Vec<f64>,
     /// Plastic viscosity eta_t (VGM; eta_b for Bingham) (Pa s).
     pub eta_t_pa_s: Vec<f64>,
-    /// Failed (VGM, on the Eq. 17 branch).
+    /// Failed: the model's failure state (VGM: on the Eq. 17 branch); false for models without
+    /// one.
     pub failed: Vec<bool>,
     /// Pressure (Pa), Eq. 11 (as the outputs write it).
     pub pressure_pa: Vec<f64>,
@@ -327,7 +328,7 @@ impl Snapshot {
             out.speed_m_s.push(f.v[i].norm());
             out.tau_f_star_pa.push(r.yield_stress_pa);
             out.eta_t_pa_s.push(r.eta_t_pa_s);
-            out.failed.push(f.state[i].failed);
+            out.failed.push(s.rheology.failed(&f.state[i]).unwrap_or(false));
             out.pressure_pa.push(sim.derived[i].p);
             out.volume.push(f.mass[i] / f.rho[i]);
             out.shear_stress_pa.push(r.tau_pa);

@@ -23,16 +23,18 @@
 //! [`Recorder`]: crate::io::run_output::Recorder
 //!
 //! Nothing can be forgotten: `capture` names every field of the structs it mirrors
-//! (`Fluid`, `Walls`, `Derived`, `MaterialState`, `Limits`) and `Simulation` names its own in
+//! (`Fluid`, `Walls`, `Derived`, `Limits`) and `Simulation` names its own in
 //! `Simulation::checkpointed_reference`, all without `..`, so a field added to any of them does
-//! not compile until it is stored or marked as recomputed on resume. The stored state itself is
+//! not compile until it is stored or marked as recomputed on resume. The rheology state is stored
+//! by the names of the fields the model declares (`RheologyModel::STATE`), one column each, so a
+//! checkpoint knows no model's state. The stored state itself is
 //! the serde struct [`SimState`]; resumed runs are bit-identical to uninterrupted ones
 //! (`crates/rheosph/tests/cli/robustness.rs`).
 
 use crate::base::dim::{from_slice, Tensor, Vector};
 use crate::io::atomic::write_atomic;
 use crate::io::run_output::RecorderState;
-use crate::model::rheology::MaterialState;
+use crate::model::rheology::{MaterialState, Rheology};
 use crate::particles::{Derived, Fluid, Walls};
 use crate::solver::timestep::{DtLimit, Limits};
 use crate::solver::Simulation;
@@ -42,7 +44,7 @@ use std::path::{Path, PathBuf};
 /// The first bytes of a checkpoint file.
 pub const MAGIC: &[u8; 12] = b"RHEOSPH-CKPT";
 /// The format version this build writes and reads.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 /// Folder of the checkpoints inside an output folder.
 pub const FOLDER: &str = "checkpoint";
 /// The latest checkpoint.
@@ -107,12 +109,10 @@ pub struct SimState {
     pub rho: Vec<f64>,
     /// Masses (kg).
     pub mass: Vec<f64>,
-    /// Rheology state: contact angle (rad).
-    pub theta_rad: Vec<f64>,
-    /// Rheology state: yielded in the last step.
-    pub failed: Vec<bool>,
-    /// Rheology state: has yielded once.
-    pub ever_failed: Vec<bool>,
+    /// The rheology model's name (`model = "..."`).
+    pub model: String,
+    /// The model's per-particle state, one column per field it declares (flags as 0 or 1).
+    pub state: Vec<StateColumn>,
     /// sigma_n (Pa).
     pub sigma_n: Vec<f64>,
     /// The last force evaluation's per-particle results, `8 + D^2` numbers each.
@@ -125,6 +125,15 @@ pub struct SimState {
     pub walls_x: Vec<f64>,
     /// Wall velocities (m/s).
     pub walls_v: Vec<f64>,
+}
+
+/// One named per-particle state field of the rheology model, in storage order.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StateColumn {
+    /// The field's name ([`crate::model::rheology::StateField::name`]).
+    pub name: String,
+    /// Its value per particle.
+    pub values: Vec<f64>,
 }
 
 /// A stable 64-bit FNV-1a hash.
@@ -250,14 +259,15 @@ pub fn capture<const D: usize>(
         ]);
         derived.extend(tau.iter().copied());
     }
-    let state_of = |i: usize| {
-        let MaterialState {
-            theta_rad,
-            failed,
-            ever_failed,
-        } = state[i];
-        (theta_rad, failed, ever_failed)
-    };
+    let state_columns = s
+        .rheology
+        .state_fields()
+        .iter()
+        .map(|sf| StateColumn {
+            name: sf.name.to_string(),
+            values: state.iter().map(|st| sf.get(st)).collect(),
+        })
+        .collect();
     let (x_ref, wx_ref) = sim.checkpointed_reference();
     let Limits {
         force_s,
@@ -286,9 +296,8 @@ pub fn capture<const D: usize>(
             v: flat(v),
             rho: rho.clone(),
             mass: mass.clone(),
-            theta_rad: (0..f.len()).map(|i| state_of(i).0).collect(),
-            failed: (0..f.len()).map(|i| state_of(i).1).collect(),
-            ever_failed: (0..f.len()).map(|i| state_of(i).2).collect(),
+            model: s.rheology.name().to_string(),
+            state: state_columns,
             sigma_n: sim.sigma_n.clone(),
             derived,
             x_ref: flat(x_ref),
@@ -326,9 +335,6 @@ pub fn apply<const D: usize>(ck: &Checkpoint, sim: &mut Simulation<D>) -> Result
         ("id", st.id.len()),
         ("rho", st.rho.len()),
         ("mass", st.mass.len()),
-        ("theta_rad", st.theta_rad.len()),
-        ("failed", st.failed.len()),
-        ("ever_failed", st.ever_failed.len()),
         ("sigma_n", st.sigma_n.len()),
     ];
     for (what, len) in scalars {
@@ -338,6 +344,7 @@ pub fn apply<const D: usize>(ck: &Checkpoint, sim: &mut Simulation<D>) -> Result
             ));
         }
     }
+    let state = state_of(st, &sim.setup.rheology, n)?;
     let per = DERIVED_SCALARS + D * D;
     if st.derived.len() != n * per {
         return Err(format!(
@@ -366,13 +373,7 @@ pub fn apply<const D: usize>(ck: &Checkpoint, sim: &mut Simulation<D>) -> Result
         f.v = v;
         f.rho.clone_from(&st.rho);
         f.mass.clone_from(&st.mass);
-        f.state = (0..n)
-            .map(|i| MaterialState {
-                theta_rad: st.theta_rad[i],
-                failed: st.failed[i],
-                ever_failed: st.ever_failed[i],
-            })
-            .collect();
+        f.state = state;
         let w = &mut sim.setup.walls;
         w.x = wx;
         w.v = wv;
@@ -420,6 +421,46 @@ pub fn apply<const D: usize>(ck: &Checkpoint, sim: &mut Simulation<D>) -> Result
     Ok(())
 }
 
+/// The per-particle rheology state of a checkpoint: every field the case's model declares, by
+/// name, `n` values each; a checkpoint of another model, or one missing or adding a field, is
+/// refused.
+fn state_of(
+    st: &SimState,
+    rheology: &Rheology,
+    n: usize,
+) -> Result<Vec<MaterialState>, String> {
+    if st.model != rheology.name() {
+        return Err(format!(
+            "the checkpoint is of model \"{}\", the case's material is \"{}\"",
+            st.model,
+            rheology.name()
+        ));
+    }
+    let fields = rheology.state_fields();
+    let names: Vec<&str> = st.state.iter().map(|c| c.name.as_str()).collect();
+    let declared: Vec<&str> = fields.iter().map(|f| f.name).collect();
+    if names != declared {
+        return Err(format!(
+            "state fields {names:?}, but model \"{}\" has {declared:?}",
+            rheology.name()
+        ));
+    }
+    let mut out = vec![rheology.initial_state(); n];
+    for (sf, col) in fields.iter().zip(&st.state) {
+        if col.values.len() != n {
+            return Err(format!(
+                "{}: {} values, but the case has {n} fluid particles",
+                col.name,
+                col.values.len()
+            ));
+        }
+        for (s, &v) in out.iter_mut().zip(&col.values) {
+            sf.set(s, v);
+        }
+    }
+    Ok(out)
+}
+
 /// Encodes a checkpoint into the file layout of the module documentation.
 pub fn encode(ck: &Checkpoint) -> Result<Vec<u8>, String> {
     let payload =
@@ -442,7 +483,9 @@ pub fn decode(bytes: &[u8]) -> Result<Checkpoint, String> {
     let version = u32::from_le_bytes(word(12, 16).try_into().unwrap_or([0; 4]));
     if version != FORMAT_VERSION {
         return Err(format!(
-            "checkpoint format version {version}; this build reads version {FORMAT_VERSION} only"
+            "checkpoint format version {version}; this build reads version {FORMAT_VERSION} only \
+             (the checkpoint was written by another version of rheosph: run the case again \
+             from the start, without --resume)"
         ));
     }
     let len = u64::from_le_bytes(word(16, 24).try_into().unwrap_or([0; 8])) as usize;
@@ -530,9 +573,17 @@ mod tests {
                 v: vec![-0.0, 1e-310, 5.0, 6.0],
                 rho: vec![1000.0, 1000.000000001],
                 mass: vec![0.1, 0.1],
-                theta_rad: vec![0.2, 0.3],
-                failed: vec![true, false],
-                ever_failed: vec![true, false],
+                model: "vgm".into(),
+                state: vec![
+                    StateColumn {
+                        name: "theta_rad".into(),
+                        values: vec![0.2, 0.3],
+                    },
+                    StateColumn {
+                        name: "failed".into(),
+                        values: vec![1.0, 0.0],
+                    },
+                ],
                 sigma_n: vec![0.0, 1.0],
                 derived: vec![],
                 x_ref: vec![],
@@ -569,6 +620,14 @@ mod tests {
         let mut other = bytes.clone();
         other[12] = 99;
         assert!(decode(&other).unwrap_err().contains("version"));
+        // a checkpoint of the format before named state fields (version 2) is refused, saying why
+        let mut old = bytes.clone();
+        old[12..16].copy_from_slice(&2u32.to_le_bytes());
+        let e = decode(&old).unwrap_err();
+        assert!(
+            e.contains("format version 2; this build reads version 3 only") && e.contains("--resume"),
+            "{e}"
+        );
         assert!(decode(b"hello")
             .unwrap_err()
             .contains("not a rheosph checkpoint"));

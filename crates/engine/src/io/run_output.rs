@@ -9,7 +9,7 @@ use crate::measure::{
     bulk, failed_means, flow_distance_with, front_with, interpolate, neighbour_counts, FlowMeasure,
     FlowOrigin, FlowStop,
 };
-use crate::model::rheology::Rheology;
+use crate::model::rheology::{Rheology, StateField};
 use crate::solver::Simulation;
 use std::fmt::Write as _;
 use std::io;
@@ -102,18 +102,18 @@ pub fn timeseries_header(dimension: usize) -> String {
 
 /// Which of the model-dependent particle fields a material model has, so that a snapshot
 /// carries no field that is zero by construction: `sigma_n` where the rheology uses it (VGM),
-/// `tau_f_star` where it has a yield stress (Bingham, Herschel-Bulkley, VGM), `theta` and
-/// `failed` for the VGM's state. The other fields (`velocity`, `pressure`, `density`,
-/// `gamma_dot`, `viscosity`, `tau`, `eta_t`, `id`) are written for every model, and every field
-/// keeps its name and its place in the order.
+/// `tau_f_star` where it has a yield stress (Bingham, Herschel-Bulkley, VGM), and the model's
+/// state fields that have a VTU name (the VGM's `theta` and `failed`), after `eta_t`. The other
+/// fields (`velocity`, `pressure`, `density`, `gamma_dot`, `viscosity`, `tau`, `eta_t`, `id`) are
+/// written for every model, and every field keeps its name and its place in the order.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ModelFields {
     /// `sigma_n`.
     pub sigma_n: bool,
     /// `tau_f_star`.
     pub yield_stress: bool,
-    /// `theta` and `failed`.
-    pub vgm_state: bool,
+    /// The model's state fields.
+    pub state: &'static [StateField],
 }
 
 impl ModelFields {
@@ -121,8 +121,8 @@ impl ModelFields {
     pub fn of(rheology: &Rheology) -> Self {
         Self {
             sigma_n: rheology.uses_sigma_n(),
-            yield_stress: !matches!(rheology, Rheology::Newtonian(_)),
-            vgm_state: matches!(rheology, Rheology::Vgm(_)),
+            yield_stress: rheology.has_yield_stress(),
+            state: rheology.state_fields(),
         }
     }
 
@@ -138,11 +138,12 @@ impl ModelFields {
             ("sigma_n", self.sigma_n),
             ("tau_f_star", self.yield_stress),
             ("eta_t", true),
-            ("theta", self.vgm_state),
-            ("failed", self.vgm_state),
-            ("id", true),
         ];
-        on.into_iter().filter_map(|(n, b)| b.then_some(n)).collect()
+        let mut names: Vec<&'static str> =
+            on.into_iter().filter_map(|(n, b)| b.then_some(n)).collect();
+        names.extend(self.state.iter().filter_map(|f| f.vtu_name));
+        names.push("id");
+        names
     }
 }
 
@@ -520,8 +521,6 @@ impl Recorder {
         let mut tau = Vec::with_capacity(f.len());
         let mut yield_stress = Vec::with_capacity(f.len());
         let mut eta_t = Vec::with_capacity(f.len());
-        let mut theta = Vec::with_capacity(f.len());
-        let mut failed = Vec::with_capacity(f.len());
         for i in 0..f.len() {
             let r = s
                 .rheology
@@ -529,10 +528,30 @@ impl Recorder {
             tau.push(r.tau_pa);
             yield_stress.push(r.yield_stress_pa);
             eta_t.push(r.eta_t_pa_s);
-            theta.push(f.state[i].theta_rad);
-            failed.push(f.state[i].failed as i32);
         }
-        let names = ModelFields::of(&s.rheology).names();
+        let model = ModelFields::of(&s.rheology);
+        let names = model.names();
+        // The model's state fields with a VTU name: reals as Float64, flags as Int32.
+        let written: Vec<(&'static str, &StateField)> = model
+            .state
+            .iter()
+            .filter_map(|sf| sf.vtu_name.map(|n| (n, sf)))
+            .collect();
+        let reals: Vec<Vec<f64>> = written
+            .iter()
+            .map(|(_, sf)| f.state.iter().map(|st| sf.get(st)).collect())
+            .collect();
+        let flags: Vec<Vec<i32>> = written
+            .iter()
+            .map(|(_, sf)| f.state.iter().map(|st| sf.get(st) as i32).collect())
+            .collect();
+        let state_fields = written.iter().enumerate().map(|(k, (n, sf))| {
+            if sf.is_flag() {
+                Field::int(n, &flags[k])
+            } else {
+                Field::scalar(n, &reals[k])
+            }
+        });
         let fields: Vec<Field<'_>> = [
             Field::vector("velocity", &vel),
             Field::scalar("pressure", &p),
@@ -543,11 +562,10 @@ impl Recorder {
             Field::scalar("sigma_n", &sim.sigma_n),
             Field::scalar("tau_f_star", &yield_stress),
             Field::scalar("eta_t", &eta_t),
-            Field::scalar("theta", &theta),
-            Field::int("failed", &failed),
-            Field::int("id", &id),
         ]
         .into_iter()
+        .chain(state_fields)
+        .chain([Field::int("id", &id)])
         .filter(|f| names.contains(&f.name))
         .collect();
         let rel = format!("particles/particles_{tag}.vtu");

@@ -25,6 +25,12 @@ pub(crate) struct Problems {
 }
 
 impl Problems {
+    /// A typed problem, `key `PREFIX.KEY` = VALUE: ALLOWED` (or `: missing; ...`).
+    pub(crate) fn param(&mut self, prefix: &str, e: &crate::model::rheology::ParamError) {
+        let text = e.to_string();
+        let rest = text.strip_prefix(e.key.as_str()).unwrap_or(&text);
+        self.list.push(format!("key `{prefix}{}`{rest}", e.key));
+    }
     pub(crate) fn push(&mut self, key: &str, msg: impl AsRef<str>) {
         self.list.push(format!("key `{key}` {}", msg.as_ref()));
     }

@@ -14,7 +14,7 @@ use crate::base::kernel::CubicSpline;
 use crate::case::{axis_index, Case, CaseError};
 use crate::forces::artificial_pressure::ArtificialPressure;
 use crate::model::eos::Tait;
-use crate::model::rheology::{Rheology, SlipPreset};
+use crate::model::rheology::Rheology;
 use crate::model::walls::motion::Motion;
 use crate::model::walls::repulsive::Repulsive;
 use crate::model::walls::{build_walls_in, WallCondition};
@@ -50,8 +50,9 @@ pub struct Setup<const D: usize> {
     pub eos: Tait,
     /// The material.
     pub rheology: Rheology,
-    /// Slip parameters of the material preset, if any.
-    pub slip_preset: Option<SlipPreset>,
+    /// The material's own slip law (its `[material]` slip keys or preset), the condition of the
+    /// `murata-material` walls; None: the material gives none.
+    pub material_slip: Option<WallCondition>,
     /// Body force (m/s^2).
     pub gravity: Vector<D>,
     /// Simulation box.
@@ -99,39 +100,13 @@ impl<const D: usize> Setup<D> {
         let sph = &case.sph;
         let rep = &sph.repulsive;
         let gravity = problems.vector::<D>("gravity_m_s2", &case.gravity_m_s2, "m/s^2");
-        let flow_axis = axis_index(&case.flow_axis, D);
-        if flow_axis.is_none() {
-            problems.push(
-                "flow_axis",
-                format!(
-                    "= {:?}: must be one of x, y{}",
-                    case.flow_axis,
-                    if D == 3 { ", z" } else { "" }
-                ),
-            );
-        }
+        let flow_axis = flow_axis_of::<D>(case, &mut problems);
         let lattice_origin = match &case.lattice_origin_m {
             Some(v) => problems.vector::<D>("lattice_origin_m", v, "m"),
             None => Some(Vector::<D>::zeros()),
         };
-        let material = case.material.build();
-        let (rheology, rho0, slip_preset) = match material {
-            Ok(m) => (Some(m.0), m.1, m.2),
-            Err(errs) => {
-                for e in errs {
-                    // "material.KEY = VALUE: ..." -> "key `material.KEY` = VALUE: ...".
-                    let text = e.to_string();
-                    let text = text.trim_start_matches("material.");
-                    let (key, rest) = match text.find([' ', ':']) {
-                        Some(k) => text.split_at(k),
-                        None => (text, ""),
-                    };
-                    problems.list.push(format!("key `material.{key}`{rest}"));
-                }
-                (None, 1000.0, None)
-            }
-        };
-        // sigma_n modes that need the material (stress_state::SigmaNMode::check).
+        let (rheology, rho0, material_slip) = material_of(case, &mut problems);
+        // sigma_n modes that need the material (SigmaNMode::check).
         if let Some(msg) = rheology.as_ref().and_then(|r| sph.sigma_n.check(r)) {
             problems.push("sph.sigma_n", msg);
         }
@@ -151,43 +126,8 @@ impl<const D: usize> Setup<D> {
         } else {
             Vector::<D>::zeros()
         };
-        let fluid_height_m = blocks
-            .iter()
-            .map(|(lo, hi, _, _)| (lo, hi))
-            .chain(shape_fills.iter().map(|s| (&s.lo, &s.hi)))
-            .map(|(lo, hi)| {
-                if gnorm > 0.0 {
-                    ((hi - lo).abs()).dot(&up.abs())
-                } else {
-                    0.0
-                }
-            })
-            .fold(0.0, f64::max);
-        let u = sph.expected_speed_m_s.unwrap_or(0.0);
-        if let Some(u) = sph.expected_speed_m_s {
-            problems.range("sph.expected_speed_m_s", u, u >= 0.0, ">= 0 m/s");
-        }
-        let c0 = match sph.sound_speed_m_s {
-            Some(c) => {
-                problems.range("sph.sound_speed_m_s", c, c > 0.0, "> 0 m/s");
-                c
-            }
-            None => {
-                let c = 10.0 * u.max((2.0 * gnorm * fluid_height_m).sqrt());
-                if c.is_nan() || c <= 0.0 {
-                    problems.push(
-                        "sph.sound_speed_m_s",
-                        "is missing and cannot be derived (no gravity head and no sph.expected_speed_m_s): give one of them",
-                    );
-                }
-                c
-            }
-        };
-        let rep_d = rep.d_m2_s2.unwrap_or_else(|| {
-            (5.0 * gnorm * fluid_height_m)
-                .max(u * u)
-                .max((0.1 * c0).powi(2))
-        });
+        let fluid_height_m = fluid_height::<D>(&blocks, &shape_fills, &up, gnorm);
+        let (c0, rep_d) = sound_speed_and_repulsion(case, gnorm, fluid_height_m, &mut problems);
         // Walls.
         let h = case.h_over_dx * dx;
         let default_layers = case
@@ -195,7 +135,7 @@ impl<const D: usize> Setup<D> {
             .wall_layers
             .unwrap_or(((2.0 * h / dx) - 1e-9).ceil() as usize);
         let (wall_conditions, wall_motion) =
-            wall_conditions_and_motion::<D>(case, file, slip_preset, &mut problems);
+            wall_conditions_and_motion::<D>(case, file, material_slip, &mut problems);
         let walls = wall_particles::<D>(
             case,
             dx,
@@ -241,25 +181,7 @@ impl<const D: usize> Setup<D> {
         }
         // Domain.
         let domain = domain_of::<D>(case, &fluid, &walls, &wall_motion, h, &mut problems);
-        if case.domain.is_some() {
-            for (k, m) in checks::blocks_inside_domain::<D>(&block_boxes, &domain) {
-                problems.push(&k, m);
-            }
-        }
-        if let Some((k, m)) = checks::grid_memory::<D>(case, &domain) {
-            problems.push(&k, m);
-        } else if let Some((k, m)) = checks::overlap::<D>(case, &fluid, &walls, &domain, dx) {
-            problems.push(&k, m);
-        }
-        for (i, x) in fluid.x.iter().enumerate() {
-            if !domain.contains(x) {
-                problems.push(
-                    "fluid",
-                    format!("particle {i} at {:?} lies outside the domain", x.as_slice()),
-                );
-                break;
-            }
-        }
+        check_domain::<D>(case, &block_boxes, &fluid, &walls, &domain, &mut problems);
         let probes = probes::<D>(case, &mut problems);
         if !problems.list.is_empty() {
             return Err(CaseError {
@@ -282,7 +204,7 @@ impl<const D: usize> Setup<D> {
             artificial_pressure,
             eos,
             rheology,
-            slip_preset,
+            material_slip,
             gravity: g,
             domain,
             fluid,
@@ -303,6 +225,111 @@ impl<const D: usize> Setup<D> {
 }
 
 pub mod checks;
+
+/// The index of `flow_axis` (x, y or z in 3D); a problem and None otherwise.
+fn flow_axis_of<const D: usize>(case: &Case, problems: &mut Problems) -> Option<usize> {
+    let flow_axis = axis_index(&case.flow_axis, D);
+    if flow_axis.is_none() {
+        problems.push(
+            "flow_axis",
+            format!(
+                "= {:?}: must be one of x, y{}",
+                case.flow_axis,
+                if D == 3 { ", z" } else { "" }
+            ),
+        );
+    }
+    flow_axis
+}
+
+/// The largest height (m) of a fluid block or shape along `up` (0 without gravity).
+fn fluid_height<const D: usize>(
+    blocks: &[Block<D>],
+    shape_fills: &[ShapeFill<D>],
+    up: &Vector<D>,
+    gnorm: f64,
+) -> f64 {
+    blocks
+        .iter()
+        .map(|(lo, hi, _, _)| (lo, hi))
+        .chain(shape_fills.iter().map(|s| (&s.lo, &s.hi)))
+        .map(|(lo, hi)| {
+            if gnorm > 0.0 {
+                ((hi - lo).abs()).dot(&up.abs())
+            } else {
+                0.0
+            }
+        })
+        .fold(0.0, f64::max)
+}
+
+/// The sound speed c0 (m/s), given or `10 max(u, sqrt(2 g H))`, and the repulsive strength D
+/// (m^2/s^2), given or `max(5 g H, u^2, (c0/10)^2)`.
+fn sound_speed_and_repulsion(
+    case: &Case,
+    gnorm: f64,
+    fluid_height_m: f64,
+    problems: &mut Problems,
+) -> (f64, f64) {
+    let sph = &case.sph;
+    let u = sph.expected_speed_m_s.unwrap_or(0.0);
+    if let Some(u) = sph.expected_speed_m_s {
+        problems.range("sph.expected_speed_m_s", u, u >= 0.0, ">= 0 m/s");
+    }
+    let c0 = match sph.sound_speed_m_s {
+        Some(c) => {
+            problems.range("sph.sound_speed_m_s", c, c > 0.0, "> 0 m/s");
+            c
+        }
+        None => {
+            let c = 10.0 * u.max((2.0 * gnorm * fluid_height_m).sqrt());
+            if c.is_nan() || c <= 0.0 {
+                problems.push(
+                    "sph.sound_speed_m_s",
+                    "is missing and cannot be derived (no gravity head and no sph.expected_speed_m_s): give one of them",
+                );
+            }
+            c
+        }
+    };
+    let rep_d = sph.repulsive.d_m2_s2.unwrap_or_else(|| {
+        (5.0 * gnorm * fluid_height_m)
+            .max(u * u)
+            .max((0.1 * c0).powi(2))
+    });
+    (c0, rep_d)
+}
+
+/// The checks of the particles against the domain: blocks inside a given domain, the cell
+/// grid's memory, overlaps of fluid and walls, and every fluid particle inside.
+fn check_domain<const D: usize>(
+    case: &Case,
+    block_boxes: &[(usize, Vector<D>, Vector<D>)],
+    fluid: &Fluid<D>,
+    walls: &Walls<D>,
+    domain: &Domain<D>,
+    problems: &mut Problems,
+) {
+    if case.domain.is_some() {
+        for (k, m) in checks::blocks_inside_domain::<D>(block_boxes, domain) {
+            problems.push(&k, m);
+        }
+    }
+    if let Some((k, m)) = checks::grid_memory::<D>(case, domain) {
+        problems.push(&k, m);
+    } else if let Some((k, m)) = checks::overlap::<D>(case, fluid, walls, domain, case.dx_m) {
+        problems.push(&k, m);
+    }
+    for (i, x) in fluid.x.iter().enumerate() {
+        if !domain.contains(x) {
+            problems.push(
+                "fluid",
+                format!("particle {i} at {:?} lies outside the domain", x.as_slice()),
+            );
+            break;
+        }
+    }
+}
 
 /// The simulation box: `[domain]` as given, or the bounding box of the fluid and the walls
 /// (over the whole travel of moving walls) enlarged by a quarter of its size plus 4 h.
@@ -619,23 +646,40 @@ fn fluid_blocks<const D: usize>(
     (blocks, block_boxes)
 }
 
+/// The material's model, density (kg/m^3) and slip law; its problems go to `problems` (then
+/// no model, and 1000 kg/m^3 so that the other checks still run).
+fn material_of(
+    case: &Case,
+    problems: &mut Problems,
+) -> (Option<Rheology>, f64, Option<WallCondition>) {
+    match case.material.build() {
+        Ok((rheology, rho0, slip)) => (Some(rheology), rho0, slip),
+        Err(errs) => {
+            for e in &errs {
+                problems.param("", e);
+            }
+            (None, 1000.0, None)
+        }
+    }
+}
+
 /// The tangential condition and the motion of every `[[walls]]` entry (`murata-material`
-/// resolved from the material's slip preset).
+/// resolved to the material's slip law).
 fn wall_conditions_and_motion<const D: usize>(
     case: &Case,
     file: &Path,
-    slip_preset: Option<SlipPreset>,
+    material_slip: Option<WallCondition>,
     problems: &mut Problems,
 ) -> (Vec<WallCondition>, Vec<Option<Motion<D>>>) {
     let mut wall_conditions = Vec::new();
     let mut wall_motion = Vec::new();
     for (k, w) in case.walls.iter().enumerate() {
-        if let Err((key, msg)) = w.condition.validate() {
-            problems.push(&format!("walls[{k}].{key}"), format!("= {msg}"));
+        if let Err(e) = w.condition.validate() {
+            problems.param(&format!("walls[{k}]."), &e);
         }
         let condition = match w.condition {
-            WallCondition::MurataMaterial => match slip_preset {
-                Some(sp) => sp.condition(),
+            WallCondition::MurataMaterial => match material_slip {
+                Some(c) => c,
                 None => {
                     problems.push(
                         &format!("walls[{k}].condition"),

@@ -109,12 +109,12 @@ fn table2_needs_a_reference_sigma_n() {
     let mut case = column("table2");
     case.material.preset = None;
     case.material.density_kg_m3 = Some(2201.6);
-    case.material.gamma_dot_f_s = Some(0.2);
-    case.material.eta_pa_s = Some(772.0);
-    case.material.c_w1_pa = Some(400.0);
-    case.material.phi_rad = Some(0.157);
-    case.material.theta_f_rad = Some(0.284);
-    case.material.kappa = Some(2.2);
+    case.material.set("gamma_dot_f_s", 0.2);
+    case.material.set("eta_pa_s", 772.0);
+    case.material.set("c_w1_pa", 400.0);
+    case.material.set("phi_rad", 0.157);
+    case.material.set("theta_f_rad", 0.284);
+    case.material.set("kappa", 2.2);
     let e = build::<2>(&case, Path::new("column.toml"))
         .err()
         .expect("refused")

@@ -184,17 +184,17 @@ impl Combo {
         if let Some(t) = self.tension {
             c.sph.tension = t;
         }
-        c.material.slip_law = Some(self.slip_law);
+        c.material.slip.slip_law = Some(self.slip_law);
         if c.material.model == Some(ModelKind::Vgm) {
             c.sph.sigma_n = self.sigma_n;
-            c.material.failure_sigma_n = Some(self.failure_sigma_n);
+            c.material.set_value("failure_sigma_n", &self.failure_sigma_n);
             match self.unloading {
                 UnloadingReading::PreFailureLine => {}
                 UnloadingReading::RegularisedPlug => {
-                    c.material.unloading = Some(Unloading::RegularisedPlug)
+                    c.material.set_value("unloading", &Unloading::RegularisedPlug)
                 }
                 UnloadingReading::StressSwitch => {
-                    c.material.failure_switch = Some(FailureSwitch::Stress)
+                    c.material.set_value("failure_switch", &FailureSwitch::Stress)
                 }
             }
         }

@@ -60,7 +60,7 @@ fn estimate_follows_the_implicit_step_rule_on_the_lflow() {
             "material.slip_law=\"pa-s-per-m\"",
             "sph.density_diffusion=0",
         ],
-        |cf| cf.case.material.slip_layer_m = None,
+        |cf| cf.case.material.slip.slip_layer_m = None,
     );
 }
 

@@ -409,7 +409,7 @@ fn bingham_arrest_implicit_matches_explicit() {
     let mut case = load("arrest_bingham_2d.toml");
     case.sph.scheme = Scheme::ExplicitWcsph;
     case.sph.implicit.pressure = PressureScheme::Explicit;
-    case.material.beta_s = Some(10.0);
+    case.material.set("beta_s", 10.0);
     case.dx_m = 0.005;
     case.end_time_s = 2.0;
     case.output_interval_s = 0.1;

@@ -167,7 +167,7 @@ fn viscous_collapse_implicit_pressure_matches_explicit() {
 fn pressure_solve_satisfies_its_equation() {
     for theta in [1.0, 0.5] {
         let mut case = implicit_pressure(collapse());
-        case.material.mu_pa_s = Some(1e-6);
+        case.material.set("mu_pa_s", 1e-6);
         case.sph.implicit.pressure_tolerance = 1e-8;
         case.sph.implicit.pressure_theta = theta;
         let mut sim: Simulation<2> =

@@ -298,13 +298,13 @@ fn explore_arrest() {
     let mut case = load("arrest_bingham_2d.toml");
     case.dx_m = 0.005;
     if let Ok(v) = std::env::var("ETA_B") {
-        case.material.eta_b_pa_s = Some(v.parse().unwrap());
+        case.material.set("eta_b_pa_s", v.parse::<f64>().unwrap());
     }
     if let Ok(v) = std::env::var("BETA") {
-        case.material.beta_s = Some(v.parse().unwrap());
+        case.material.set("beta_s", v.parse::<f64>().unwrap());
     }
     if let Ok(v) = std::env::var("TAU0") {
-        case.material.tau0_pa = Some(v.parse().unwrap());
+        case.material.set("tau0_pa", v.parse::<f64>().unwrap());
     }
     if let Ok(v) = std::env::var("SHIFT") {
         case.sph.shifting = v.parse().unwrap();
@@ -415,7 +415,7 @@ fn bingham_film_with_harmonic_pair_viscosity() {
 fn shuffled_newtonian_film_needs_shifting() {
     let mut case = load("bingham_film_2d.toml");
     case.dx_m = 0.00125;
-    case.material.tau0_pa = Some(0.0);
+    case.material.set("tau0_pa", 0.0);
     let exact = 1000.0 * 0.75 * 0.02 * 0.02 / (2.0 * 2.0);
     case.sph.shifting = 2.0;
     let r = rheosph_studies::validation::rheology_cases::bingham_film_shuffled(&case, 0.2)
@@ -456,10 +456,10 @@ fn explore_bingham_film() {
         case.end_time_s = v.parse().expect("END");
     }
     if let Ok(v) = std::env::var("BETA") {
-        case.material.beta_s = Some(v.parse().expect("BETA"));
+        case.material.set("beta_s", v.parse::<f64>().expect("BETA"));
     }
     if let Ok(v) = std::env::var("TAU0") {
-        case.material.tau0_pa = Some(v.parse().expect("TAU0"));
+        case.material.set("tau0_pa", v.parse::<f64>().expect("TAU0"));
     }
     if std::env::var("LAPL").is_ok() {
         case.sph.viscous_operator = rheosph_engine::forces::ViscousOperator::Laplacian;

@@ -18,10 +18,10 @@ fn run(name: &str, dx: Option<f64>, end: Option<f64>, verbose: bool) -> Deposit 
     let mut case = load(name);
     if verbose {
         if let Some(v) = env_f64("ETA_B") {
-            case.material.eta_b_pa_s = Some(v);
+            case.material.set("eta_b_pa_s", v);
         }
         if let Some(v) = env_f64("BETA") {
-            case.material.beta_s = Some(v);
+            case.material.set("beta_s", v);
         }
         if let Some(v) = env_f64("DD") {
             case.sph.density_diffusion = v;
@@ -208,7 +208,7 @@ fn slump_quarter_matches_full() {
     let dx = 5e-3;
     let mut case = load("slump_pashias_3d.toml");
     case.dx_m = dx;
-    case.material.eta_b_pa_s = Some(2.0);
+    case.material.set("eta_b_pa_s", 2.0);
     case.output.vtk = false;
     let settle = |case: &rheosph_engine::case::Case| {
         release(

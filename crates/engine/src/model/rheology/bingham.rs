@@ -19,7 +19,9 @@
 //! eta_max = 7103 Pa*s, close to the VGM pre-failure slope 7692 Pa*s (Eq. 19), so both models then
 //! run at about the same dt.
 
-use super::{check_ge0, check_gt0, result, ParamError, Response};
+use super::{check_ge0, check_gt0, result, KeyReader, MaterialState, ParamError, Response, RheologyModel};
+use super::SeriesData;
+use serde::{Deserialize, Serialize};
 
 /// Papanastasiou-regularized Bingham fluid (Eq. 15).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -45,15 +47,61 @@ pub fn papanastasiou_factor(beta_s: f64, gamma_dot: f64) -> f64 {
     }
 }
 
-impl Bingham {
+/// The `[material]` keys of `model = "bingham"`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BinghamConfig {
+    pub tau0_pa: Option<f64>,
+    pub eta_b_pa_s: Option<f64>,
+    pub beta_s: Option<f64>,
+}
+
+/// What `beta_s` should be, for "missing" messages (Bingham and Herschel-Bulkley).
+pub(crate) const BETA_EXPECTED: &str =
+    "a number > 0 (s), the Eq. 15 regularization (no preset gives it)";
+
+impl RheologyModel for Bingham {
+    const NAME: &'static str = "bingham";
+    const KEYS: &'static [&'static str] = &["tau0_pa", "eta_b_pa_s", "beta_s"];
+    type Config = BinghamConfig;
+
+    /// tau0 and eta_b from the keys or Table 2; beta always from the keys.
+    fn from_config(c: &BinghamConfig, preset: Option<&SeriesData>, keys: &mut KeyReader) -> Self {
+        Bingham {
+            tau0_pa: keys.required(
+                "tau0_pa",
+                c.tau0_pa.or(preset.map(|p| p.tau0_pa)),
+                "a number >= 0 (Pa), or a preset",
+            ),
+            eta_b_pa_s: keys.required(
+                "eta_b_pa_s",
+                c.eta_b_pa_s.or(preset.map(|p| p.eta_b_pa_s)),
+                "a number > 0 (Pa*s), or a preset",
+            ),
+            beta_s: keys.required("beta_s", c.beta_s, BETA_EXPECTED),
+        }
+    }
+
     /// Refuses tau0 < 0, eta_b <= 0, beta <= 0 and non-finite values.
-    pub fn validate(&self) -> Result<(), Vec<ParamError>> {
+    fn validate(&self) -> Result<(), Vec<ParamError>> {
         let mut errs = Vec::new();
         check_ge0(&mut errs, "material.tau0_pa", self.tau0_pa);
         check_gt0(&mut errs, "material.eta_b_pa_s", self.eta_b_pa_s);
         check_gt0(&mut errs, "material.beta_s", self.beta_s);
         result(errs)
     }
+
+    #[inline]
+    fn response(&self, gamma_dot: f64, _sigma_n_pa: f64, _state: &MaterialState) -> Response {
+        Bingham::response(self, gamma_dot)
+    }
+
+    fn max_viscosity(&self, _sigma_n_max_pa: f64) -> f64 {
+        Bingham::max_viscosity(self)
+    }
+}
+
+impl Bingham {
 
     /// Eq. 15. `yielded` is `tau > tau0` (the stress exceeds the Bingham yield stress of Eq. 13; the
     /// regularized law itself has no sharp switch), `yield_stress_pa` = tau0, `eta_t_pa_s` = eta_b.

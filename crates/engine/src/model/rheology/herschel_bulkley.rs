@@ -17,7 +17,10 @@
 //! [`crate::model::rheology::bingham`] for the choice of beta.
 
 use super::bingham::papanastasiou_factor;
-use super::{check_ge0, check_gt0, result, ParamError, Response};
+use super::bingham::BETA_EXPECTED;
+use super::{check_ge0, check_gt0, result, KeyReader, MaterialState, ParamError, Response, RheologyModel};
+use super::SeriesData;
+use serde::{Deserialize, Serialize};
 
 /// Default `gamma_dot_min_s` (1/s) when a case file gives none.
 pub const DEFAULT_GAMMA_DOT_MIN_S: f64 = 1e-3;
@@ -37,9 +40,44 @@ pub struct HerschelBulkley {
     pub gamma_dot_min_s: f64,
 }
 
-impl HerschelBulkley {
+/// The `[material]` keys of `model = "herschel-bulkley"`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HerschelBulkleyConfig {
+    pub tau0_pa: Option<f64>,
+    pub k_pa_sn: Option<f64>,
+    pub n: Option<f64>,
+    pub beta_s: Option<f64>,
+    pub gamma_dot_min_s: Option<f64>,
+}
+
+impl RheologyModel for HerschelBulkley {
+    const NAME: &'static str = "herschel-bulkley";
+    const KEYS: &'static [&'static str] = &["tau0_pa", "k_pa_sn", "n", "beta_s", "gamma_dot_min_s"];
+    type Config = HerschelBulkleyConfig;
+
+    /// With a preset, tau0 is Table 2's Bingham tau0; `gamma_dot_min_s` defaults to
+    /// [`DEFAULT_GAMMA_DOT_MIN_S`].
+    fn from_config(
+        c: &HerschelBulkleyConfig,
+        preset: Option<&SeriesData>,
+        keys: &mut KeyReader,
+    ) -> Self {
+        HerschelBulkley {
+            tau0_pa: keys.required(
+                "tau0_pa",
+                c.tau0_pa.or(preset.map(|p| p.tau0_pa)),
+                "a number >= 0 (Pa), or a preset",
+            ),
+            k_pa_sn: keys.required("k_pa_sn", c.k_pa_sn, "a number > 0 (Pa*s^n)"),
+            n: keys.required("n", c.n, "a number in (0, 2]"),
+            beta_s: keys.required("beta_s", c.beta_s, BETA_EXPECTED),
+            gamma_dot_min_s: c.gamma_dot_min_s.unwrap_or(DEFAULT_GAMMA_DOT_MIN_S),
+        }
+    }
+
     /// Refuses tau0 < 0, K <= 0, n outside (0, 2], beta <= 0, gamma_dot_min <= 0, non-finite values.
-    pub fn validate(&self) -> Result<(), Vec<ParamError>> {
+    fn validate(&self) -> Result<(), Vec<ParamError>> {
         let mut errs = Vec::new();
         check_ge0(&mut errs, "material.tau0_pa", self.tau0_pa);
         check_gt0(&mut errs, "material.k_pa_sn", self.k_pa_sn);
@@ -51,6 +89,18 @@ impl HerschelBulkley {
         result(errs)
     }
 
+
+    #[inline]
+    fn response(&self, gamma_dot: f64, _sigma_n_pa: f64, _state: &MaterialState) -> Response {
+        HerschelBulkley::response(self, gamma_dot)
+    }
+
+    fn max_viscosity(&self, _sigma_n_max_pa: f64) -> f64 {
+        HerschelBulkley::max_viscosity(self)
+    }
+}
+
+impl HerschelBulkley {
     /// `eta_t_pa_s` is the power-law viscosity `K gd_eff^(n-1)`; `yielded` is `tau > tau0`.
     #[inline]
     pub fn response(&self, gamma_dot: f64) -> Response {

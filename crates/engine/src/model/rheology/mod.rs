@@ -5,43 +5,37 @@
 //!
 //! # Contract with the SPH engine
 //! Per particle and step the engine computes the strain-rate invariant `gamma_dot` of Eq. 14 (1/s,
-//! `>= 0`), a normal stress `sigma_n_pa` (Pa, `>= 0`; only VGM reads it, negative values are treated as
-//! 0, i.e. no frictional strength in tension) and the step `dt_s`. It then calls
-//! [`Rheology::response`] (pure, no allocation) and uses the apparent viscosity
-//! `eta_app = tau / gamma_dot` ([`Response::viscosity_pa_s`]) in the deviatoric stress
-//! `tau_ij = 2 eta_app D_ij`. Once a step is accepted it calls [`Rheology::advance`] on the particle's
-//! [`MaterialState`] (only VGM has state: the failure flag and the contact angle theta of Eq. 17/26).
+//! `>= 0`), a normal stress `sigma_n_pa` (Pa, `>= 0`; only models with
+//! [`RheologyModel::USES_SIGMA_N`] read it, negative values are treated as 0, i.e. no frictional
+//! strength in tension) and the step `dt_s`. It then calls [`Rheology::response`] (pure, no
+//! allocation) and uses the apparent viscosity `eta_app = tau / gamma_dot`
+//! ([`Response::viscosity_pa_s`]) in the deviatoric stress `tau_ij = 2 eta_app D_ij`. Once a step is
+//! accepted it calls [`Rheology::advance`] on the particle's [`MaterialState`], whose named fields
+//! the model declares ([`RheologyModel::STATE`]; the VGM: its contact angle and failure flags).
 //! [`Rheology::max_viscosity`] bounds `eta_app` from above for the explicit viscous time-step limit
 //! (`dt <= 0.125 h^2 rho / eta_max`, validation.md section 1).
+//!
+//! # One file and one line per model
+//! A model is a type implementing [`RheologyModel`] in its own file of this folder, registered by
+//! one line of the [`register_models!`] list below; the list generates the [`Rheology`] enum (static
+//! dispatch, one `match` per call), the [`ModelKind`] of `model = "..."` and the routing of the
+//! `[material]` keys to the model's own typed config ([`RheologyModel::Config`]).
 //!
 //! Case files give a `[material]` table, read into [`MaterialConfig`] and turned into a model by
 //! [`MaterialConfig::build`], which resolves the Table 1/Table 2 presets ([`Preset`]) and reports
 //! every missing or bad parameter at once as [`ParamError`]s.
 
-pub mod bingham;
-pub mod herschel_bulkley;
-pub mod newtonian;
+pub mod config;
 pub mod presets;
-pub mod vgm;
+pub mod state;
 
-pub use bingham::Bingham;
-pub use herschel_bulkley::HerschelBulkley;
-pub use newtonian::Newtonian;
-pub use presets::{MaterialConfig, ModelKind, Preset, SeriesData, SlipPreset};
-pub use vgm::Vgm;
+pub use config::{KeyReader, MaterialConfig, ParamValue};
+pub use presets::{Preset, SeriesData};
+pub use state::{MaterialState, StateField, StateSlot};
 
+use serde::de::DeserializeOwned;
+use serde::Serialize;
 use std::fmt;
-
-/// Per-particle material state carried from step to step (only VGM uses it).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct MaterialState {
-    /// Current mean particle contact angle theta (rad); theta_f until the particle first fails.
-    pub theta_rad: f64,
-    /// The particle was on the yielded (Eq. 17) branch in the last accepted step.
-    pub failed: bool,
-    /// The particle has failed at least once; from then on theta decays with its shear strain.
-    pub ever_failed: bool,
-}
 
 /// What a model says at one particle.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
@@ -58,92 +52,264 @@ pub struct Response {
     pub yielded: bool,
 }
 
-/// A rheological model, as chosen by the case file.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Rheology {
-    Newtonian(Newtonian),
-    Bingham(Bingham),
-    HerschelBulkley(HerschelBulkley),
-    Vgm(Vgm),
+/// A rheology model: its case-file name, its own `[material]` keys and their typed config, its
+/// stress response, its per-particle state and how that state advances over an accepted step.
+///
+/// The engine calls it through [`Rheology`] (an enum over the registered models, so the per-particle
+/// calls are a `match`, never a virtual call). Errors are keyed as in the case file
+/// (`material.<key>`).
+pub trait RheologyModel: Clone + fmt::Debug + PartialEq + Sized {
+    /// The case-file name, `model = "<NAME>"`.
+    const NAME: &'static str;
+    /// The model's own `[material]` keys (besides `density_kg_m3`, `preset` and the slip keys), in
+    /// the order of docs/case-format.md. Each is a field of [`RheologyModel::Config`].
+    const KEYS: &'static [&'static str];
+    /// The named per-particle state fields (empty: no state). Checkpoints store them by name,
+    /// snapshots write those with a [`StateField::vtu_name`].
+    const STATE: &'static [StateField] = &[];
+    /// Whether [`RheologyModel::response`] reads sigma_n (the engine computes it only then).
+    const USES_SIGMA_N: bool = false;
+    /// Whether the model has a yield stress (snapshots then write `tau_f_star`).
+    const HAS_YIELD_STRESS: bool = true;
+    /// The model's keys as the case file gives them (every field optional, unknown keys refused).
+    type Config: Serialize + DeserializeOwned + Default + fmt::Debug;
+
+    /// The model from its keys and an optional Table 1/2 row (`preset`): a missing required key is
+    /// read through `keys.required` (reported, NaN in its place); other problems go to `keys.push`.
+    fn from_config(c: &Self::Config, preset: Option<&SeriesData>, keys: &mut KeyReader) -> Self;
+    /// Checks the parameters; every problem is reported.
+    fn validate(&self) -> Result<(), Vec<ParamError>>;
+    /// The stress and apparent viscosity at one particle. Pure; no allocation.
+    fn response(&self, gamma_dot: f64, sigma_n_pa: f64, state: &MaterialState) -> Response;
+    /// Upper bound of the apparent viscosity over all gamma_dot >= 0 and 0 <= sigma_n <=
+    /// sigma_n_max; `f64::INFINITY` where none exists.
+    fn max_viscosity(&self, sigma_n_max_pa: f64) -> f64;
+    /// Advances the state over one accepted step; models without state keep the default no-op.
+    #[inline]
+    fn advance(&self, _state: &mut MaterialState, _gamma_dot: f64, _sigma_n_pa: f64, _dt_s: f64) {}
+    /// The state of a particle at rest that has never yielded.
+    fn initial_state(&self) -> MaterialState {
+        MaterialState::default()
+    }
+    /// Whether the particle is failed (on the yielded branch in the last accepted step), for models
+    /// whose state says so; None: the model has no failure state.
+    #[inline]
+    fn failed(&self, _state: &MaterialState) -> Option<bool> {
+        None
+    }
+    /// Table 2's reference sigma_n (Pa) of the material, if the model carries one.
+    fn table2_sigma_n_pa(&self) -> Option<f64> {
+        None
+    }
+}
+
+/// The registration list: one line `module::Type` per model (attributes such as `#[cfg(test)]`
+/// apply to that model only). Generates the module declarations, [`Rheology`] and [`ModelKind`].
+macro_rules! register_models {
+    ($( $(#[$attr:meta])* $module:ident :: $Model:ident ),+ $(,)?) => {
+        $( $(#[$attr])* pub mod $module; $(#[$attr])* pub use $module::$Model; )+
+
+        /// A rheological model, as chosen by the case file: one variant per registered model.
+        #[derive(Clone, Debug, PartialEq)]
+        pub enum Rheology {
+            $( $(#[$attr])* $Model($Model), )+
+        }
+
+        /// The model named by the case file (`model = "..."`).
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        pub enum ModelKind {
+            $( $(#[$attr])* $Model, )+
+        }
+
+        impl ModelKind {
+            /// Every registered model, in registration order.
+            pub fn all() -> Vec<ModelKind> {
+                let mut v = Vec::new();
+                $( $(#[$attr])* v.push(ModelKind::$Model); )+
+                v
+            }
+
+            /// The case-file spelling.
+            pub fn name(self) -> &'static str {
+                match self {
+                    $( $(#[$attr])* ModelKind::$Model => <$Model as RheologyModel>::NAME, )+
+                }
+            }
+
+            /// The model's own `[material]` keys.
+            pub fn keys(self) -> &'static [&'static str] {
+                match self {
+                    $( $(#[$attr])* ModelKind::$Model => <$Model as RheologyModel>::KEYS, )+
+                }
+            }
+
+            /// Whether `value` is a valid value of the model's key `key` (its config's type).
+            pub(crate) fn check_key(self, key: &str, value: &ParamValue) -> Result<(), String> {
+                match self {
+                    $( $(#[$attr])* ModelKind::$Model => config::check_key::<$Model>(key, value), )+
+                }
+            }
+
+            /// Builds the model from the keys given and the preset row.
+            pub(crate) fn build(
+                self,
+                params: &config::Params,
+                preset: Option<&SeriesData>,
+                keys: &mut KeyReader,
+            ) -> Rheology {
+                match self {
+                    $( $(#[$attr])* ModelKind::$Model => {
+                        Rheology::$Model(config::build_model::<$Model>(params, preset, keys))
+                    } )+
+                }
+            }
+        }
+
+        impl Rheology {
+            /// The model's kind.
+            pub fn kind(&self) -> ModelKind {
+                match self {
+                    $( $(#[$attr])* Rheology::$Model(_) => ModelKind::$Model, )+
+                }
+            }
+
+            /// State of a particle at rest that has never failed.
+            pub fn initial_state(&self) -> MaterialState {
+                match self {
+                    $( $(#[$attr])* Rheology::$Model(m) => <$Model as RheologyModel>::initial_state(m), )+
+                }
+            }
+
+            /// The model's stress and apparent viscosity at one particle. Pure; no allocation.
+            #[inline]
+            pub fn response(&self, gamma_dot: f64, sigma_n_pa: f64, state: &MaterialState) -> Response {
+                match self {
+                    $( $(#[$attr])* Rheology::$Model(m) => {
+                        <$Model as RheologyModel>::response(m, gamma_dot, sigma_n_pa, state)
+                    } )+
+                }
+            }
+
+            /// Advances the state over one step after the engine accepted it; a no-op for the
+            /// state-less models.
+            #[inline]
+            pub fn advance(&self, state: &mut MaterialState, gamma_dot: f64, sigma_n_pa: f64, dt_s: f64) {
+                match self {
+                    $( $(#[$attr])* Rheology::$Model(m) => {
+                        <$Model as RheologyModel>::advance(m, state, gamma_dot, sigma_n_pa, dt_s)
+                    } )+
+                }
+            }
+
+            /// Upper bound of the apparent viscosity over all gamma_dot >= 0 and 0 <= sigma_n <=
+            /// sigma_n_max (for the explicit viscous time-step limit). `f64::INFINITY` for a
+            /// shear-thickening Herschel-Bulkley fluid (n > 1), whose viscosity grows without bound
+            /// with gamma_dot: the engine must then bound it by the largest viscosity actually
+            /// returned in the step.
+            pub fn max_viscosity(&self, sigma_n_max_pa: f64) -> f64 {
+                match self {
+                    $( $(#[$attr])* Rheology::$Model(m) => {
+                        <$Model as RheologyModel>::max_viscosity(m, sigma_n_max_pa)
+                    } )+
+                }
+            }
+
+            /// The named per-particle state fields of the model.
+            pub fn state_fields(&self) -> &'static [StateField] {
+                match self {
+                    $( $(#[$attr])* Rheology::$Model(_) => <$Model as RheologyModel>::STATE, )+
+                }
+            }
+
+            /// Whether [`Rheology::response`] depends on sigma_n: the engine may skip computing it.
+            pub fn uses_sigma_n(&self) -> bool {
+                match self {
+                    $( $(#[$attr])* Rheology::$Model(_) => <$Model as RheologyModel>::USES_SIGMA_N, )+
+                }
+            }
+
+            /// Whether the model has a yield stress.
+            pub fn has_yield_stress(&self) -> bool {
+                match self {
+                    $( $(#[$attr])* Rheology::$Model(_) => <$Model as RheologyModel>::HAS_YIELD_STRESS, )+
+                }
+            }
+
+            /// Whether the particle is failed, for models with a failure state (None otherwise).
+            #[inline]
+            pub fn failed(&self, state: &MaterialState) -> Option<bool> {
+                match self {
+                    $( $(#[$attr])* Rheology::$Model(m) => <$Model as RheologyModel>::failed(m, state), )+
+                }
+            }
+
+            /// Table 2's reference sigma_n (Pa) of the material, if any.
+            pub fn table2_sigma_n_pa(&self) -> Option<f64> {
+                match self {
+                    $( $(#[$attr])* Rheology::$Model(m) => <$Model as RheologyModel>::table2_sigma_n_pa(m), )+
+                }
+            }
+
+            /// Checks the parameters; every problem is reported, keyed as in the case file
+            /// (`material.*`).
+            pub fn validate(&self) -> Result<(), Vec<ParamError>> {
+                match self {
+                    $( $(#[$attr])* Rheology::$Model(m) => <$Model as RheologyModel>::validate(m), )+
+                }
+            }
+        }
+    };
+}
+
+register_models! {
+    newtonian::Newtonian,
+    bingham::Bingham,
+    herschel_bulkley::HerschelBulkley,
+    vgm::Vgm,
+    #[cfg(test)] toy_thixotropic::ToyThixotropic,
 }
 
 impl Rheology {
-    /// State of a particle at rest that has never failed: theta = theta_f for VGM, 0 otherwise.
-    pub fn initial_state(&self) -> MaterialState {
-        let theta_rad = match self {
-            Rheology::Vgm(m) => m.theta_f_rad,
-            _ => 0.0,
-        };
-        MaterialState {
-            theta_rad,
-            failed: false,
-            ever_failed: false,
-        }
-    }
-
-    /// The model's stress and apparent viscosity at one particle. Pure; no allocation.
-    #[inline]
-    pub fn response(&self, gamma_dot: f64, sigma_n_pa: f64, state: &MaterialState) -> Response {
-        match self {
-            Rheology::Newtonian(m) => m.response(gamma_dot),
-            Rheology::Bingham(m) => m.response(gamma_dot),
-            Rheology::HerschelBulkley(m) => m.response(gamma_dot),
-            Rheology::Vgm(m) => m.response(gamma_dot, sigma_n_pa, state),
-        }
-    }
-
-    /// Advances the state over one step after the engine accepted it (VGM failure check and
-    /// contact-angle decay, Eq. 26); a no-op for the state-less models.
-    #[inline]
-    pub fn advance(&self, state: &mut MaterialState, gamma_dot: f64, sigma_n_pa: f64, dt_s: f64) {
-        if let Rheology::Vgm(m) = self {
-            m.advance(state, gamma_dot, sigma_n_pa, dt_s);
-        }
-    }
-
-    /// Upper bound of the apparent viscosity over all gamma_dot >= 0 and 0 <= sigma_n <=
-    /// sigma_n_max (for the explicit viscous time-step limit). `f64::INFINITY` for a shear-thickening
-    /// Herschel-Bulkley fluid (n > 1), whose viscosity grows without bound with gamma_dot: the engine
-    /// must then bound it by the largest viscosity actually returned in the step.
-    pub fn max_viscosity(&self, sigma_n_max_pa: f64) -> f64 {
-        match self {
-            Rheology::Newtonian(m) => m.max_viscosity(),
-            Rheology::Bingham(m) => m.max_viscosity(),
-            Rheology::HerschelBulkley(m) => m.max_viscosity(),
-            Rheology::Vgm(m) => m.max_viscosity(sigma_n_max_pa),
-        }
-    }
-
-    /// Whether [`Rheology::advance`] does anything (only VGM carries a state): the engine may
+    /// Whether [`Rheology::advance`] does anything (the model declares a state): the engine may
     /// skip the per-step pass over the particles.
     pub fn has_state(&self) -> bool {
-        matches!(self, Rheology::Vgm(_))
-    }
-
-    /// Whether [`Rheology::response`] depends on sigma_n (only VGM): the engine may skip computing it.
-    pub fn uses_sigma_n(&self) -> bool {
-        matches!(self, Rheology::Vgm(_))
+        !self.state_fields().is_empty()
     }
 
     /// The case-file name of the model ("newtonian", "bingham", "herschel-bulkley", "vgm").
     pub fn name(&self) -> &'static str {
-        match self {
-            Rheology::Newtonian(_) => "newtonian",
-            Rheology::Bingham(_) => "bingham",
-            Rheology::HerschelBulkley(_) => "herschel-bulkley",
-            Rheology::Vgm(_) => "vgm",
-        }
+        self.kind().name()
     }
+}
 
-    /// Checks the parameters; every problem is reported, keyed as in the case file (`material.*`).
-    pub fn validate(&self) -> Result<(), Vec<ParamError>> {
-        match self {
-            Rheology::Newtonian(m) => m.validate(),
-            Rheology::Bingham(m) => m.validate(),
-            Rheology::HerschelBulkley(m) => m.validate(),
-            Rheology::Vgm(m) => m.validate(),
-        }
+impl Serialize for ModelKind {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
     }
+}
+
+impl<'de> serde::Deserialize<'de> for ModelKind {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let s = String::deserialize(d)?;
+        ModelKind::all()
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| {
+                serde::de::Error::custom(format!(
+                    "unknown variant `{s}`, expected {}",
+                    model_names()
+                ))
+            })
+    }
+}
+
+/// `one of "newtonian", "bingham", ...`: the registered names, for messages.
+pub fn model_names() -> String {
+    let names: Vec<String> = ModelKind::all()
+        .iter()
+        .map(|k| format!("\"{}\"", k.name()))
+        .collect();
+    format!("one of {}", names.join(", "))
 }
 
 /// A parameter that is missing or out of its allowed range.
@@ -232,113 +398,7 @@ pub(crate) fn result(errs: Vec<ParamError>) -> Result<(), Vec<ParamError>> {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn all_models() -> Vec<Rheology> {
-        vec![
-            Rheology::Newtonian(Newtonian { mu_pa_s: 10.0 }),
-            Rheology::Bingham(Preset::Series1.bingham(5.0)),
-            Rheology::HerschelBulkley(HerschelBulkley {
-                tau0_pa: 100.0,
-                k_pa_sn: 50.0,
-                n: 0.6,
-                beta_s: 5.0,
-                gamma_dot_min_s: 1e-3,
-            }),
-            Rheology::Vgm(Preset::Series1.vgm()),
-        ]
-    }
-
-    #[test]
-    fn dispatch_names_state_and_sigma_use() {
-        let names: Vec<_> = all_models().iter().map(|m| m.name()).collect();
-        assert_eq!(names, ["newtonian", "bingham", "herschel-bulkley", "vgm"]);
-        for m in all_models() {
-            assert!(m.validate().is_ok(), "{m:?}");
-            let s = m.initial_state();
-            assert!(!s.failed && !s.ever_failed);
-            match &m {
-                Rheology::Vgm(v) => {
-                    assert_eq!(s.theta_rad, v.theta_f_rad);
-                    assert!(m.uses_sigma_n());
-                }
-                _ => {
-                    assert_eq!(s.theta_rad, 0.0);
-                    assert!(!m.uses_sigma_n());
-                }
-            }
-        }
-    }
-
-    #[test]
-    fn stateless_models_ignore_advance_and_sigma_n() {
-        for m in all_models().into_iter().filter(|m| !m.uses_sigma_n()) {
-            let mut s = m.initial_state();
-            let before = s;
-            m.advance(&mut s, 10.0, 5000.0, 1e-3);
-            assert_eq!(s, before);
-            assert_eq!(m.response(2.0, 0.0, &s), m.response(2.0, 1e4, &s));
-        }
-    }
-
-    /// tau = eta_app * gamma_dot for every model, and eta_app <= max_viscosity (sampled on a log grid
-    /// of gamma_dot in [0, 1e3] 1/s and sigma_n in [0, 5000] Pa; exact inequality, 1e-12 relative slack).
-    #[test]
-    fn viscosity_is_tau_over_gamma_dot_and_bounded() {
-        let sigma_max = 5000.0;
-        for m in all_models() {
-            let bound = m.max_viscosity(sigma_max);
-            let mut state = m.initial_state();
-            for k in 0..=600 {
-                let gd = if k == 0 {
-                    0.0
-                } else {
-                    10f64.powf(-9.0 + 12.0 * k as f64 / 600.0)
-                };
-                for j in 0..=10 {
-                    let sn = sigma_max * j as f64 / 10.0;
-                    let r = m.response(gd, sn, &state);
-                    assert!(r.viscosity_pa_s.is_finite() && r.viscosity_pa_s > 0.0);
-                    assert!(
-                        r.viscosity_pa_s <= bound * (1.0 + 1e-12),
-                        "{} gd={gd}",
-                        m.name()
-                    );
-                    let tau = r.viscosity_pa_s * gd;
-                    assert!(
-                        (r.tau_pa - tau).abs() <= 1e-12 * tau.max(1.0),
-                        "{} gd={gd}",
-                        m.name()
-                    );
-                }
-                // let a VGM particle fail and soften along the sweep, too
-                m.advance(&mut state, gd, sigma_max, 1e-3);
-            }
-        }
-    }
-
-    #[test]
-    fn param_error_display() {
-        let e = ParamError::new("material.beta_s", -1.0, "must be > 0");
-        assert_eq!(e.to_string(), "material.beta_s = -1: must be > 0");
-        assert!(!e.is_missing());
-        let m = ParamError::missing("material.beta_s", "a number > 0 (1/s)");
-        assert_eq!(
-            m.to_string(),
-            "material.beta_s: missing; expected a number > 0 (1/s)"
-        );
-        assert!(m.is_missing());
-        let mut errs = Vec::new();
-        assert!(!check_gt0(&mut errs, "material.mu_pa_s", f64::INFINITY));
-        assert!(!check_ge0(&mut errs, "material.tau0_pa", -2.5));
-        assert_eq!(
-            errs[0].to_string(),
-            "material.mu_pa_s = inf: must be finite and > 0"
-        );
-        assert_eq!(errs[1].to_string(), "material.tau0_pa = -2.5: must be >= 0");
-    }
-}
+mod tests;
 
 /// Table 2's sigma_n less the overburden of the rheometer's 100 mm sample (Pa), the mean of the
 /// three series rounded (`forces::sigma_n`).
@@ -367,10 +427,7 @@ pub enum SigmaNMode {
 impl SigmaNMode {
     /// The constant of `table2` for this material (the VGM reference sigma_n), if any.
     pub fn table2_pa(rheology: &Rheology) -> Option<f64> {
-        match rheology {
-            Rheology::Vgm(v) => v.sigma_n_ref_pa,
-            _ => None,
-        }
+        rheology.table2_sigma_n_pa()
     }
 
     /// A problem of this mode with the material, for the case check.

@@ -2,7 +2,9 @@
 //! with tau0 = 0. Not used by Cao & Li (2017) for mortar; it is the model of the start-up Poiseuille
 //! and dam-break checks (validation.md sections 2.2 and 2.4).
 
-use super::{check_gt0, result, ParamError, Response};
+use super::{check_gt0, result, KeyReader, MaterialState, ParamError, Response, RheologyModel};
+use super::SeriesData;
+use serde::{Deserialize, Serialize};
 
 /// Constant viscosity `mu_pa_s` (Pa*s).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -10,13 +12,44 @@ pub struct Newtonian {
     pub mu_pa_s: f64,
 }
 
-impl Newtonian {
+/// The `[material]` keys of `model = "newtonian"`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NewtonianConfig {
+    pub mu_pa_s: Option<f64>,
+}
+
+impl RheologyModel for Newtonian {
+    const NAME: &'static str = "newtonian";
+    const KEYS: &'static [&'static str] = &["mu_pa_s"];
+    const HAS_YIELD_STRESS: bool = false;
+    type Config = NewtonianConfig;
+
+    /// `mu_pa_s` is required (no preset gives it).
+    fn from_config(c: &NewtonianConfig, _preset: Option<&SeriesData>, keys: &mut KeyReader) -> Self {
+        Newtonian {
+            mu_pa_s: keys.required("mu_pa_s", c.mu_pa_s, "a number > 0 (Pa*s)"),
+        }
+    }
+
     /// Refuses a viscosity that is not finite and > 0.
-    pub fn validate(&self) -> Result<(), Vec<ParamError>> {
+    fn validate(&self) -> Result<(), Vec<ParamError>> {
         let mut errs = Vec::new();
         check_gt0(&mut errs, "material.mu_pa_s", self.mu_pa_s);
         result(errs)
     }
+
+    #[inline]
+    fn response(&self, gamma_dot: f64, _sigma_n_pa: f64, _state: &MaterialState) -> Response {
+        Newtonian::response(self, gamma_dot)
+    }
+
+    fn max_viscosity(&self, _sigma_n_max_pa: f64) -> f64 {
+        Newtonian::max_viscosity(self)
+    }
+}
+
+impl Newtonian {
 
     /// `eta_app = mu` at every gamma_dot; a Newtonian fluid has no unyielded state (`yielded` is
     /// always true, `yield_stress_pa` is 0, `eta_t_pa_s` is mu).

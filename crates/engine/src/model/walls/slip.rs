@@ -26,6 +26,7 @@
 //!   numbers, 100, 40 and 5, read in the unit of the law).
 
 use crate::base::dim::Vector;
+use crate::model::rheology::{check_ge0, check_gt0, KeyReader, ParamError, SeriesData};
 use serde::Deserialize;
 
 /// How Eq. 20's eta_s turns a slip velocity into a stress (module docs).
@@ -86,6 +87,111 @@ pub enum WallCondition {
     /// Murata's law with the material's slip keys (a preset's Table 2 values): resolved into
     /// [`WallCondition::Murata`] when the case is set up.
     MurataMaterial,
+}
+
+/// The `[material]` table's slip keys (Eq. 20), which give the material's own Murata law: the
+/// condition of the walls that say `murata-material`. Mapping onto [`WallCondition::Murata`]:
+/// `tau_sy_pa` -> `tau_sy_pa`; `eta_s_pa_s_per_m` (law `"pa-s-per-m"`, the default) or
+/// `eta_s_pa_s` (law `"pa-s-over-delta"`) -> `eta_s`; `slip_law` -> `slip_law`; `slip_layer_m` ->
+/// `slip_layer_m`. `tau_sy_pa` and the eta_s key of the law come together or not at all (both
+/// absent: no slip law); the other law's key is an error; a preset fills the key of the chosen law
+/// with Table 2's number; `slip_layer_m` (> 0 m) only with `"pa-s-over-delta"`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Deserialize, serde::Serialize)]
+pub struct MaterialSlipKeys {
+    /// Slip yield stress tau_sy (Pa).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tau_sy_pa: Option<f64>,
+    /// eta_s in Pa*s/m, for `slip_law = "pa-s-per-m"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eta_s_pa_s_per_m: Option<f64>,
+    /// Eq. 20's reading: "pa-s-per-m" (default) or "pa-s-over-delta".
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slip_law: Option<SlipLaw>,
+    /// eta_s in Pa*s, for `slip_law = "pa-s-over-delta"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eta_s_pa_s: Option<f64>,
+    /// Slip-layer thickness delta (m) for `"pa-s-over-delta"` (default: the wall distance).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slip_layer_m: Option<f64>,
+}
+
+impl MaterialSlipKeys {
+    /// The Murata condition these keys give (None: no slip keys and no preset), with Table 2's
+    /// tau_sy and eta_s from the preset where a key is not given; problems go to `keys`.
+    pub fn condition(
+        &self,
+        preset: Option<&SeriesData>,
+        keys: &mut KeyReader,
+    ) -> Option<WallCondition> {
+        let law = self.slip_law.unwrap_or_default();
+        let table2_eta = preset.map(|p| p.eta_s_pa_s_per_m);
+        let (eta_key, eta_given, other_key, other) = match law {
+            SlipLaw::PaSPerM => (
+                "eta_s_pa_s_per_m",
+                self.eta_s_pa_s_per_m.or(table2_eta),
+                "eta_s_pa_s",
+                self.eta_s_pa_s,
+            ),
+            SlipLaw::PaSOverDelta => (
+                "eta_s_pa_s",
+                self.eta_s_pa_s.or(table2_eta),
+                "eta_s_pa_s_per_m",
+                self.eta_s_pa_s_per_m,
+            ),
+        };
+        let tau_sy_given = self.tau_sy_pa.or(preset.map(|p| p.tau_sy_pa));
+        if let Some(v) = other {
+            keys.push(ParamError::new(
+                format!("material.{other_key}"),
+                v,
+                format!(
+                    "is not the eta_s key of slip_law = \"{}\" (give {eta_key})",
+                    law.name()
+                ),
+            ));
+        }
+        if let Some(d) = self.slip_layer_m {
+            if law != SlipLaw::PaSOverDelta {
+                keys.push(ParamError::new(
+                    "material.slip_layer_m",
+                    d,
+                    "needs slip_law = \"pa-s-over-delta\"",
+                ));
+            } else {
+                check_gt0(keys.errors(), "material.slip_layer_m", d);
+            }
+        }
+        if tau_sy_given.is_none() && eta_given.is_none() {
+            return None;
+        }
+        let tau_sy = keys.required(
+            "tau_sy_pa",
+            tau_sy_given,
+            "a number >= 0 (Pa), given together with eta_s_pa_s_per_m",
+        );
+        let eta_s = keys.required(
+            eta_key,
+            eta_given,
+            match law {
+                SlipLaw::PaSPerM => "a number >= 0 (Pa*s/m), given together with tau_sy_pa",
+                SlipLaw::PaSOverDelta => {
+                    "a number >= 0 (Pa*s), given together with tau_sy_pa (slip_law = \"pa-s-over-delta\")"
+                }
+            },
+        );
+        if tau_sy_given.is_some() {
+            check_ge0(keys.errors(), "material.tau_sy_pa", tau_sy);
+        }
+        if eta_given.is_some() {
+            check_ge0(keys.errors(), &format!("material.{eta_key}"), eta_s);
+        }
+        Some(WallCondition::Murata {
+            tau_sy_pa: tau_sy,
+            eta_s,
+            slip_law: law,
+            slip_layer_m: self.slip_layer_m,
+        })
+    }
 }
 
 /// The case-file form of a Murata wall: `eta_s` under the key of its law.
@@ -293,8 +399,8 @@ impl WallCondition {
         }
     }
 
-    /// Checks the parameters; (key suffix, message) on error.
-    pub fn validate(&self) -> Result<(), (String, String)> {
+    /// Checks the parameters; the error's key is relative to the wall (`condition.murata.*`).
+    pub fn validate(&self) -> Result<(), ParamError> {
         if let WallCondition::Murata {
             tau_sy_pa,
             eta_s,
@@ -303,9 +409,10 @@ impl WallCondition {
         } = *self
         {
             if !(tau_sy_pa >= 0.0 && tau_sy_pa.is_finite()) {
-                return Err((
-                    "condition.murata.tau_sy_Pa".into(),
-                    format!("{tau_sy_pa}: must be >= 0 Pa"),
+                return Err(ParamError::new(
+                    "condition.murata.tau_sy_Pa",
+                    tau_sy_pa,
+                    "must be >= 0 Pa",
                 ));
             }
             if !(eta_s >= 0.0 && eta_s.is_finite()) {
@@ -313,16 +420,18 @@ impl WallCondition {
                     SlipLaw::PaSPerM => "Pa s/m",
                     SlipLaw::PaSOverDelta => "Pa s",
                 };
-                return Err((
+                return Err(ParamError::new(
                     format!("condition.murata.{}", slip_law.eta_key()),
-                    format!("{eta_s}: must be >= 0 {unit}"),
+                    eta_s,
+                    format!("must be >= 0 {unit}"),
                 ));
             }
             if let Some(d) = slip_layer_m {
                 if !(d > 0.0 && d.is_finite()) {
-                    return Err((
-                        "condition.murata.slip_layer_m".into(),
-                        format!("{d}: must be > 0 m"),
+                    return Err(ParamError::new(
+                        "condition.murata.slip_layer_m",
+                        d,
+                        "must be > 0 m",
                     ));
                 }
             }

@@ -1,0 +1,387 @@
+//! The case file's `[material]` table ([`MaterialConfig`]): the keys every material has
+//! (`density_kg_m3`, `model`, `preset`, the slip keys of [`MaterialSlipKeys`]) and the chosen model's
+//! own keys ([`Params`]), which go to the model's typed config ([`RheologyModel::Config`]).
+//!
+//! # Resolution rules of [`MaterialConfig::build`]
+//! 1. `model` is required; `preset` is optional and fills density, the model's keys that Table 2
+//!    gives (each model says which) and the slip keys.
+//! 2. Every key given in the table overrides the preset's value.
+//! 3. Each model reads only its own keys ([`RheologyModel::KEYS`]). A key written in the table that
+//!    the chosen model does not read is an error (a preset's unused keys are not); a key that no
+//!    registered model reads is refused when the table is read, as is a value of the wrong type.
+//! 4. The slip keys map onto Murata's wall law ([`MaterialSlipKeys`]).
+//! 5. Every missing required key and every bad value is reported, all at once.
+
+use super::presets::{Preset, SeriesData};
+use super::{model_names, ModelKind, ParamError, Rheology, RheologyModel};
+use crate::model::walls::slip::MaterialSlipKeys;
+use crate::model::walls::WallCondition;
+use serde::de::{self, IntoDeserializer, Visitor};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// The value of a model key as written: a number or a name (`unloading = "regularised-plug"`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum ParamValue {
+    Number(f64),
+    Text(String),
+}
+
+impl ParamValue {
+    /// The value of anything that serializes to a number or a string (an enum of unit variants).
+    pub fn of<T: Serialize>(v: &T) -> Option<ParamValue> {
+        serde_json::from_value(serde_json::to_value(v).ok()?).ok()
+    }
+
+    /// The number, if it is one.
+    pub fn number(&self) -> Option<f64> {
+        match self {
+            ParamValue::Number(x) => Some(*x),
+            ParamValue::Text(_) => None,
+        }
+    }
+}
+
+impl From<f64> for ParamValue {
+    fn from(x: f64) -> Self {
+        ParamValue::Number(x)
+    }
+}
+
+impl From<&str> for ParamValue {
+    fn from(s: &str) -> Self {
+        ParamValue::Text(s.to_string())
+    }
+}
+
+/// A [`ParamValue`] read into a model config's field: a number into `f64`, a name into an enum;
+/// `Option` fields take it as `Some`.
+impl<'de> de::Deserializer<'de> for ParamValue {
+    type Error = de::value::Error;
+
+    fn deserialize_any<V: Visitor<'de>>(self, v: V) -> Result<V::Value, Self::Error> {
+        match self {
+            ParamValue::Number(x) => v.visit_f64(x),
+            ParamValue::Text(s) => v.visit_string(s),
+        }
+    }
+
+    fn deserialize_option<V: Visitor<'de>>(self, v: V) -> Result<V::Value, Self::Error> {
+        v.visit_some(self)
+    }
+
+    fn deserialize_enum<V: Visitor<'de>>(
+        self,
+        _name: &'static str,
+        _variants: &'static [&'static str],
+        v: V,
+    ) -> Result<V::Value, Self::Error> {
+        match self {
+            ParamValue::Text(s) => v.visit_enum(s.into_deserializer()),
+            ParamValue::Number(x) => Err(de::Error::invalid_type(de::Unexpected::Float(x), &v)),
+        }
+    }
+
+    serde::forward_to_deserialize_any! {
+        bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string
+        bytes byte_buf unit unit_struct newtype_struct seq tuple
+        tuple_struct map struct identifier ignored_any
+    }
+}
+
+impl IntoDeserializer<'_, de::value::Error> for ParamValue {
+    type Deserializer = ParamValue;
+    fn into_deserializer(self) -> ParamValue {
+        self
+    }
+}
+
+/// The model keys of a `[material]` table as written; serialized in registration order.
+#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
+#[serde(transparent)]
+pub struct Params(pub BTreeMap<String, ParamValue>);
+
+/// Every model key of the registered models, in registration order, each once.
+fn all_keys() -> Vec<&'static str> {
+    let mut out: Vec<&'static str> = Vec::new();
+    for k in ModelKind::all() {
+        for key in k.keys() {
+            if !out.contains(key) {
+                out.push(key);
+            }
+        }
+    }
+    out
+}
+
+impl Serialize for Params {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let order = all_keys();
+        let mut keys: Vec<&String> = self.0.keys().collect();
+        keys.sort_by_key(|k| order.iter().position(|o| o == k).unwrap_or(usize::MAX));
+        let mut m = s.serialize_map(Some(keys.len()))?;
+        for k in keys {
+            m.serialize_entry(k, &self.0[k])?;
+        }
+        m.end()
+    }
+}
+
+/// The case file's `[material]` table. Every field is optional here; [`MaterialConfig::build`]
+/// says which ones the chosen model needs. Units are in the key names (SI).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct MaterialConfig {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub density_kg_m3: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub model: Option<ModelKind>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub preset: Option<Preset>,
+    /// The keys of Murata's slip law (Eq. 20), mapped onto the walls' `murata-material` condition.
+    #[serde(flatten)]
+    pub slip: MaterialSlipKeys,
+    /// The model's own keys.
+    #[serde(flatten)]
+    pub params: Params,
+}
+
+#[derive(Deserialize)]
+struct RawMaterial {
+    #[serde(default)]
+    density_kg_m3: Option<f64>,
+    #[serde(default)]
+    model: Option<ModelKind>,
+    #[serde(default)]
+    preset: Option<Preset>,
+    #[serde(flatten)]
+    slip: MaterialSlipKeys,
+    #[serde(flatten)]
+    params: BTreeMap<String, ParamValue>,
+}
+
+impl<'de> Deserialize<'de> for MaterialConfig {
+    /// Refuses a key that no registered model reads, and a value of the wrong type for every
+    /// model that reads its key.
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let raw = RawMaterial::deserialize(d)?;
+        for (key, value) in &raw.params {
+            let owners: Vec<ModelKind> = ModelKind::all()
+                .into_iter()
+                .filter(|k| k.keys().contains(&key.as_str()))
+                .collect();
+            if owners.is_empty() {
+                return Err(de::Error::custom(format!(
+                    "unknown field `{key}` in [material]: not a key of any material model ({})",
+                    model_names()
+                )));
+            }
+            let errs: Vec<String> = owners
+                .iter()
+                .filter_map(|k| k.check_key(key, value).err())
+                .collect();
+            if errs.len() == owners.len() {
+                return Err(de::Error::custom(format!("material.{key}: {}", errs[0])));
+            }
+        }
+        Ok(MaterialConfig {
+            density_kg_m3: raw.density_kg_m3,
+            model: raw.model,
+            preset: raw.preset,
+            slip: raw.slip,
+            params: Params(raw.params),
+        })
+    }
+}
+
+/// Whether `value` deserializes into `M`'s config as its key `key`.
+pub(crate) fn check_key<M: RheologyModel>(key: &str, value: &ParamValue) -> Result<(), String> {
+    let one = std::iter::once((key.to_string(), value.clone()));
+    M::Config::deserialize(de::value::MapDeserializer::new(one))
+        .map(|_| ())
+        .map_err(|e| e.to_string())
+}
+
+/// `M` from the keys of `params` that it reads.
+pub(crate) fn build_model<M: RheologyModel>(
+    params: &Params,
+    preset: Option<&SeriesData>,
+    keys: &mut KeyReader,
+) -> M {
+    let own = params
+        .0
+        .iter()
+        .filter(|(k, _)| M::KEYS.contains(&k.as_str()))
+        .map(|(k, v)| (k.clone(), v.clone()));
+    let config = match M::Config::deserialize(de::value::MapDeserializer::new(own)) {
+        Ok(c) => c,
+        Err(e) => {
+            keys.push(ParamError::new(
+                "material.model",
+                f64::NAN,
+                format!("the keys of model \"{}\" do not read: {e}", M::NAME),
+            ));
+            M::Config::default()
+        }
+    };
+    M::from_config(&config, preset, keys)
+}
+
+/// Collects the problems of a `[material]` table while its keys are read.
+#[derive(Debug, Default)]
+pub struct KeyReader {
+    errs: Vec<ParamError>,
+    missing: Vec<&'static str>,
+}
+
+impl KeyReader {
+    /// The value of a required key (the given one or the preset's); when there is none, reports
+    /// `material.<key>: missing; expected <expected>` and returns NaN.
+    pub fn required(&mut self, key: &'static str, v: Option<f64>, expected: &str) -> f64 {
+        v.unwrap_or_else(|| {
+            self.errs
+                .push(ParamError::missing(format!("material.{key}"), expected));
+            self.missing.push(key);
+            f64::NAN
+        })
+    }
+
+    /// Reports a problem.
+    pub fn push(&mut self, e: ParamError) {
+        self.errs.push(e);
+    }
+
+    /// The problems so far.
+    pub fn errors(&mut self) -> &mut Vec<ParamError> {
+        &mut self.errs
+    }
+
+    /// Whether `key` was reported missing.
+    fn is_missing(&self, key: &str) -> bool {
+        self.missing.iter().any(|k| *k == key)
+    }
+}
+
+impl MaterialConfig {
+    /// The value of a model key, if given.
+    pub fn param(&self, key: &str) -> Option<&ParamValue> {
+        self.params.0.get(key)
+    }
+
+    /// Sets a model key (a number, or a name: [`ParamValue::of`]).
+    pub fn set(&mut self, key: &str, value: impl Into<ParamValue>) {
+        self.params.0.insert(key.to_string(), value.into());
+    }
+
+    /// Sets a model key to a name given as its typed value (`&Unloading::RegularisedPlug`); a value
+    /// that is neither a number nor a name is left out.
+    pub fn set_value<T: Serialize>(&mut self, key: &str, value: &T) {
+        if let Some(v) = ParamValue::of(value) {
+            self.params.0.insert(key.to_string(), v);
+        }
+    }
+
+    /// Removes a model key.
+    pub fn remove(&mut self, key: &str) -> Option<ParamValue> {
+        self.params.0.remove(key)
+    }
+
+    /// Resolves the preset, applies the overrides and builds the model, the density (kg/m^3) and
+    /// the material's slip law as a wall condition (None when neither slip key is set). Reports
+    /// every missing required key and every bad value at once, keyed `material.<key>`.
+    pub fn build(&self) -> Result<(Rheology, f64, Option<WallCondition>), Vec<ParamError>> {
+        let preset = self.preset.map(Preset::data);
+        let mut keys = KeyReader::default();
+        let density = self.density(preset, &mut keys);
+        let model = match self.model {
+            None => {
+                keys.push(ParamError::missing("material.model", &model_names()));
+                None
+            }
+            Some(kind) => {
+                self.foreign_keys(kind, &mut keys);
+                Some(kind.build(&self.params, preset, &mut keys))
+            }
+        };
+        let slip = self.slip.condition(preset, &mut keys);
+        if let Some(m) = &model {
+            if let Err(model_errs) = m.validate() {
+                // a missing key is already reported; drop its follow-up "must be finite" error
+                let follow_up = |e: &ParamError| {
+                    e.key
+                        .strip_prefix("material.")
+                        .is_some_and(|k| keys.is_missing(k))
+                };
+                let kept: Vec<ParamError> =
+                    model_errs.into_iter().filter(|e| !follow_up(e)).collect();
+                keys.errs.extend(kept);
+            }
+        }
+        match model {
+            Some(m) if keys.errs.is_empty() => Ok((m, density, slip)),
+            _ => Err(keys.errs),
+        }
+    }
+
+    /// `density_kg_m3`, given or from the preset; > 0 when given.
+    fn density(&self, preset: Option<&SeriesData>, keys: &mut KeyReader) -> f64 {
+        let v = keys.required(
+            "density_kg_m3",
+            self.density_kg_m3.or(preset.map(|p| p.density_kg_m3)),
+            "a number > 0 (kg/m^3), or a preset",
+        );
+        if self.density_kg_m3.is_some() || preset.is_some() {
+            super::check_gt0(keys.errors(), "material.density_kg_m3", v);
+        }
+        v
+    }
+
+    /// Reports the keys written in the table that `kind` does not read: numbers first ("is not a
+    /// parameter of"), then names ("is a variant of" the model that reads them), each group in
+    /// registration order.
+    fn foreign_keys(&self, kind: ModelKind, keys: &mut KeyReader) {
+        let foreign: Vec<(&'static str, &ParamValue)> = all_keys()
+            .into_iter()
+            .filter(|k| !kind.keys().contains(k))
+            .filter_map(|k| self.params.0.get(k).map(|v| (k, v)))
+            .collect();
+        for (key, v) in &foreign {
+            if let ParamValue::Number(x) = v {
+                keys.push(ParamError::new(
+                    format!("material.{key}"),
+                    *x,
+                    format!("is not a parameter of model \"{}\" (remove it)", kind.name()),
+                ));
+            }
+        }
+        for (key, v) in &foreign {
+            if let ParamValue::Text(_) = v {
+                let owner = ModelKind::all()
+                    .into_iter()
+                    .find(|k| k.keys().contains(key))
+                    .map_or("?", ModelKind::name);
+                keys.push(ParamError::new(
+                    format!("material.{key}"),
+                    f64::NAN,
+                    format!(
+                        "is a variant of model \"{owner}\", not of \"{}\" (remove it)",
+                        kind.name()
+                    ),
+                ));
+            }
+        }
+        for key in self.params.0.keys() {
+            if !all_keys().contains(&key.as_str()) {
+                keys.push(ParamError::new(
+                    format!("material.{key}"),
+                    f64::NAN,
+                    format!("is not a key of any material model ({})", model_names()),
+                ));
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;
