@@ -44,13 +44,13 @@ fn main() {
     let mut case = load("arrest_bingham_2d.toml");
     case.dx_m = 0.005;
     if let Ok(v) = std::env::var("ETA_B") {
-        case.material.eta_b_pa_s = Some(v.parse().unwrap());
+        case.material.set("eta_b_pa_s", v.parse::<f64>().unwrap());
     }
     if let Ok(v) = std::env::var("BETA") {
-        case.material.beta_s = Some(v.parse().unwrap());
+        case.material.set("beta_s", v.parse::<f64>().unwrap());
     }
     if let Ok(v) = std::env::var("TAU0") {
-        case.material.tau0_pa = Some(v.parse().unwrap());
+        case.material.set("tau0_pa", v.parse::<f64>().unwrap());
     }
     if let Ok(v) = std::env::var("SHIFT") {
         case.sph.shifting = v.parse().unwrap();

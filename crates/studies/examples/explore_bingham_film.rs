@@ -46,10 +46,10 @@ fn main() {
         case.end_time_s = v.parse().expect("END");
     }
     if let Ok(v) = std::env::var("BETA") {
-        case.material.beta_s = Some(v.parse().expect("BETA"));
+        case.material.set("beta_s", v.parse::<f64>().expect("BETA"));
     }
     if let Ok(v) = std::env::var("TAU0") {
-        case.material.tau0_pa = Some(v.parse().expect("TAU0"));
+        case.material.set("tau0_pa", v.parse::<f64>().expect("TAU0"));
     }
     if std::env::var("LAPL").is_ok() {
         case.sph.viscous_operator = rheosph_engine::forces::ViscousOperator::Laplacian;

@@ -27,10 +27,10 @@ fn main() {
     let name = std::env::var("CASE").unwrap_or_else(|_| "slump_spread_3d.toml".into());
     let mut case = Case::load(&case_path(&name)).unwrap_or_else(|e| panic!("{e}"));
     if let Some(v) = env_f64("ETA_B") {
-        case.material.eta_b_pa_s = Some(v);
+        case.material.set("eta_b_pa_s", v);
     }
     if let Some(v) = env_f64("BETA") {
-        case.material.beta_s = Some(v);
+        case.material.set("beta_s", v);
     }
     if let Some(v) = env_f64("DD") {
         case.sph.density_diffusion = v;
