@@ -97,8 +97,6 @@ impl<const D: usize> Setup<D> {
         let mut problems = Problems { list: Vec::new() };
         let dx = case.dx_m;
         checks::key_ranges::<D>(case, &mut problems);
-        let sph = &case.sph;
-        let rep = &sph.repulsive;
         let gravity = problems.vector::<D>("gravity_m_s2", &case.gravity_m_s2, "m/s^2");
         let flow_axis = flow_axis_of::<D>(case, &mut problems);
         let lattice_origin = match &case.lattice_origin_m {
@@ -106,51 +104,16 @@ impl<const D: usize> Setup<D> {
             None => Some(Vector::<D>::zeros()),
         };
         let (rheology, rho0, material_slip) = material_of(case, &mut problems);
-        // sigma_n modes that need the material (SigmaNMode::check).
-        if let Some(msg) = rheology.as_ref().and_then(|r| sph.sigma_n.check(r)) {
-            problems.push("sph.sigma_n", msg);
-        }
-        if case.fluid.is_empty() && case.fluid_shapes.is_empty() {
-            problems.push(
-                "fluid",
-                "is empty: give at least one [[fluid]] block (an empty domain cannot run)",
-            );
-        }
         let (blocks, block_boxes) = fluid_blocks::<D>(case, dx, &mut problems);
         let base_dir = file.parent().unwrap_or(Path::new(""));
         let shape_fills = fluid_shape_fills::<D>(case, dx, lattice_origin, base_dir, &mut problems);
         let g = gravity.unwrap_or_else(Vector::<D>::zeros);
-        let gnorm = g.norm();
-        let up = if gnorm > 0.0 {
-            -g / gnorm
-        } else {
-            Vector::<D>::zeros()
-        };
+        let (up, gnorm) = up_of(&g);
         let fluid_height_m = fluid_height::<D>(&blocks, &shape_fills, &up, gnorm);
         let (c0, rep_d) = sound_speed_and_repulsion(case, gnorm, fluid_height_m, &mut problems);
-        // Walls.
         let h = case.h_over_dx * dx;
-        let default_layers = case
-            .sph
-            .wall_layers
-            .unwrap_or(((2.0 * h / dx) - 1e-9).ceil() as usize);
-        let (wall_conditions, wall_motion) =
-            wall_conditions_and_motion::<D>(case, file, material_slip, &mut problems);
-        let walls = wall_particles::<D>(
-            case,
-            dx,
-            lattice_origin,
-            default_layers,
-            base_dir,
-            &mut problems,
-        );
-        // Fluid particles on the lattice.
-        let eos = Tait::new(rho0, c0.max(1e-12));
-        let eos = if case.sph.tension == crate::case::Tension::Clip {
-            eos.without_tension()
-        } else {
-            eos
-        };
+        let walls = WallSetup::<D>::of(case, file, lattice_origin, material_slip, &mut problems);
+        let eos = eos_of(case, rho0, c0);
         let lattice = LatticeFill {
             origin: lattice_origin,
             dx,
@@ -158,65 +121,58 @@ impl<const D: usize> Setup<D> {
             gnorm,
             rho0,
             // The shapes' particles are counted with the walls for the memory check.
-            n_walls: walls.len() + shape_fills.iter().map(|s| s.nodes.len()).sum::<usize>(),
+            n_walls: walls.particles.len()
+                + shape_fills.iter().map(|s| s.nodes.len()).sum::<usize>(),
         };
-        let mut fluid = fill_blocks::<D>(
+        let fills = (blocks.as_slice(), shape_fills.as_slice());
+        let fluid =
+            fluid_particles::<D>(case, fills, lattice, &eos, rheology.as_ref(), &mut problems);
+        let domain = domain_of::<D>(
             case,
-            &blocks,
-            lattice,
-            &eos,
-            rheology.as_ref(),
+            &fluid,
+            &walls.particles,
+            &walls.motion,
+            h,
             &mut problems,
         );
-        fill_shapes::<D>(
+        check_domain::<D>(
             case,
-            &shape_fills,
-            &lattice,
-            &eos,
-            rheology.as_ref(),
-            &mut fluid,
+            &block_boxes,
+            &fluid,
+            &walls.particles,
+            &domain,
+            &mut problems,
         );
-        if !blocks.is_empty() && fluid.is_empty() && dx > 0.0 {
-            problems.push("fluid", "holds no lattice node: blocks are smaller than dx");
-        }
-        // Domain.
-        let domain = domain_of::<D>(case, &fluid, &walls, &wall_motion, h, &mut problems);
-        check_domain::<D>(case, &block_boxes, &fluid, &walls, &domain, &mut problems);
         let probes = probes::<D>(case, &mut problems);
-        if !problems.list.is_empty() {
-            return Err(CaseError {
-                file: file.to_path_buf(),
-                problems: problems.list,
-            });
-        }
-        let rheology = rheology.ok_or_else(|| CaseError {
+        let invalid = |problems: Vec<String>| CaseError {
             file: file.to_path_buf(),
-            problems: vec!["key `material`: invalid".into()],
-        })?;
+            problems,
+        };
+        if !problems.list.is_empty() {
+            return Err(invalid(problems.list));
+        }
+        let rheology = rheology.ok_or_else(|| invalid(vec!["key `material`: invalid".into()]))?;
         let kernel = CubicSpline::new(h);
-        let artificial_pressure =
-            ArtificialPressure::new::<D, _>(case.sph.artificial_pressure, &kernel, dx);
         Ok(Self {
             case: case.clone(),
             params: crate::solver::params::SolverParams::from_case(case),
             dx,
+            artificial_pressure: ArtificialPressure::new::<D, _>(
+                case.sph.artificial_pressure,
+                &kernel,
+                dx,
+            ),
             kernel,
-            artificial_pressure,
             eos,
             rheology,
             material_slip,
             gravity: g,
             domain,
             fluid,
-            walls,
-            wall_conditions,
-            wall_motion,
-            repulsive: Repulsive {
-                d: rep_d,
-                r0: rep.r0_over_dx * dx,
-                p1: rep.p1,
-                p2: rep.p2,
-            },
+            walls: walls.particles,
+            wall_conditions: walls.conditions,
+            wall_motion: walls.motion,
+            repulsive: repulsive_of(case, rep_d),
             probes,
             flow_axis: flow_axis.unwrap_or(0),
             fluid_height_m,
@@ -225,6 +181,92 @@ impl<const D: usize> Setup<D> {
 }
 
 pub mod checks;
+
+/// The unit vector against gravity (zero without gravity) and the gravity's magnitude (m/s^2).
+fn up_of<const D: usize>(g: &Vector<D>) -> (Vector<D>, f64) {
+    let gnorm = g.norm();
+    let up = if gnorm > 0.0 {
+        -g / gnorm
+    } else {
+        Vector::<D>::zeros()
+    };
+    (up, gnorm)
+}
+
+/// The equation of state: Tait with rho0 and c0, without tension under `sph.tension = "clip"`.
+fn eos_of(case: &Case, rho0: f64, c0: f64) -> Tait {
+    let eos = Tait::new(rho0, c0.max(1e-12));
+    if case.sph.tension == crate::case::Tension::Clip {
+        eos.without_tension()
+    } else {
+        eos
+    }
+}
+
+/// Monaghan's repulsive force with strength `d_m2_s2` and the case's `sph.repulsive` keys.
+fn repulsive_of(case: &Case, d_m2_s2: f64) -> Repulsive {
+    let rep = &case.sph.repulsive;
+    Repulsive {
+        d: d_m2_s2,
+        r0: rep.r0_over_dx * case.dx_m,
+        p1: rep.p1,
+        p2: rep.p2,
+    }
+}
+
+/// The walls resolved from the `[[walls]]` entries: each entry's condition and motion, and the
+/// wall particles.
+struct WallSetup<const D: usize> {
+    conditions: Vec<WallCondition>,
+    motion: Vec<Option<Motion<D>>>,
+    particles: Walls<D>,
+}
+
+impl<const D: usize> WallSetup<D> {
+    /// The walls of `case`, `murata-material` resolved to `material_slip`; wall particles in
+    /// `sph.wall_layers` layers (default: enough to cover the kernel, `ceil(2 h / dx)`).
+    fn of(
+        case: &Case,
+        file: &Path,
+        lattice_origin: Option<Vector<D>>,
+        material_slip: Option<WallCondition>,
+        problems: &mut Problems,
+    ) -> Self {
+        let dx = case.dx_m;
+        let h = case.h_over_dx * dx;
+        let default_layers = case
+            .sph
+            .wall_layers
+            .unwrap_or(((2.0 * h / dx) - 1e-9).ceil() as usize);
+        let (conditions, motion) =
+            wall_conditions_and_motion::<D>(case, file, material_slip, problems);
+        let base_dir = file.parent().unwrap_or(Path::new(""));
+        let particles =
+            wall_particles::<D>(case, dx, lattice_origin, default_layers, base_dir, problems);
+        WallSetup {
+            conditions,
+            motion,
+            particles,
+        }
+    }
+}
+
+/// The fluid particles: the blocks filled on the lattice, then the shapes' fills.
+fn fluid_particles<const D: usize>(
+    case: &Case,
+    (blocks, shape_fills): (&[Block<D>], &[ShapeFill<D>]),
+    lattice: LatticeFill<D>,
+    eos: &Tait,
+    rheology: Option<&Rheology>,
+    problems: &mut Problems,
+) -> Fluid<D> {
+    let mut fluid = fill_blocks::<D>(case, blocks, lattice, eos, rheology, problems);
+    fill_shapes::<D>(case, shape_fills, &lattice, eos, rheology, &mut fluid);
+    if !blocks.is_empty() && fluid.is_empty() && case.dx_m > 0.0 {
+        problems.push("fluid", "holds no lattice node: blocks are smaller than dx");
+    }
+    fluid
+}
 
 /// The index of `flow_axis` (x, y or z in 3D); a problem and None otherwise.
 fn flow_axis_of<const D: usize>(case: &Case, problems: &mut Problems) -> Option<usize> {
@@ -587,14 +629,20 @@ fn fill_shapes<const D: usize>(
 /// A fluid block as resolved: corners, initial velocity and velocity gradient.
 type Block<const D: usize> = (Vector<D>, Vector<D>, Vector<D>, crate::base::dim::Tensor<D>);
 
-/// The `[[fluid]]` blocks, checked: the resolved blocks and, for the placement checks, their
-/// boxes with their index.
+/// The `[[fluid]]` blocks, checked (none and no shape either is a problem): the resolved blocks
+/// and, for the placement checks, their boxes with their index.
 #[allow(clippy::type_complexity)]
 fn fluid_blocks<const D: usize>(
     case: &Case,
     dx: f64,
     problems: &mut Problems,
 ) -> (Vec<Block<D>>, Vec<(usize, Vector<D>, Vector<D>)>) {
+    if case.fluid.is_empty() && case.fluid_shapes.is_empty() {
+        problems.push(
+            "fluid",
+            "is empty: give at least one [[fluid]] block (an empty domain cannot run)",
+        );
+    }
     let mut blocks = Vec::new();
     let mut block_boxes = Vec::new();
     for (b, f) in case.fluid.iter().enumerate() {
@@ -644,12 +692,13 @@ fn fluid_blocks<const D: usize>(
 }
 
 /// The material's model, density (kg/m^3) and slip law; its problems go to `problems` (then
-/// no model, and 1000 kg/m^3 so that the other checks still run).
+/// no model, and 1000 kg/m^3 so that the other checks still run), with those of the sigma_n
+/// mode that needs the material.
 fn material_of(
     case: &Case,
     problems: &mut Problems,
 ) -> (Option<Rheology>, f64, Option<WallCondition>) {
-    match case.material.build() {
+    let material = match case.material.build() {
         Ok((rheology, rho0, slip)) => (Some(rheology), rho0, slip),
         Err(errs) => {
             for e in &errs {
@@ -657,7 +706,12 @@ fn material_of(
             }
             (None, 1000.0, None)
         }
+    };
+    // sigma_n modes that need the material (SigmaNMode::check).
+    if let Some(msg) = material.0.as_ref().and_then(|r| case.sph.sigma_n.check(r)) {
+        problems.push("sph.sigma_n", msg);
     }
+    material
 }
 
 /// The tangential condition and the motion of every `[[walls]]` entry (`murata-material`
