@@ -328,7 +328,8 @@ impl Snapshot {
             out.speed_m_s.push(f.v[i].norm());
             out.tau_f_star_pa.push(r.yield_stress_pa);
             out.eta_t_pa_s.push(r.eta_t_pa_s);
-            out.failed.push(s.rheology.failed(&f.state[i]).unwrap_or(false));
+            out.failed
+                .push(s.rheology.failed(&f.state[i]).unwrap_or(false));
             out.pressure_pa.push(sim.derived[i].p);
             out.volume.push(f.mass[i] / f.rho[i]);
             out.shear_stress_pa.push(r.tau_pa);

@@ -49,7 +49,8 @@ fn main() {
         case.material.set("beta_s", v.parse::<f64>().expect("BETA"));
     }
     if let Ok(v) = std::env::var("TAU0") {
-        case.material.set("tau0_pa", v.parse::<f64>().expect("TAU0"));
+        case.material
+            .set("tau0_pa", v.parse::<f64>().expect("TAU0"));
     }
     if std::env::var("LAPL").is_ok() {
         case.sph.viscous_operator = rheosph_engine::forces::ViscousOperator::Laplacian;

@@ -424,11 +424,7 @@ pub fn apply<const D: usize>(ck: &Checkpoint, sim: &mut Simulation<D>) -> Result
 /// The per-particle rheology state of a checkpoint: every field the case's model declares, by
 /// name, `n` values each; a checkpoint of another model, or one missing or adding a field, is
 /// refused.
-fn state_of(
-    st: &SimState,
-    rheology: &Rheology,
-    n: usize,
-) -> Result<Vec<MaterialState>, String> {
+fn state_of(st: &SimState, rheology: &Rheology, n: usize) -> Result<Vec<MaterialState>, String> {
     if st.model != rheology.name() {
         return Err(format!(
             "the checkpoint is of model \"{}\", the case's material is \"{}\"",
@@ -625,7 +621,8 @@ mod tests {
         old[12..16].copy_from_slice(&2u32.to_le_bytes());
         let e = decode(&old).unwrap_err();
         assert!(
-            e.contains("format version 2; this build reads version 3 only") && e.contains("--resume"),
+            e.contains("format version 2; this build reads version 3 only")
+                && e.contains("--resume"),
             "{e}"
         );
         assert!(decode(b"hello")

@@ -188,15 +188,16 @@ impl Combo {
         c.material.slip.slip_law = Some(self.slip_law);
         if c.material.model == Some(ModelKind::Vgm) {
             c.sph.sigma_n = self.sigma_n;
-            c.material.set_value("failure_sigma_n", &self.failure_sigma_n);
+            c.material
+                .set_value("failure_sigma_n", &self.failure_sigma_n);
             match self.unloading {
                 UnloadingReading::PreFailureLine => {}
-                UnloadingReading::RegularisedPlug => {
-                    c.material.set_value("unloading", &Unloading::RegularisedPlug)
-                }
-                UnloadingReading::StressSwitch => {
-                    c.material.set_value("failure_switch", &FailureSwitch::Stress)
-                }
+                UnloadingReading::RegularisedPlug => c
+                    .material
+                    .set_value("unloading", &Unloading::RegularisedPlug),
+                UnloadingReading::StressSwitch => c
+                    .material
+                    .set_value("failure_switch", &FailureSwitch::Stress),
             }
         }
         if let Some(l) = cf.studies.get_mut::<LflowConfig>() {

@@ -61,8 +61,14 @@ fn own_mortar_mini_slump_comes_to_rest_and_beta_is_converged() {
         assert!(t < 6.0 - 1e-9, "not at rest by 6 s: {}", s["stop_reason"]);
     }
     let (sa, sb) = (num(&a, "final_spread_m"), num(&b, "final_spread_m"));
-    assert!((sb / sa - 1.0).abs() < 0.02, "beta 40: {sa} m, beta 80: {sb} m");
-    assert!((sa / 0.1462 - 1.0).abs() < 0.01, "spread {sa} m, recorded 0.1462 m");
+    assert!(
+        (sb / sa - 1.0).abs() < 0.02,
+        "beta 40: {sa} m, beta 80: {sb} m"
+    );
+    assert!(
+        (sa / 0.1462 - 1.0).abs() < 0.01,
+        "spread {sa} m, recorded 0.1462 m"
+    );
 }
 
 /// The own mortar in the L-flow at dx 7.5 mm: the flow stops (the paper's 0.015 m/s) at 2.5 s,
@@ -77,7 +83,14 @@ fn own_mortar_lflow_stops_at_its_recorded_distance() {
         &["dx_m=0.0075", "end_time_s=4.0"],
     );
     let t = num(&s, "final_time_s");
-    assert!((t - 2.5).abs() < 0.051, "stopped at {t} s: {}", s["stop_reason"]);
+    assert!(
+        (t - 2.5).abs() < 0.051,
+        "stopped at {t} s: {}",
+        s["stop_reason"]
+    );
     let d = num(&s, "final_flow_distance_m");
-    assert!((d / 0.304 - 1.0).abs() < 0.01, "flow distance {d} m, recorded 0.304 m");
+    assert!(
+        (d / 0.304 - 1.0).abs() < 0.01,
+        "flow distance {d} m, recorded 0.304 m"
+    );
 }

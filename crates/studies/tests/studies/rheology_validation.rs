@@ -54,8 +54,14 @@ fn bingham_poiseuille_coarse() {
     let h = 0.5 * (block.max_m[1] - block.min_m[1]);
     let g = 1000.0 * case.gravity_m_s2[0];
     let (tau0, mu_p) = (
-        case.material.param("tau0_pa").and_then(|v| v.number()).expect("tau0"),
-        case.material.param("eta_b_pa_s").and_then(|v| v.number()).expect("eta_b"),
+        case.material
+            .param("tau0_pa")
+            .and_then(|v| v.number())
+            .expect("tau0"),
+        case.material
+            .param("eta_b_pa_s")
+            .and_then(|v| v.number())
+            .expect("eta_b"),
     );
     let (num, den) = r.profile.iter().fold((0.0, 0.0), |(n, d), &(y, _, ue)| {
         let wider = bingham_poiseuille_exact(y, h + 0.25 * case.dx_m, g, mu_p, tau0);

@@ -147,51 +147,96 @@ pub struct MaterialConfig {
     pub params: Params,
 }
 
-#[derive(Deserialize)]
-struct RawMaterial {
-    #[serde(default)]
-    density_kg_m3: Option<f64>,
-    #[serde(default)]
-    model: Option<ModelKind>,
-    #[serde(default)]
-    preset: Option<Preset>,
-    #[serde(flatten)]
-    slip: MaterialSlipKeys,
-    #[serde(flatten)]
-    params: BTreeMap<String, ParamValue>,
+/// The keys of `[material]` that every material has, besides the slip keys.
+const COMMON_KEYS: [&str; 3] = ["density_kg_m3", "model", "preset"];
+
+/// Every key a `[material]` table may hold: the common keys, the registered models' keys, the
+/// slip keys.
+fn table_keys() -> Vec<&'static str> {
+    let mut out: Vec<&'static str> = COMMON_KEYS.to_vec();
+    out.extend(all_keys());
+    out.extend(MaterialSlipKeys::KEYS);
+    out
 }
 
 impl<'de> Deserialize<'de> for MaterialConfig {
-    /// Refuses a key that no registered model reads, and a value of the wrong type for every
-    /// model that reads its key.
+    /// Reads the table key by key, so that each problem is reported at its own line (and the
+    /// next problems after it): a key that no registered model reads is refused, as is a value
+    /// of the wrong type for every model that reads its key.
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        let raw = RawMaterial::deserialize(d)?;
-        for (key, value) in &raw.params {
-            let owners: Vec<ModelKind> = ModelKind::all()
-                .into_iter()
-                .filter(|k| k.keys().contains(&key.as_str()))
-                .collect();
-            if owners.is_empty() {
-                return Err(de::Error::custom(format!(
-                    "unknown field `{key}` in [material]: not a key of any material model ({})",
-                    model_names()
-                )));
-            }
-            let errs: Vec<String> = owners
-                .iter()
-                .filter_map(|k| k.check_key(key, value).err())
-                .collect();
-            if errs.len() == owners.len() {
-                return Err(de::Error::custom(format!("material.{key}: {}", errs[0])));
+        d.deserialize_map(MaterialVisitor)
+    }
+}
+
+struct MaterialVisitor;
+
+impl<'de> Visitor<'de> for MaterialVisitor {
+    type Value = MaterialConfig;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("the [material] table")
+    }
+
+    fn visit_map<A: de::MapAccess<'de>>(self, mut map: A) -> Result<MaterialConfig, A::Error> {
+        let mut out = MaterialConfig::default();
+        while let Some(key) = map.next_key_seed(KeySeed)? {
+            match key.as_str() {
+                "density_kg_m3" => out.density_kg_m3 = Some(map.next_value()?),
+                "model" => out.model = Some(map.next_value()?),
+                "preset" => out.preset = Some(map.next_value()?),
+                k if MaterialSlipKeys::KEYS.contains(&k) => out.slip.read_value(k, &mut map)?,
+                _ => {
+                    let value = map.next_value_seed(ParamSeed(&key))?;
+                    out.params.0.insert(key, value);
+                }
             }
         }
-        Ok(MaterialConfig {
-            density_kg_m3: raw.density_kg_m3,
-            model: raw.model,
-            preset: raw.preset,
-            slip: raw.slip,
-            params: Params(raw.params),
-        })
+        Ok(out)
+    }
+}
+
+/// A key of `[material]`, refused (at the key) unless some part of the table reads it.
+struct KeySeed;
+
+impl<'de> de::DeserializeSeed<'de> for KeySeed {
+    type Value = String;
+
+    fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<String, D::Error> {
+        let key = String::deserialize(d)?;
+        let known = table_keys();
+        if known.contains(&key.as_str()) {
+            return Ok(key);
+        }
+        let expected: Vec<String> = known.iter().map(|k| format!("`{k}`")).collect();
+        Err(de::Error::custom(format!(
+            "unknown field `{key}`, expected one of {}",
+            expected.join(", ")
+        )))
+    }
+}
+
+/// The value of a model key, refused (at the value) when it has the wrong type for every model
+/// that reads the key.
+struct ParamSeed<'k>(&'k str);
+
+impl<'de> de::DeserializeSeed<'de> for ParamSeed<'_> {
+    type Value = ParamValue;
+
+    fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<ParamValue, D::Error> {
+        let key = self.0;
+        let value = ParamValue::deserialize(d)?;
+        let owners: Vec<ModelKind> = ModelKind::all()
+            .into_iter()
+            .filter(|k| k.keys().contains(&key))
+            .collect();
+        let errs: Vec<String> = owners
+            .iter()
+            .filter_map(|k| k.check_key(key, &value).err())
+            .collect();
+        match errs.first() {
+            Some(e) if errs.len() == owners.len() => Err(de::Error::custom(e)),
+            _ => Ok(value),
+        }
     }
 }
 
@@ -351,7 +396,10 @@ impl MaterialConfig {
                 keys.push(ParamError::new(
                     format!("material.{key}"),
                     *x,
-                    format!("is not a parameter of model \"{}\" (remove it)", kind.name()),
+                    format!(
+                        "is not a parameter of model \"{}\" (remove it)",
+                        kind.name()
+                    ),
                 ));
             }
         }

@@ -116,6 +116,37 @@ pub struct MaterialSlipKeys {
 }
 
 impl MaterialSlipKeys {
+    /// The slip keys of `[material]`.
+    pub const KEYS: [&'static str; 5] = [
+        "tau_sy_pa",
+        "eta_s_pa_s_per_m",
+        "slip_law",
+        "eta_s_pa_s",
+        "slip_layer_m",
+    ];
+
+    /// Reads the value of the slip key `key` (one of [`Self::KEYS`]) from a `[material]` table
+    /// being read key by key.
+    pub(crate) fn read_value<'de, A: serde::de::MapAccess<'de>>(
+        &mut self,
+        key: &str,
+        map: &mut A,
+    ) -> Result<(), A::Error> {
+        match key {
+            "tau_sy_pa" => self.tau_sy_pa = Some(map.next_value()?),
+            "eta_s_pa_s_per_m" => self.eta_s_pa_s_per_m = Some(map.next_value()?),
+            "slip_law" => self.slip_law = Some(map.next_value()?),
+            "eta_s_pa_s" => self.eta_s_pa_s = Some(map.next_value()?),
+            "slip_layer_m" => self.slip_layer_m = Some(map.next_value()?),
+            other => {
+                return Err(serde::de::Error::custom(format!(
+                    "`{other}` is not a slip key of [material]"
+                )))
+            }
+        }
+        Ok(())
+    }
+
     /// The Murata condition these keys give (None: no slip keys and no preset), with Table 2's
     /// tau_sy and eta_s from the preset where a key is not given; problems go to `keys`.
     pub fn condition(

@@ -1,12 +1,12 @@
 //! Unit tests of the `[material]` table against Tables 1-2 and the resolution rules.
 
 use super::*;
+use crate::model::rheology::herschel_bulkley::DEFAULT_GAMMA_DOT_MIN_S;
 use crate::model::rheology::model_names;
 use crate::model::rheology::presets::SERIES;
 use crate::model::rheology::vgm::VgmState;
 use crate::model::rheology::{MaterialState, Newtonian, Vgm};
 use crate::model::walls::slip::SlipLaw;
-use crate::model::rheology::herschel_bulkley::DEFAULT_GAMMA_DOT_MIN_S;
 
 #[derive(Deserialize)]
 struct Case {
@@ -96,7 +96,9 @@ fn toml_preset_with_override() {
         (0.2, None, None)
     );
     // ... unless the user gives a reference, which is then checked
-    let cfg = parse("[material]\nmodel = \"vgm\"\npreset = \"series2\"\nphi_rad = 0.2\nsigma_n_pa = 2000.0\n");
+    let cfg = parse(
+        "[material]\nmodel = \"vgm\"\npreset = \"series2\"\nphi_rad = 0.2\nsigma_n_pa = 2000.0\n",
+    );
     let e = cfg.build().unwrap_err();
     assert_eq!(e.len(), 1);
     assert_eq!(e[0].key, "material.tau_f_pa");
@@ -180,8 +182,7 @@ fn herschel_bulkley_and_newtonian_from_toml() {
         panic!()
     };
     assert_eq!(h.gamma_dot_min_s, DEFAULT_GAMMA_DOT_MIN_S);
-    let cfg =
-        parse("[material]\nmodel = \"newtonian\"\ndensity_kg_m3 = 1000.0\nmu_pa_s = 1e-3\n");
+    let cfg = parse("[material]\nmodel = \"newtonian\"\ndensity_kg_m3 = 1000.0\nmu_pa_s = 1e-3\n");
     assert_eq!(
         cfg.build().unwrap(),
         (
@@ -191,8 +192,7 @@ fn herschel_bulkley_and_newtonian_from_toml() {
         )
     );
     // preset with newtonian: density and slip from the preset, mu still required
-    let cfg =
-        parse("[material]\nmodel = \"newtonian\"\npreset = \"series2\"\nmu_pa_s = 100.0\n");
+    let cfg = parse("[material]\nmodel = \"newtonian\"\npreset = \"series2\"\nmu_pa_s = 100.0\n");
     let (_, rho, slip) = cfg.build().unwrap();
     assert_eq!((rho, slip), (2160.9, Some(Preset::Series2.slip())));
 }
@@ -201,17 +201,33 @@ fn herschel_bulkley_and_newtonian_from_toml() {
 fn unknown_keys_and_names_are_refused_by_serde() {
     assert!(toml::from_str::<Case>("[material]\nmodel = \"vgm\"\nkapa = 1.0\n").is_err());
     assert!(toml::from_str::<Case>("[material]\nmodel = \"casson\"\n").is_err());
-    assert!(
-        toml::from_str::<Case>("[material]\nmodel = \"vgm\"\npreset = \"series4\"\n").is_err()
-    );
+    assert!(toml::from_str::<Case>("[material]\nmodel = \"vgm\"\npreset = \"series4\"\n").is_err());
     assert!(toml::from_str::<Case>("[material]\nmodel = \"vgm\"\nkappa = \"two\"\n").is_err());
+}
+
+/// Each problem of the table is reported at its own line, naming its key, and the problems after
+/// it still are: an unknown key, a model key's value of the wrong type, a common key's.
+#[test]
+fn problems_are_reported_at_their_keys() {
+    let text = "[material]\nmodel = \"vgm\"\nkapa = 1.0\nfailure_switch = 3.0\ndensity_kg_m3 = \"heavy\"\n";
+    let e = crate::case::parse_toml::<Case>(text, std::path::Path::new("m.toml"))
+        .err()
+        .expect("refused");
+    assert_eq!(e.problems.len(), 3, "{:?}", e.problems);
+    for (line, key) in [(3, "unknown field `kapa`"), (4, "`failure_switch`"), (5, "`density_kg_m3`")] {
+        let at = format!("line {line},");
+        assert!(
+            e.problems.iter().any(|p| p.starts_with(&at) && p.contains(key)),
+            "{key} at line {line}: {:?}",
+            e.problems
+        );
+    }
 }
 
 #[test]
 fn serializes_back_to_the_same_table() {
-    let cfg = parse(
-        "[material]\nmodel = \"herschel-bulkley\"\npreset = \"series1\"\nk_pa_sn = 3.0\n",
-    );
+    let cfg =
+        parse("[material]\nmodel = \"herschel-bulkley\"\npreset = \"series1\"\nk_pa_sn = 3.0\n");
     let text = toml::to_string(&cfg).unwrap();
     assert_eq!(toml::from_str::<MaterialConfig>(&text).unwrap(), cfg);
     let cfg = parse(
@@ -253,8 +269,7 @@ fn slip_law_reads_table2_eta_s_in_pa_s() {
     assert_eq!(eta_s, 7.0);
     let cfg = parse("[material]\nmodel = \"vgm\"\npreset = \"series1\"\nslip_law = \"pa-s-over-delta\"\neta_s_pa_s_per_m = 7.0\n");
     assert_eq!(cfg.build().unwrap_err()[0].key, "material.eta_s_pa_s_per_m");
-    let cfg =
-        parse("[material]\nmodel = \"vgm\"\npreset = \"series1\"\nslip_layer_m = 0.003\n");
+    let cfg = parse("[material]\nmodel = \"vgm\"\npreset = \"series1\"\nslip_layer_m = 0.003\n");
     assert_eq!(cfg.build().unwrap_err()[0].key, "material.slip_layer_m");
     let cfg = parse("[material]\nmodel = \"newtonian\"\ndensity_kg_m3 = 1000.0\nmu_pa_s = 1.0\nslip_law = \"pa-s-over-delta\"\ntau_sy_pa = 1.0\n");
     assert_eq!(
@@ -297,9 +312,7 @@ fn vgm_variant_keys() {
     assert_eq!(cfg.build().unwrap_err()[0].key, "material.plug_m_s");
     let cfg = parse("[material]\nmodel = \"vgm\"\npreset = \"series1\"\nunloading = \"regularised-plug\"\nplug_m_s = 0.0\n");
     assert_eq!(cfg.build().unwrap_err()[0].key, "material.plug_m_s");
-    assert!(
-        toml::from_str::<Case>("[material]\nmodel = \"vgm\"\nunloading = \"plug\"\n").is_err()
-    );
+    assert!(toml::from_str::<Case>("[material]\nmodel = \"vgm\"\nunloading = \"plug\"\n").is_err());
 }
 
 /// End-to-end: a built vgm series1 particle at Table 2's sigma_n fails and softens.
