@@ -4,7 +4,7 @@
 
 use crate::case_file::{CaseFile, Override};
 use crate::lflow::study::metres;
-use crate::study::{Registry, Section};
+use crate::study::Registry;
 use rheosph_engine::run::{
     self, CheckReport, Observers, RunError, RunObserver, RunOptions, RunSummary,
 };
@@ -98,7 +98,7 @@ fn stop_rules(cf: &CaseFile) -> Vec<Box<dyn RunObserver>> {
     cf.studies
         .0
         .iter()
-        .filter_map(|s: &Box<dyn Section>| s.stop_rule(&cf.case))
+        .filter_map(|s| s.stop_rule(&cf.case))
         .collect()
 }
 

@@ -135,6 +135,7 @@ pub trait AnyStudy: Send + Sync {
     /// None when the text does not give it. Messages carry the file's line numbers.
     fn read(&self, text: &str, file: &Path) -> Result<Option<Box<dyn Section>>, CaseError>;
     /// The section back from its JSON ([`Section::to_json`]); None for `null` or absent.
+    #[allow(clippy::wrong_self_convention)]
     fn from_json(&self, value: serde_json::Value) -> Result<Option<Box<dyn Section>>, String>;
     /// [`Study::command`].
     fn command(&self) -> Option<clap::Command>;

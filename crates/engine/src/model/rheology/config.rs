@@ -304,7 +304,7 @@ impl KeyReader {
 
     /// Whether `key` was reported missing.
     fn is_missing(&self, key: &str) -> bool {
-        self.missing.iter().any(|k| *k == key)
+        self.missing.contains(&key)
     }
 }
 

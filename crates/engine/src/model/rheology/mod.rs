@@ -122,7 +122,9 @@ macro_rules! register_models {
         }
 
         impl ModelKind {
-            /// Every registered model, in registration order.
+            /// Every registered model, in registration order (pushed one by one: a model's
+            /// attributes, such as `#[cfg(test)]`, apply to its push).
+            #[allow(clippy::vec_init_then_push)]
             pub fn all() -> Vec<ModelKind> {
                 let mut v = Vec::new();
                 $( $(#[$attr])* v.push(ModelKind::$Model); )+

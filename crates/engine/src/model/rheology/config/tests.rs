@@ -214,10 +214,16 @@ fn problems_are_reported_at_their_keys() {
         .err()
         .expect("refused");
     assert_eq!(e.problems.len(), 3, "{:?}", e.problems);
-    for (line, key) in [(3, "unknown field `kapa`"), (4, "`failure_switch`"), (5, "`density_kg_m3`")] {
+    for (line, key) in [
+        (3, "unknown field `kapa`"),
+        (4, "`failure_switch`"),
+        (5, "`density_kg_m3`"),
+    ] {
         let at = format!("line {line},");
         assert!(
-            e.problems.iter().any(|p| p.starts_with(&at) && p.contains(key)),
+            e.problems
+                .iter()
+                .any(|p| p.starts_with(&at) && p.contains(key)),
             "{key} at line {line}: {:?}",
             e.problems
         );
