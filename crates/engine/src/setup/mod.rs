@@ -127,22 +127,7 @@ impl<const D: usize> Setup<D> {
         let fills = (blocks.as_slice(), shape_fills.as_slice());
         let fluid =
             fluid_particles::<D>(case, fills, lattice, &eos, rheology.as_ref(), &mut problems);
-        let domain = domain_of::<D>(
-            case,
-            &fluid,
-            &walls.particles,
-            &walls.motion,
-            h,
-            &mut problems,
-        );
-        check_domain::<D>(
-            case,
-            &block_boxes,
-            &fluid,
-            &walls.particles,
-            &domain,
-            &mut problems,
-        );
+        let domain = checked_domain::<D>(case, &block_boxes, &fluid, &walls, &mut problems);
         let probes = probes::<D>(case, &mut problems);
         let invalid = |problems: Vec<String>| CaseError {
             file: file.to_path_buf(),
@@ -152,16 +137,12 @@ impl<const D: usize> Setup<D> {
             return Err(invalid(problems.list));
         }
         let rheology = rheology.ok_or_else(|| invalid(vec!["key `material`: invalid".into()]))?;
-        let kernel = CubicSpline::new(h);
+        let (kernel, ap) = (CubicSpline::new(h), case.sph.artificial_pressure);
         Ok(Self {
             case: case.clone(),
             params: crate::solver::params::SolverParams::from_case(case),
             dx,
-            artificial_pressure: ArtificialPressure::new::<D, _>(
-                case.sph.artificial_pressure,
-                &kernel,
-                dx,
-            ),
+            artificial_pressure: ArtificialPressure::new::<D, _>(ap, &kernel, dx),
             kernel,
             eos,
             rheology,
@@ -340,6 +321,28 @@ fn sound_speed_and_repulsion(
             .max((0.1 * c0).powi(2))
     });
     (c0, rep_d)
+}
+
+/// The simulation box ([`domain_of`]), with the checks of the particles against it
+/// ([`check_domain`]).
+fn checked_domain<const D: usize>(
+    case: &Case,
+    block_boxes: &[(usize, Vector<D>, Vector<D>)],
+    fluid: &Fluid<D>,
+    walls: &WallSetup<D>,
+    problems: &mut Problems,
+) -> Domain<D> {
+    let h = case.h_over_dx * case.dx_m;
+    let domain = domain_of::<D>(case, fluid, &walls.particles, &walls.motion, h, problems);
+    check_domain::<D>(
+        case,
+        block_boxes,
+        fluid,
+        &walls.particles,
+        &domain,
+        problems,
+    );
+    domain
 }
 
 /// The checks of the particles against the domain: blocks inside a given domain, the cell
