@@ -14,7 +14,7 @@ use crate::base::kernel::CubicSpline;
 use crate::case::{Axis, Case, CaseError};
 use crate::forces::artificial_pressure::ArtificialPressure;
 use crate::model::eos::Tait;
-use crate::model::rheology::{Rheology, SlipPreset};
+use crate::model::rheology::Rheology;
 use crate::model::walls::motion::Motion;
 use crate::model::walls::repulsive::Repulsive;
 use crate::model::walls::{build_walls_in, WallCondition};
@@ -50,8 +50,9 @@ pub struct Setup<const D: usize> {
     pub eos: Tait,
     /// The material.
     pub rheology: Rheology,
-    /// Slip parameters of the material preset, if any.
-    pub slip_preset: Option<SlipPreset>,
+    /// The material's own slip law (its `[material]` slip keys or preset), the condition of the
+    /// `murata-material` walls; None: the material gives none.
+    pub material_slip: Option<WallCondition>,
     /// Body force (m/s^2).
     pub gravity: Vector<D>,
     /// Simulation box.
@@ -94,62 +95,25 @@ impl<const D: usize> Setup<D> {
     /// the problems returned, all at once (so the function reads as that list of steps).
     pub fn new(case: &Case, file: &Path) -> Result<Self, CaseError> {
         let mut problems = Problems { list: Vec::new() };
+        let invalid = |problems: Vec<String>| CaseError {
+            file: file.to_path_buf(),
+            problems,
+        };
         let dx = case.dx_m;
         checks::key_ranges::<D>(case, &mut problems);
-        let sph = &case.sph;
-        let rep = &sph.repulsive;
         let gravity = problems.vector::<D>("gravity_m_s2", &case.gravity_m_s2, "m/s^2");
-        let flow_axis = case.flow_axis.index(D);
-        if flow_axis.is_none() {
-            problems.push(
-                "flow_axis",
-                format!(
-                    "= {:?}: must be one of {}",
-                    case.flow_axis.name(),
-                    Axis::allowed(D)
-                ),
-            );
-        }
+        let flow_axis = flow_axis_of::<D>(case, &mut problems);
         let lattice_origin = match &case.lattice_origin_m {
             Some(v) => problems.vector::<D>("lattice_origin_m", v, "m"),
             None => Some(Vector::<D>::zeros()),
         };
-        let material = case.material.build();
-        let material_ok = material.is_ok();
-        let (rheology, rho0, slip_preset) = match material {
-            Ok(m) => (Some(m.0), m.1, m.2),
-            Err(errs) => {
-                for e in errs {
-                    // "material.KEY = VALUE: ..." -> "key `material.KEY` = VALUE: ...".
-                    let text = e.to_string();
-                    let text = text.trim_start_matches("material.");
-                    let (key, rest) = match text.find([' ', ':']) {
-                        Some(k) => text.split_at(k),
-                        None => (text, ""),
-                    };
-                    problems.list.push(format!("key `material.{key}`{rest}"));
-                }
-                (None, 1000.0, None)
-            }
-        };
-        // sigma_n modes that need the material (stress_state::SigmaNMode::check).
-        if let Some(msg) = rheology.as_ref().and_then(|r| sph.sigma_n.check(r)) {
-            problems.push("sph.sigma_n", msg);
-        }
-        if case.fluid.is_empty() && case.fluid_shapes.is_empty() {
-            problems.push(
-                "fluid",
-                "is empty: give at least one [[fluid]] block (an empty domain cannot run)",
-            );
-        }
+        let (rheology, rho0, material_slip) = material_of(case, &mut problems);
+        check_fluid_given(case, &mut problems);
         // One message per cause: a bad dx_m makes every check that counts or places
         // particles meaningless (the lattice, the sound speed from the fluid's height, the
         // domain's cells), so the problems of the single keys are all that is reported.
         if !(dx > 0.0 && dx.is_finite()) {
-            return Err(CaseError {
-                file: file.to_path_buf(),
-                problems: problems.list,
-            });
+            return Err(invalid(problems.list));
         }
         let (blocks, block_boxes) = fluid_blocks::<D>(case, dx, &mut problems);
         // Far too many fluid particles for the ids or the memory: the walls, the lattice and
@@ -158,85 +122,29 @@ impl<const D: usize> Setup<D> {
             checks::memory_fluid::<D>(case, checks::estimate_fluid_particles::<D>(case))
         {
             problems.push(&k, m);
-            return Err(CaseError {
-                file: file.to_path_buf(),
-                problems: problems.list,
-            });
+            return Err(invalid(problems.list));
         }
         let base_dir = file.parent().unwrap_or(Path::new(""));
         let shape_fills = fluid_shape_fills::<D>(case, dx, lattice_origin, base_dir, &mut problems);
         let g = gravity.unwrap_or_else(Vector::<D>::zeros);
-        let gnorm = g.norm();
-        let up = if gnorm > 0.0 {
-            -g / gnorm
-        } else {
-            Vector::<D>::zeros()
-        };
-        let fluid_height_m = blocks
-            .iter()
-            .map(|(lo, hi, _, _)| (lo, hi))
-            .chain(shape_fills.iter().map(|s| (&s.lo, &s.hi)))
-            .map(|(lo, hi)| {
-                if gnorm > 0.0 {
-                    ((hi - lo).abs()).dot(&up.abs())
-                } else {
-                    0.0
-                }
-            })
-            .fold(0.0, f64::max);
-        let u = sph.expected_speed_m_s.unwrap_or(0.0);
-        if let Some(u) = sph.expected_speed_m_s {
-            problems.range("sph.expected_speed_m_s", u, u >= 0.0, ">= 0 m/s");
-        }
-        let c0 = match sph.sound_speed_m_s {
-            Some(c) => {
-                problems.range("sph.sound_speed_m_s", c, c > 0.0, "> 0 m/s");
-                c
-            }
-            None => {
-                let c = 10.0 * u.max((2.0 * gnorm * fluid_height_m).sqrt());
-                // Not derivable because gravity or every block is already refused: that
-                // problem is the cause, reported once.
-                let follows = gravity.is_none() || (blocks.is_empty() && !case.fluid.is_empty());
-                if (c.is_nan() || c <= 0.0) && !follows {
-                    problems.push(
-                        "sph.sound_speed_m_s",
-                        "is missing and cannot be derived (no gravity head and no sph.expected_speed_m_s): give one of them",
-                    );
-                }
-                c
-            }
-        };
-        let rep_d = rep.d_m2_s2.unwrap_or_else(|| {
-            (5.0 * gnorm * fluid_height_m)
-                .max(u * u)
-                .max((0.1 * c0).powi(2))
-        });
-        // Walls.
+        let (up, gnorm) = up_of(&g);
+        let fluid_height_m = fluid_height::<D>(&blocks, &shape_fills, &up, gnorm);
+        // c0 not derivable because gravity or every block is already refused: that problem
+        // is the cause, reported once.
+        let follows = gravity.is_none() || (blocks.is_empty() && !case.fluid.is_empty());
+        let (c0, rep_d) =
+            sound_speed_and_repulsion(case, gnorm, fluid_height_m, follows, &mut problems);
         let h = case.h_over_dx * dx;
-        let default_layers = case
-            .sph
-            .wall_layers
-            .unwrap_or(((2.0 * h / dx) - 1e-9).ceil() as usize);
-        let (wall_conditions, wall_motion) =
-            wall_conditions_and_motion::<D>(case, file, slip_preset, material_ok, &mut problems);
-        let before_walls = problems.list.len();
-        let walls = wall_particles::<D>(
+        let material_ok = rheology.is_some();
+        let walls = WallSetup::<D>::of(
             case,
-            dx,
+            file,
             lattice_origin,
-            default_layers,
-            base_dir,
+            material_slip,
+            material_ok,
             &mut problems,
         );
-        let walls_built = problems.list.len() == before_walls;
-        // Fluid particles on the lattice.
-        let eos = Tait::new(rho0, c0.max(1e-12));
-        let eos = if case.sph.tension == crate::case::Tension::Clip {
-            eos.without_tension()
-        } else {
-            eos
-        };
+        let eos = eos_of(case, rho0, c0);
         let lattice = LatticeFill {
             origin: lattice_origin,
             dx,
@@ -244,95 +152,41 @@ impl<const D: usize> Setup<D> {
             gnorm,
             rho0,
             // The shapes' particles are counted with the walls for the memory check.
-            n_walls: walls.len() + shape_fills.iter().map(|s| s.nodes.len()).sum::<usize>(),
+            n_walls: walls.particles.len()
+                + shape_fills.iter().map(|s| s.nodes.len()).sum::<usize>(),
         };
-        let before_fill = problems.list.len();
-        let mut fluid = fill_blocks::<D>(
-            case,
-            &blocks,
-            lattice,
-            &eos,
-            rheology.as_ref(),
-            &mut problems,
-        );
-        fill_shapes::<D>(
-            case,
-            &shape_fills,
-            &lattice,
-            &eos,
-            rheology.as_ref(),
-            &mut fluid,
-        );
-        // An empty fluid because the fill was refused (memory) is that problem, not this one.
-        let filled = problems.list.len() == before_fill;
-        if !blocks.is_empty() && fluid.is_empty() && dx > 0.0 && filled {
-            problems.push("fluid", "holds no lattice node: blocks are smaller than dx");
-        }
+        let fills = (blocks.as_slice(), shape_fills.as_slice());
+        let fluid =
+            fluid_particles::<D>(case, fills, lattice, &eos, rheology.as_ref(), &mut problems);
         // The domain and its checks need the walls: where they could not be built, the
         // domain's problems would follow from theirs.
-        if !walls_built {
+        if !walls.built {
             let _ = probes::<D>(case, &mut problems);
-            return Err(CaseError {
-                file: file.to_path_buf(),
-                problems: problems.list,
-            });
+            return Err(invalid(problems.list));
         }
-        // Domain.
-        let domain = domain_of::<D>(case, &fluid, &walls, &wall_motion, h, &mut problems);
-        if case.domain.is_some() {
-            for (k, m) in checks::blocks_inside_domain::<D>(&block_boxes, &domain) {
-                problems.push(&k, m);
-            }
-        }
-        if let Some((k, m)) = checks::grid_memory::<D>(case, &domain) {
-            problems.push(&k, m);
-        } else if let Some((k, m)) = checks::overlap::<D>(case, &fluid, &walls, &domain, dx) {
-            problems.push(&k, m);
-        }
-        for (i, x) in fluid.x.iter().enumerate() {
-            if !domain.contains(x) {
-                problems.push(
-                    "fluid",
-                    format!("particle {i} at {:?} lies outside the domain", x.as_slice()),
-                );
-                break;
-            }
-        }
+        let domain = checked_domain::<D>(case, &block_boxes, &fluid, &walls, &mut problems);
         let probes = probes::<D>(case, &mut problems);
         if !problems.list.is_empty() {
-            return Err(CaseError {
-                file: file.to_path_buf(),
-                problems: problems.list,
-            });
+            return Err(invalid(problems.list));
         }
-        let rheology = rheology.ok_or_else(|| CaseError {
-            file: file.to_path_buf(),
-            problems: vec!["key `material`: invalid".into()],
-        })?;
-        let kernel = CubicSpline::new(h);
-        let artificial_pressure =
-            ArtificialPressure::new::<D, _>(case.sph.artificial_pressure, &kernel, dx);
+        let rheology = rheology.ok_or_else(|| invalid(vec!["key `material`: invalid".into()]))?;
+        let (kernel, ap) = (CubicSpline::new(h), case.sph.artificial_pressure);
         Ok(Self {
             case: case.clone(),
             params: crate::solver::params::SolverParams::from_case(case),
             dx,
+            artificial_pressure: ArtificialPressure::new::<D, _>(ap, &kernel, dx),
             kernel,
-            artificial_pressure,
             eos,
             rheology,
-            slip_preset,
+            material_slip,
             gravity: g,
             domain,
             fluid,
-            walls,
-            wall_conditions,
-            wall_motion,
-            repulsive: Repulsive {
-                d: rep_d,
-                r0: rep.r0_over_dx * dx,
-                p1: rep.p1,
-                p2: rep.p2,
-            },
+            walls: walls.particles,
+            wall_conditions: walls.conditions,
+            wall_motion: walls.motion,
+            repulsive: repulsive_of(case, rep_d),
             probes,
             flow_axis: flow_axis.unwrap_or(0),
             fluid_height_m,
@@ -341,6 +195,229 @@ impl<const D: usize> Setup<D> {
 }
 
 pub mod checks;
+
+/// The unit vector against gravity (zero without gravity) and the gravity's magnitude (m/s^2).
+fn up_of<const D: usize>(g: &Vector<D>) -> (Vector<D>, f64) {
+    let gnorm = g.norm();
+    let up = if gnorm > 0.0 {
+        -g / gnorm
+    } else {
+        Vector::<D>::zeros()
+    };
+    (up, gnorm)
+}
+
+/// The equation of state: Tait with rho0 and c0, without tension under `sph.tension = "clip"`.
+fn eos_of(case: &Case, rho0: f64, c0: f64) -> Tait {
+    let eos = Tait::new(rho0, c0.max(1e-12));
+    if case.sph.tension == crate::case::Tension::Clip {
+        eos.without_tension()
+    } else {
+        eos
+    }
+}
+
+/// Monaghan's repulsive force with strength `d_m2_s2` and the case's `sph.repulsive` keys.
+fn repulsive_of(case: &Case, d_m2_s2: f64) -> Repulsive {
+    let rep = &case.sph.repulsive;
+    Repulsive {
+        d: d_m2_s2,
+        r0: rep.r0_over_dx * case.dx_m,
+        p1: rep.p1,
+        p2: rep.p2,
+    }
+}
+
+/// The walls resolved from the `[[walls]]` entries: each entry's condition and motion, and the
+/// wall particles.
+struct WallSetup<const D: usize> {
+    conditions: Vec<WallCondition>,
+    motion: Vec<Option<Motion<D>>>,
+    particles: Walls<D>,
+    /// The wall particles were built without a problem (the domain's checks need them).
+    built: bool,
+}
+
+impl<const D: usize> WallSetup<D> {
+    /// The walls of `case`, `murata-material` resolved to `material_slip`; wall particles in
+    /// `sph.wall_layers` layers (default: enough to cover the kernel, `ceil(2 h / dx)`).
+    fn of(
+        case: &Case,
+        file: &Path,
+        lattice_origin: Option<Vector<D>>,
+        material_slip: Option<WallCondition>,
+        material_ok: bool,
+        problems: &mut Problems,
+    ) -> Self {
+        let dx = case.dx_m;
+        let h = case.h_over_dx * dx;
+        let default_layers = case
+            .sph
+            .wall_layers
+            .unwrap_or(((2.0 * h / dx) - 1e-9).ceil() as usize);
+        let (conditions, motion) =
+            wall_conditions_and_motion::<D>(case, file, material_slip, material_ok, problems);
+        let base_dir = file.parent().unwrap_or(Path::new(""));
+        let before = problems.list.len();
+        let particles =
+            wall_particles::<D>(case, dx, lattice_origin, default_layers, base_dir, problems);
+        WallSetup {
+            conditions,
+            motion,
+            particles,
+            built: problems.list.len() == before,
+        }
+    }
+}
+
+/// The fluid particles: the blocks filled on the lattice, then the shapes' fills.
+fn fluid_particles<const D: usize>(
+    case: &Case,
+    (blocks, shape_fills): (&[Block<D>], &[ShapeFill<D>]),
+    lattice: LatticeFill<D>,
+    eos: &Tait,
+    rheology: Option<&Rheology>,
+    problems: &mut Problems,
+) -> Fluid<D> {
+    let before = problems.list.len();
+    let mut fluid = fill_blocks::<D>(case, blocks, lattice, eos, rheology, problems);
+    fill_shapes::<D>(case, shape_fills, &lattice, eos, rheology, &mut fluid);
+    // An empty fluid because the fill was refused (memory) is that problem, not this one.
+    let filled = problems.list.len() == before;
+    if !blocks.is_empty() && fluid.is_empty() && case.dx_m > 0.0 && filled {
+        problems.push("fluid", "holds no lattice node: blocks are smaller than dx");
+    }
+    fluid
+}
+
+/// The index of `flow_axis` (x, y or z in 3D); a problem and None otherwise.
+fn flow_axis_of<const D: usize>(case: &Case, problems: &mut Problems) -> Option<usize> {
+    let flow_axis = case.flow_axis.index(D);
+    if flow_axis.is_none() {
+        problems.push(
+            "flow_axis",
+            format!(
+                "= {:?}: must be one of {}",
+                case.flow_axis.name(),
+                Axis::allowed(D)
+            ),
+        );
+    }
+    flow_axis
+}
+
+/// The largest height (m) of a fluid block or shape along `up` (0 without gravity).
+fn fluid_height<const D: usize>(
+    blocks: &[Block<D>],
+    shape_fills: &[ShapeFill<D>],
+    up: &Vector<D>,
+    gnorm: f64,
+) -> f64 {
+    blocks
+        .iter()
+        .map(|(lo, hi, _, _)| (lo, hi))
+        .chain(shape_fills.iter().map(|s| (&s.lo, &s.hi)))
+        .map(|(lo, hi)| {
+            if gnorm > 0.0 {
+                ((hi - lo).abs()).dot(&up.abs())
+            } else {
+                0.0
+            }
+        })
+        .fold(0.0, f64::max)
+}
+
+/// The sound speed c0 (m/s), given or `10 max(u, sqrt(2 g H))`, and the repulsive strength D
+/// (m^2/s^2), given or `max(5 g H, u^2, (c0/10)^2)`. `follows`: a c0 that cannot be derived
+/// follows from a problem already reported (no message of its own).
+fn sound_speed_and_repulsion(
+    case: &Case,
+    gnorm: f64,
+    fluid_height_m: f64,
+    follows: bool,
+    problems: &mut Problems,
+) -> (f64, f64) {
+    let sph = &case.sph;
+    let u = sph.expected_speed_m_s.unwrap_or(0.0);
+    if let Some(u) = sph.expected_speed_m_s {
+        problems.range("sph.expected_speed_m_s", u, u >= 0.0, ">= 0 m/s");
+    }
+    let c0 = match sph.sound_speed_m_s {
+        Some(c) => {
+            problems.range("sph.sound_speed_m_s", c, c > 0.0, "> 0 m/s");
+            c
+        }
+        None => {
+            let c = 10.0 * u.max((2.0 * gnorm * fluid_height_m).sqrt());
+            if (c.is_nan() || c <= 0.0) && !follows {
+                problems.push(
+                    "sph.sound_speed_m_s",
+                    "is missing and cannot be derived (no gravity head and no sph.expected_speed_m_s): give one of them",
+                );
+            }
+            c
+        }
+    };
+    let rep_d = sph.repulsive.d_m2_s2.unwrap_or_else(|| {
+        (5.0 * gnorm * fluid_height_m)
+            .max(u * u)
+            .max((0.1 * c0).powi(2))
+    });
+    (c0, rep_d)
+}
+
+/// The simulation box ([`domain_of`]), with the checks of the particles against it
+/// ([`check_domain`]).
+fn checked_domain<const D: usize>(
+    case: &Case,
+    block_boxes: &[(usize, Vector<D>, Vector<D>)],
+    fluid: &Fluid<D>,
+    walls: &WallSetup<D>,
+    problems: &mut Problems,
+) -> Domain<D> {
+    let h = case.h_over_dx * case.dx_m;
+    let domain = domain_of::<D>(case, fluid, &walls.particles, &walls.motion, h, problems);
+    check_domain::<D>(
+        case,
+        block_boxes,
+        fluid,
+        &walls.particles,
+        &domain,
+        problems,
+    );
+    domain
+}
+
+/// The checks of the particles against the domain: blocks inside a given domain, the cell
+/// grid's memory, overlaps of fluid and walls, and every fluid particle inside.
+fn check_domain<const D: usize>(
+    case: &Case,
+    block_boxes: &[(usize, Vector<D>, Vector<D>)],
+    fluid: &Fluid<D>,
+    walls: &Walls<D>,
+    domain: &Domain<D>,
+    problems: &mut Problems,
+) {
+    if case.domain.is_some() {
+        for (k, m) in checks::blocks_inside_domain::<D>(block_boxes, domain) {
+            problems.push(&k, m);
+        }
+    }
+    if let Some((k, m)) = checks::grid_memory::<D>(case, domain) {
+        problems.push(&k, m);
+    } else if let Some((k, m)) = checks::overlap::<D>(case, fluid, walls, domain, case.dx_m) {
+        problems.push(&k, m);
+    }
+    for (i, x) in fluid.x.iter().enumerate() {
+        if !domain.contains(x) {
+            problems.push(
+                "fluid",
+                format!("particle {i} at {:?} lies outside the domain", x.as_slice()),
+            );
+            break;
+        }
+    }
+}
 
 /// The simulation box: `[domain]` as given, or the bounding box of the fluid and the walls
 /// (over the whole travel of moving walls) enlarged by a quarter of its size plus 4 h.
@@ -598,6 +675,16 @@ fn fill_shapes<const D: usize>(
 /// A fluid block as resolved: corners, initial velocity and velocity gradient.
 type Block<const D: usize> = (Vector<D>, Vector<D>, Vector<D>, crate::base::dim::Tensor<D>);
 
+/// A case without `[[fluid]]` blocks and shapes is a problem (an empty domain cannot run).
+fn check_fluid_given(case: &Case, problems: &mut Problems) {
+    if case.fluid.is_empty() && case.fluid_shapes.is_empty() {
+        problems.push(
+            "fluid",
+            "is empty: give at least one [[fluid]] block (an empty domain cannot run)",
+        );
+    }
+}
+
 /// The `[[fluid]]` blocks, checked: the resolved blocks and, for the placement checks, their
 /// boxes with their index.
 #[allow(clippy::type_complexity)]
@@ -654,24 +741,47 @@ fn fluid_blocks<const D: usize>(
     (blocks, block_boxes)
 }
 
+/// The material's model, density (kg/m^3) and slip law; its problems go to `problems` (then
+/// no model, and 1000 kg/m^3 so that the other checks still run), with those of the sigma_n
+/// mode that needs the material.
+fn material_of(
+    case: &Case,
+    problems: &mut Problems,
+) -> (Option<Rheology>, f64, Option<WallCondition>) {
+    let material = match case.material.build() {
+        Ok((rheology, rho0, slip)) => (Some(rheology), rho0, slip),
+        Err(errs) => {
+            for e in &errs {
+                problems.param("", e);
+            }
+            (None, 1000.0, None)
+        }
+    };
+    // sigma_n modes that need the material (SigmaNMode::check).
+    if let Some(msg) = material.0.as_ref().and_then(|r| case.sph.sigma_n.check(r)) {
+        problems.push("sph.sigma_n", msg);
+    }
+    material
+}
+
 /// The tangential condition and the motion of every `[[walls]]` entry (`murata-material`
-/// resolved from the material's slip preset).
+/// resolved to the material's slip law).
 fn wall_conditions_and_motion<const D: usize>(
     case: &Case,
     file: &Path,
-    slip_preset: Option<SlipPreset>,
+    material_slip: Option<WallCondition>,
     material_ok: bool,
     problems: &mut Problems,
 ) -> (Vec<WallCondition>, Vec<Option<Motion<D>>>) {
     let mut wall_conditions = Vec::new();
     let mut wall_motion = Vec::new();
     for (k, w) in case.walls.iter().enumerate() {
-        if let Err((key, msg)) = w.condition.validate() {
-            problems.push(&format!("walls[{k}].{key}"), format!("= {msg}"));
+        if let Err(e) = w.condition.validate() {
+            problems.param(&format!("walls[{k}]."), &e);
         }
         let condition = match w.condition {
-            WallCondition::MurataMaterial => match slip_preset {
-                Some(sp) => sp.condition(),
+            WallCondition::MurataMaterial => match material_slip {
+                Some(c) => c,
                 // A material that is refused has no slip parameters because of its own
                 // problem, already reported.
                 None if !material_ok => WallCondition::FreeSlip,

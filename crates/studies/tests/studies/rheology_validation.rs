@@ -54,8 +54,14 @@ fn bingham_poiseuille_coarse() {
     let h = 0.5 * (block.max_m[1] - block.min_m[1]);
     let g = 1000.0 * case.gravity_m_s2[0];
     let (tau0, mu_p) = (
-        case.material.tau0_pa.expect("tau0"),
-        case.material.eta_b_pa_s.expect("eta_b"),
+        case.material
+            .param("tau0_pa")
+            .and_then(|v| v.number())
+            .expect("tau0"),
+        case.material
+            .param("eta_b_pa_s")
+            .and_then(|v| v.number())
+            .expect("eta_b"),
     );
     let (num, den) = r.profile.iter().fold((0.0, 0.0), |(n, d), &(y, _, ue)| {
         let wider = bingham_poiseuille_exact(y, h + 0.25 * case.dx_m, g, mu_p, tau0);
@@ -376,7 +382,7 @@ fn bingham_film_with_harmonic_pair_viscosity() {
 fn shuffled_newtonian_film_needs_shifting() {
     let mut case = load("bingham_film_2d.toml");
     case.dx_m = 0.00125;
-    case.material.tau0_pa = Some(0.0);
+    case.material.set("tau0_pa", 0.0);
     let exact = 1000.0 * 0.75 * 0.02 * 0.02 / (2.0 * 2.0);
     case.sph.shifting = 2.0;
     let r = rheosph_studies::validation::rheology_cases::bingham_film_shuffled(&case, 0.2)

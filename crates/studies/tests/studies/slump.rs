@@ -170,7 +170,7 @@ fn slump_quarter_matches_full() {
     let dx = 5e-3;
     let mut case = load("slump_pashias_3d.toml");
     case.dx_m = dx;
-    case.material.eta_b_pa_s = Some(2.0);
+    case.material.set("eta_b_pa_s", 2.0);
     case.output.vtk = false;
     let settle = |case: &rheosph_engine::case::Case| {
         release(
