@@ -3,7 +3,7 @@
 //!
 //! See `docs/case-format.md` for the format with examples.
 
-use crate::model::rheology::MaterialConfig;
+use crate::model::material::MaterialConfig;
 use crate::model::walls::repulsive::RepulsiveConfig;
 use crate::model::walls::WallConfig;
 use serde::Deserialize;

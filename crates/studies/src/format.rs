@@ -35,3 +35,12 @@ pub fn num(x: f64, sig: usize) -> String {
         s
     }
 }
+
+/// The metres of a length as `rheosph run` prints it: below a micrometre as 0.
+pub fn metres(x: f64) -> String {
+    if x.abs() < 1e-6 {
+        "0".into()
+    } else {
+        num(x, 3)
+    }
+}

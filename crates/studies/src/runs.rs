@@ -3,7 +3,7 @@
 //! run loop ([`rheosph_engine::run`]).
 
 use crate::case_file::{CaseFile, Override};
-use crate::lflow::study::metres;
+use crate::format::metres;
 use crate::study::Registry;
 use rheosph_engine::run::{
     self, CheckReport, Observers, RunError, RunObserver, RunOptions, RunSummary,
@@ -418,15 +418,6 @@ pub fn wall_too_fast(key: &str, speed_m_s: f64, usual: &str) -> Option<String> {
 #[cfg(test)]
 mod tests {
     use super::num;
-    use crate::lflow::study::never_flowed;
-
-    /// Series 1 VGM at the paper's resolution creeps 0.091 m past the gate in 10 s without
-    /// ever reaching 0.015 m/s: a creep, not "it did not flow".
-    #[test]
-    fn a_creep_past_the_gate_is_not_called_no_flow() {
-        assert!(never_flowed(0.0914, 0.015).contains("crept past the gate"));
-        assert!(never_flowed(0.0, 0.015).ends_with("0.015 m/s: it did not flow"));
-    }
 
     #[test]
     fn numbers_are_rounded_for_people() {

@@ -6,9 +6,9 @@ use super::geometry::FlowTableConfig;
 use super::measure::{FlowTableColumns, FlowTableStop};
 use super::report::{bench, cases, plans, run_flowtable, FlowTableOptions, CASES};
 use crate::case_file::with_overrides;
-use crate::format::num;
+use crate::format::{metres, num};
 use crate::lflow::study::{
-    check_cases, jobs_and_threads, metres, overrides, refuse_unknown, StudyFolderArgs,
+    check_cases, jobs_and_threads, overrides, refuse_unknown, StudyFolderArgs,
 };
 use crate::study::folder::check_folder;
 use crate::study::{CommandContext, ParamError, Study};

@@ -4,7 +4,7 @@
 //! [`score`] and [`Count`]. A statement that holds whatever the runs do ([`STATEMENTS`]'s
 //! `by_construction`) gets [`Verdict::ByConstruction`] and is not counted as reproduced.
 
-use crate::lflow::reading_study::RunResult;
+use crate::lflow::run_result::RunResult;
 use rheosph_engine::model::rheology::Preset;
 use std::collections::BTreeMap;
 
@@ -221,7 +221,7 @@ pub fn score(runs: &BTreeMap<String, RunResult>) -> Vec<Scored> {
             verdict,
         });
     };
-    let all: Vec<&str> = crate::lflow::report::CASES.iter().map(|c| c.0).collect();
+    let all: Vec<&str> = crate::lflow::cases::CASES.iter().map(|c| c.0).collect();
     // All stop.
     let not_stopped: Vec<String> = all
         .iter()

@@ -5,7 +5,7 @@
 use super::geometry::{LflowConfig, LflowStop};
 use super::report::{cases, plans, run_lflow, LflowOptions, CASES};
 use crate::case_file::{with_overrides, Override};
-use crate::format::num;
+use crate::format::{metres, num};
 use crate::runs::FORCE_STEPS;
 use crate::study::args::unknown_names;
 use crate::study::folder::{check_folder, FolderMode};
@@ -19,15 +19,6 @@ use std::process::ExitCode;
 /// The paper's L-flow test (Cao & Li 2017, Sections 3-4).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Lflow;
-
-/// The metres of a length as `rheosph run` prints it: below a micrometre as 0.
-pub(crate) fn metres(x: f64) -> String {
-    if x.abs() < 1e-6 {
-        "0".into()
-    } else {
-        num(x, 3)
-    }
-}
 
 /// The ending of an L-flow that never flowed as fast as the stop speed `stop` (m/s): it did
 /// not flow, or, past the gate (`distance_m` > 0), it crept slower than that.
@@ -318,4 +309,17 @@ pub(crate) fn check_cases(
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::never_flowed;
+
+    /// Series 1 VGM at the paper's resolution creeps 0.091 m past the gate in 10 s without
+    /// ever reaching 0.015 m/s: a creep, not "it did not flow".
+    #[test]
+    fn a_creep_past_the_gate_is_not_called_no_flow() {
+        assert!(never_flowed(0.0914, 0.015).contains("crept past the gate"));
+        assert!(never_flowed(0.0, 0.015).ends_with("0.015 m/s: it did not flow"));
+    }
 }

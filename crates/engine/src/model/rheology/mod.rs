@@ -21,15 +21,15 @@
 //! dispatch, one `match` per call), the [`ModelKind`] of `model = "..."` and the routing of the
 //! `[material]` keys to the model's own typed config ([`RheologyModel::Config`]).
 //!
-//! Case files give a `[material]` table, read into [`MaterialConfig`] and turned into a model by
-//! [`MaterialConfig::build`], which resolves the Table 1/Table 2 presets ([`Preset`]) and reports
+//! Case files give a `[material]` table, read into `crate::model::material::MaterialConfig` and turned into a model by
+//! its `build`, which resolves the Table 1/Table 2 presets ([`Preset`]) and reports
 //! every missing or bad parameter at once as [`ParamError`]s.
 
 pub mod config;
 pub mod presets;
 pub mod state;
 
-pub use config::{KeyReader, MaterialConfig, ParamValue};
+pub use config::{KeyReader, ParamValue};
 pub use presets::{Preset, SeriesData};
 pub use state::{MaterialState, StateField, StateSlot};
 

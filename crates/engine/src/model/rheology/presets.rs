@@ -12,8 +12,6 @@
 
 use super::vgm::VgmOptions;
 use super::{Bingham, Vgm};
-use crate::model::walls::slip::SlipLaw;
-use crate::model::walls::WallCondition;
 use serde::{Deserialize, Serialize};
 
 /// One mortar series of Tables 1 and 2.
@@ -134,17 +132,6 @@ impl Preset {
             tau0_pa: d.tau0_pa,
             eta_b_pa_s: d.eta_b_pa_s,
             beta_s,
-        }
-    }
-
-    /// The slip law of Table 2 (Eq. 20) read with the default law (Pa*s/m), as a wall condition.
-    pub fn slip(self) -> WallCondition {
-        let d = self.data();
-        WallCondition::Murata {
-            tau_sy_pa: d.tau_sy_pa,
-            eta_s: d.eta_s_pa_s_per_m,
-            slip_law: SlipLaw::PaSPerM,
-            slip_layer_m: None,
         }
     }
 }

@@ -93,7 +93,8 @@ impl RheologyModel for ToyThixotropic {
 #[cfg(test)]
 mod tests {
     use crate::io::run_output::ModelFields;
-    use crate::model::rheology::{MaterialConfig, ModelKind, Rheology};
+    use crate::model::material::MaterialConfig;
+    use crate::model::rheology::{ModelKind, Rheology};
 
     fn toy() -> Rheology {
         let c: MaterialConfig = toml::from_str(

@@ -9,7 +9,7 @@
 
 use crate::case_file::CaseFile;
 use crate::lflow::geometry::LflowConfig;
-use crate::lflow::reading_study::{tau_low_high, RunResult};
+use crate::lflow::run_result::{tau_low_high, RunResult};
 use crate::lflow::statements::{self, Scored};
 use crate::runs::case_of;
 use crate::study::folder::{
@@ -30,45 +30,7 @@ mod text;
 /// The presets of series No.1-3 (Tables 1-2).
 pub const PRESETS: [Preset; 3] = [Preset::Series1, Preset::Series2, Preset::Series3];
 
-/// The nine cases: (name, TOML text).
-pub const CASES: [(&str, &str); 9] = [
-    (
-        "series1_vgm",
-        include_str!("../../../../../cases/lflow/series1_vgm.toml"),
-    ),
-    (
-        "series2_vgm",
-        include_str!("../../../../../cases/lflow/series2_vgm.toml"),
-    ),
-    (
-        "series3_vgm",
-        include_str!("../../../../../cases/lflow/series3_vgm.toml"),
-    ),
-    (
-        "series1_bingham",
-        include_str!("../../../../../cases/lflow/series1_bingham.toml"),
-    ),
-    (
-        "series2_bingham",
-        include_str!("../../../../../cases/lflow/series2_bingham.toml"),
-    ),
-    (
-        "series3_bingham",
-        include_str!("../../../../../cases/lflow/series3_bingham.toml"),
-    ),
-    (
-        "series1_vgm_noslip",
-        include_str!("../../../../../cases/lflow/series1_vgm_noslip.toml"),
-    ),
-    (
-        "series2_vgm_noslip",
-        include_str!("../../../../../cases/lflow/series2_vgm_noslip.toml"),
-    ),
-    (
-        "series3_vgm_noslip",
-        include_str!("../../../../../cases/lflow/series3_vgm_noslip.toml"),
-    ),
-];
+pub use crate::lflow::cases::CASES;
 
 /// Times of the Figs. 10-11 snapshots (s); the final state is added.
 pub const SNAPSHOT_TIMES_S: [f64; 2] = [1.0, 3.0];
