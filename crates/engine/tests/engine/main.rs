@@ -2,6 +2,7 @@
 //! subject).
 mod case_fuzz;
 mod doc_defaults;
+mod doc_table;
 mod outflow;
 mod sigma_n;
 mod sph_corrections;

@@ -2,6 +2,9 @@
 //! (one test binary, one module per subject; shared helpers in `common`).
 mod check_estimate;
 mod common;
+mod doc_defaults;
+#[path = "../../../engine/tests/engine/doc_table.rs"]
+mod doc_table;
 mod engine_validation;
 mod flow_table;
 mod implicit;
