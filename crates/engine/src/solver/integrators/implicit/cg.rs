@@ -11,9 +11,14 @@ use rayon::prelude::*;
 /// number of threads.
 pub const CHUNK: usize = 256;
 
-/// `sum_i a_i . b_i`, summed in fixed chunks of [`CHUNK`] (serial inside a chunk, chunks added
-/// in order). `partials` is scratch (resized, not reallocated once large enough).
-pub fn dot<const D: usize>(a: &[Vector<D>], b: &[Vector<D>], partials: &mut Vec<f64>) -> f64 {
+/// `sum_i f(a_i, b_i)`, summed in fixed chunks of [`CHUNK`] (serial inside a chunk, chunks
+/// added in order). `partials` is scratch (resized, not reallocated once large enough).
+fn pair_sum<T: Sync>(
+    a: &[T],
+    b: &[T],
+    partials: &mut Vec<f64>,
+    f: impl Fn(&T, &T) -> f64 + Sync,
+) -> f64 {
     let n = a.len().div_ceil(CHUNK);
     partials.resize(n, 0.0);
     partials
@@ -22,28 +27,21 @@ pub fn dot<const D: usize>(a: &[Vector<D>], b: &[Vector<D>], partials: &mut Vec<
         .for_each(|(s, (x, y))| {
             let mut acc = 0.0;
             for (u, v) in x.iter().zip(y) {
-                acc += u.dot(v);
+                acc += f(u, v);
             }
             *s = acc;
         });
     partials.iter().sum()
 }
 
-/// `sum_i |a_i - b_i|^2` in fixed chunks (see [`dot`]).
+/// `sum_i a_i . b_i` in fixed chunks ([`pair_sum`]).
+pub fn dot<const D: usize>(a: &[Vector<D>], b: &[Vector<D>], partials: &mut Vec<f64>) -> f64 {
+    pair_sum(a, b, partials, |u, v| u.dot(v))
+}
+
+/// `sum_i |a_i - b_i|^2` in fixed chunks ([`pair_sum`]).
 pub fn dist2<const D: usize>(a: &[Vector<D>], b: &[Vector<D>], partials: &mut Vec<f64>) -> f64 {
-    let n = a.len().div_ceil(CHUNK);
-    partials.resize(n, 0.0);
-    partials
-        .par_iter_mut()
-        .zip(a.par_chunks(CHUNK).zip(b.par_chunks(CHUNK)))
-        .for_each(|(s, (x, y))| {
-            let mut acc = 0.0;
-            for (u, v) in x.iter().zip(y) {
-                acc += (u - v).norm_squared();
-            }
-            *s = acc;
-        });
-    partials.iter().sum()
+    pair_sum(a, b, partials, |u, v| (u - v).norm_squared())
 }
 
 /// `sum_i a_i b_i` over scalars, in fixed chunks (see [`dot`]).
